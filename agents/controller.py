@@ -1,0 +1,134 @@
+"""One finger's controller-observer: the law (11) with the observer (13)-(14).
+
+It works from two things only: its own measured joint positions and the time. Everything it
+knows of the world comes from the scenario, once, at start-up: its own model file, its base pose,
+its contact face, its desired path and force, and its gains. It has no knowledge of any other
+robot, which is the decentralization of the paper.
+
+Each :meth:`ControllerObserver.step` is one control period:
+  1. velocity estimate (observer, difference or oracle) -> q_hat, qdot_hat, qdot_o (8), z;
+  2. desired trajectory q_d, qdot_d, qddot_d and constrained position p_d (2);
+  3. in contact: J_phi, J_phi^+, Q and their rates along qdot_o (Property 5); in free motion
+     Q = I and J_phi = 0, as the paper does before t = 15 s;
+  4. qdot_r (5) and qddot_r_hat (7);
+  5. the torque (11), then the observer's update.
+
+The constrained velocity pdot is estimated as J_phi qdot_o (it is not measured).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from agents import reference
+from agents.constraint import FaceConstraint, free_motion, orthogonalize
+from agents.desired import JointDesired
+from agents.law import control_torque
+from agents.robot_model import RobotModel
+from agents.velocity import make_velocity_source
+from coop import models
+from coop.desired_force import DesiredForce
+from coop.task_path import TaskPath
+
+
+@dataclass(frozen=True)
+class StepOutput:
+    """What one control step produces (rad, rad/s, N m, N).
+
+    s_hat and r_hat are the agent's estimates of s (6) and r (9): it has no true velocity, so
+    s_hat = qdot_hat - qdot_r and r_hat = zdot + Lambda z with zdot a backward difference.
+    """
+
+    tau: np.ndarray
+    q_hat: np.ndarray
+    qdot_hat: np.ndarray
+    qdot_o: np.ndarray
+    z: np.ndarray
+    s_hat: np.ndarray
+    r_hat: np.ndarray
+    q_d: np.ndarray
+    lambda_d: np.ndarray
+    x_d_world: np.ndarray
+    constrained: bool
+
+
+def contact_face(scenario, robot_spec) -> FaceConstraint:
+    """The robot's contact face in its base frame, from the scenario's world-frame data."""
+    R_bw = robot_spec.R_world_base.T
+    n_world = np.asarray(robot_spec.push_direction_in_world, dtype=float)
+    face_point_world = (np.asarray(scenario.object.center_on_stand_m, dtype=float)
+                        + np.asarray(robot_spec.contact_offset_m, dtype=float))
+    radius = models.fingertip_radius_m(robot_spec.model)
+    offset = float(n_world @ (face_point_world - np.asarray(robot_spec.base_pos_in_world_m)))
+    return FaceConstraint(normal=R_bw @ n_world, offset_m=offset - radius)
+
+
+class ControllerObserver:
+    """Law (11) + observer (13)-(14) of robot ``robot_name`` of ``scenario``."""
+
+    def __init__(self, scenario, robot_name: str, velocity: str | None = None):
+        spec = scenario.robot(robot_name)
+        self.scenario = scenario
+        self.name = robot_name
+        self.model = RobotModel(spec.model)
+        g = spec.gains
+        self.Lambda, self.k_d, self.beta = float(g.Lambda), float(g.k_d), float(g.beta)
+        self.K_R = np.asarray(g.K_R, dtype=float)
+        self.period_s = scenario.control_period_s
+        self.face = contact_face(scenario, spec)
+        radius = models.fingertip_radius_m(spec.model)
+        self.task_path = TaskPath(scenario, robot_name, radius)
+        self.desired = JointDesired(self.model, self.task_path, spec.R_world_base,
+                                    spec.base_pos_in_world_m, spec.ik_seed_rad)
+        self.force = DesiredForce(scenario.force_segments)
+        self.velocity_variant = velocity or scenario.velocity
+        self.velocity = None  # made at the first measurement: q_hat(0) = q(0), at rest
+        self._free = free_motion(self.model.n)
+        self._z_prev = np.zeros(self.model.n)
+
+    def step(self, t: float, q: np.ndarray, qdot_true: np.ndarray | None = None) -> StepOutput:
+        """One control period at time t [s] from the measured joint positions q [rad]."""
+        q = np.asarray(q, dtype=float)
+        if self.velocity is None:
+            self.velocity = make_velocity_source(
+                self.velocity_variant, q, self.Lambda, self.k_d, self.period_s,
+                self.scenario.difference.filter_cutoff_hz)
+        e = self.velocity.estimate(q, qdot_true)
+        d = self.desired(t)
+        constrained = self.scenario.constrained_at(t)
+        Lam, beta = self.Lambda, self.beta
+        if constrained:
+            p_tip, J, Jdot = self.model.tip_jacobian_and_rate(q, e.qdot_o)
+            o = orthogonalize(self.face.jacobian(J), self.face.jacobian(Jdot))
+            n = self.face.normal
+            delta_p = np.array([self.face.phi(p_tip) - self.face.phi(d.x_d)])
+            pdot_d = np.array([-(n @ d.xdot_d)])
+            pddot_d = np.array([-(n @ d.xddot_d)])
+            pdot = o.J_phi @ e.qdot_o
+            lambda_d = np.array([self.force(t)])
+        else:
+            o = self._free
+            delta_p = pdot_d = pddot_d = pdot = np.zeros(1)
+            lambda_d = np.zeros(1)
+        qdot_r = reference.qdot_r(o, d.qdot_d, e.q_hat, d.q_d, Lam, pdot_d, beta, delta_p)
+        qddot_r = reference.qddot_r_hat(o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam,
+                                        pddot_d, pdot, pdot_d, beta, delta_p)
+        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d)
+        self.velocity.update(qddot_r)
+        r_hat = (e.z - self._z_prev) / self.period_s + Lam * e.z
+        self._z_prev = e.z
+        x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos
+        return StepOutput(tau, e.q_hat, e.qdot_hat, e.qdot_o, e.z, e.qdot_hat - qdot_r, r_hat,
+                          d.q_d, lambda_d, x_d_world, constrained)
+
+
+def initial_joint_positions(scenario, robot_name: str) -> np.ndarray:
+    """q_d(0) of a robot: where the plant places the arm, at rest, before the run [rad]."""
+    spec = scenario.robot(robot_name)
+    robot = RobotModel(spec.model)
+    path = TaskPath(scenario, robot_name, models.fingertip_radius_m(spec.model))
+    desired = JointDesired(robot, path, spec.R_world_base, spec.base_pos_in_world_m,
+                           spec.ik_seed_rad)
+    return desired(0.0).q_d

@@ -1,0 +1,110 @@
+"""The desired joint trajectory q_d(t), qdot_d(t), qddot_d(t) of one arm.
+
+The scenario gives the fingertip's desired path x_d(t) in the world frame (C2 by construction,
+see :mod:`coop.task_path`). The agent moves it into its base frame and solves
+
+    q_d     = IK(x_d)                          Newton's method, warm-started at the last q_d
+    qdot_d  = J^-1 xdot_d
+    qddot_d = J^-1 (xddot_d - dJ/dt(q_d, qdot_d) qdot_d)
+
+Assumption 1 of the paper (no singularity) is what makes J invertible along the path; the test
+suite checks its smallest singular value along the whole paper trajectory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from agents.robot_model import RobotModel
+from coop.errors import CoopError
+
+IK_TOLERANCE_M = 1e-12
+IK_MAX_ITERATIONS = 50
+
+
+class InverseKinematicsError(CoopError):
+    """The fingertip target is out of reach, or Newton's method did not converge.
+
+    Attributes:
+        target: the fingertip target in the base frame [m].
+        residual_m: the remaining position error [m].
+    """
+
+    def __init__(self, target: np.ndarray, residual_m: float):
+        self.target = target
+        self.residual_m = residual_m
+        super().__init__(f"inverse kinematics failed for the fingertip target {np.round(target, 4)} "
+                         f"(base frame), residual {residual_m:.3g} m: is it within reach?")
+
+
+@dataclass(frozen=True)
+class DesiredState:
+    """Desired fingertip (base frame) and joint trajectory at one instant."""
+
+    x_d: np.ndarray
+    xdot_d: np.ndarray
+    xddot_d: np.ndarray
+    q_d: np.ndarray
+    qdot_d: np.ndarray
+    qddot_d: np.ndarray
+
+
+def solve_ik(robot: RobotModel, target: np.ndarray, q_start: np.ndarray):
+    """Joint positions q placing the fingertip centre at ``target`` (base frame), near q_start.
+
+    Returns q and the Jacobian J(q), which the caller needs next anyway.
+    """
+    q = np.array(q_start, dtype=float)
+    for _ in range(IK_MAX_ITERATIONS):
+        p, J = robot.tip_jacobian(q)
+        err = target - p
+        if err @ err < IK_TOLERANCE_M**2:
+            return q, J
+        step = np.linalg.solve(J, err)
+        # A bounded step keeps a far seed from jumping to the other elbow branch.
+        norm = np.sqrt(step @ step)
+        q = q + (step if norm < 0.2 else step * (0.2 / norm))
+    raise InverseKinematicsError(target, float(np.linalg.norm(target - robot.tip_position(q))))
+
+
+class JointDesired:
+    """q_d, qdot_d, qddot_d of one arm along its fingertip path.
+
+    Args:
+        robot: the arm's model.
+        task_path: callable t -> (x, xdot, xddot), world frame [m, m/s, m/s^2].
+        R_world_base: rotation of the base in the world.
+        base_pos_in_world: base origin in the world [m].
+        ik_seed: starting joint guess [rad], which picks the elbow branch.
+    """
+
+    def __init__(self, robot: RobotModel, task_path, R_world_base, base_pos_in_world, ik_seed):
+        self.robot = robot
+        self.task_path = task_path
+        self.R_base_world = np.asarray(R_world_base, dtype=float).T
+        self.base_pos = np.asarray(base_pos_in_world, dtype=float)
+        self.q_last = np.asarray(ik_seed, dtype=float)
+        self._t_last: float | None = None
+        self._qdot_last = np.zeros_like(self.q_last)
+        self._qddot_last = np.zeros_like(self.q_last)
+
+    def to_base(self, x_world, xdot_world, xddot_world):
+        """World-frame point, velocity and acceleration into the base frame."""
+        R = self.R_base_world
+        return R @ (np.asarray(x_world) - self.base_pos), R @ xdot_world, R @ xddot_world
+
+    def __call__(self, t: float) -> DesiredState:
+        x, xd, xdd = self.to_base(*self.task_path(t))
+        guess = self.q_last
+        if self._t_last is not None:
+            # A second-order Taylor guess from the last step leaves Newton one iteration.
+            h = t - self._t_last
+            guess = guess + h * self._qdot_last + 0.5 * h * h * self._qddot_last
+        q_d, J = solve_ik(self.robot, x, guess)
+        qdot_d = np.linalg.solve(J, xd)
+        _, _, Jdot = self.robot.tip_jacobian_and_rate(q_d, qdot_d)
+        qddot_d = np.linalg.solve(J, xdd - Jdot @ qdot_d)
+        self.q_last, self._qdot_last, self._qddot_last, self._t_last = q_d, qdot_d, qddot_d, t
+        return DesiredState(x, xd, xdd, q_d, qdot_d, qddot_d)

@@ -1,0 +1,35 @@
+"""An agent as a message handler: a StateMsg in, a TorqueMsg and a DiagMsg out.
+
+This is the part of an agent that both transports run: in process, the plant loop calls
+:meth:`AgentNode.on_state` directly; over Zenoh, the agent process calls it from its subscriber.
+So the numbers cannot depend on the transport.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from agents.controller import ControllerObserver
+from bus_schema import DiagMsg, StateMsg, TorqueMsg
+
+
+class AgentNode:
+    """Robot ``robot_name``'s controller-observer behind the bus messages."""
+
+    def __init__(self, scenario, robot_name: str, velocity: str | None = None):
+        self.name = robot_name
+        self.controller = ControllerObserver(scenario, robot_name, velocity)
+        self.n = self.controller.model.n
+
+    def on_state(self, msg: StateMsg, qdot_true: np.ndarray | None = None) -> tuple[TorqueMsg, DiagMsg]:
+        """One control period from a (validated) state message; ``qdot_true`` only for oracle."""
+        start = time.perf_counter()
+        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true)
+        compute_s = time.perf_counter() - start
+        torque = TorqueMsg(seq=msg.seq, tau=out.tau, compute_s=compute_s)
+        diag = DiagMsg(seq=msg.seq, sim_time_s=msg.sim_time_s, q_hat=out.q_hat,
+                       qdot_hat=out.qdot_hat, z=out.z, s=out.s_hat, r=out.r_hat, q_d=out.q_d,
+                       lambda_d=out.lambda_d, compute_s=compute_s)
+        return torque, diag

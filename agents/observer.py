@@ -1,0 +1,45 @@
+"""The velocity observer (13)-(14) of the paper, discretized at the control period.
+
+    d/dt q_hat      = qdot_o_hat + Lambda z + k_d z                        (13)
+    d/dt qdot_o_hat = qddot_r_hat + k_d Lambda z                           (14)
+
+with z = q - q_hat. The observer's estimate of the joint velocity is the right side of (13),
+qdot_hat = qdot_o_hat + (Lambda + k_d) z, and (8) gives qdot_o = qdot_hat - Lambda z. It needs
+no model of the robot: only the measured q and the law's qddot_r_hat.
+
+Discretization: forward (explicit) Euler at the control period T. Why: the estimate at step k
+must use q_k and nothing later (the torque of step k depends on it), and the observer's own
+poles, at -Lambda and -k_d (21 and 12 rad/s for the paper's gains), satisfy |pole| T <= 0.02 at
+T = 1 ms, far inside Euler's stability region (|1 + pole T| < 1 for |pole| T < 2).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class Observer:
+    """State (q_hat, qdot_o_hat) of (13)-(14) for one finger.
+
+    Attributes:
+        q_hat: joint position estimate [rad].
+        qdot_o_hat: the observer's second state [rad/s].
+    """
+
+    def __init__(self, q0: np.ndarray, Lambda: float, k_d: float, period_s: float):
+        self.Lambda = float(Lambda)
+        self.k_d = float(k_d)
+        self.period_s = float(period_s)
+        self.q_hat = np.array(q0, dtype=float)
+        self.qdot_o_hat = np.zeros_like(self.q_hat)  # the arm starts at rest
+
+    def outputs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Observation error z = q - q_hat [rad] and velocity estimate qdot_hat (13) [rad/s]."""
+        z = q - self.q_hat
+        return z, self.qdot_o_hat + (self.Lambda + self.k_d) * z
+
+    def update(self, z: np.ndarray, qdot_hat: np.ndarray, qddot_r_hat: np.ndarray) -> None:
+        """One forward-Euler step of (13)-(14) over the control period."""
+        T = self.period_s
+        self.q_hat = self.q_hat + T * qdot_hat
+        self.qdot_o_hat = self.qdot_o_hat + T * (qddot_r_hat + self.k_d * self.Lambda * z)

@@ -1,0 +1,40 @@
+"""Reference velocities of the controller-observer: equations (5), (7) and (8) of the paper.
+
+Symbols (per finger i, index dropped): q_d, qdot_d, qddot_d desired joint trajectory; q_hat,
+qdot_hat the observer's estimates; z = q - q_hat the observation error; Lambda = k I; beta > 0;
+p, pdot the constrained position and velocity, p_d their desired values, Delta p = p - p_d.
+Units: rad, rad/s, rad/s^2, m, m/s.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from agents.constraint import Orthogonalization
+
+
+def qdot_r(o: Orthogonalization, qdot_d, q_hat, q_d, Lambda: float, pdot_d, beta: float,
+           delta_p) -> np.ndarray:
+    """(5): qdot_r = Q (qdot_d - Lambda (q_hat - q_d)) + J_phi^+ (pdot_d - beta Delta p)."""
+    return o.Q @ (qdot_d - Lambda * (q_hat - q_d)) + o.J_plus @ (pdot_d - beta * delta_p)
+
+
+def qddot_r_hat(o: Orthogonalization, qddot_d, qdot_hat, qdot_d, q_hat, q_d, Lambda: float,
+                pddot_d, pdot, pdot_d, beta: float, delta_p) -> np.ndarray:
+    """(7): the estimate of qddot_r, which the law uses in place of the unmeasurable one.
+
+        Q (qddot_d - Lambda (qdot_hat - qdot_d)) + J^+ (pddot_d - beta (pdot - pdot_d))
+        + dQ/dt (qdot_d - Lambda (q_hat - q_d)) + dJ^+/dt (pdot_d - beta Delta p)
+
+    with dQ/dt and dJ^+/dt evaluated along qdot_o (see :func:`qdot_o`).
+    """
+    position_part = qdot_d - Lambda * (q_hat - q_d)
+    force_part = pdot_d - beta * delta_p
+    return (o.Q @ (qddot_d - Lambda * (qdot_hat - qdot_d))
+            + o.J_plus @ (pddot_d - beta * (pdot - pdot_d))
+            + o.Q_dot @ position_part + o.J_plus_dot @ force_part)
+
+
+def qdot_o(qdot_hat, Lambda: float, z) -> np.ndarray:
+    """(8): qdot_o = qdot_hat - Lambda z [rad/s]."""
+    return qdot_hat - Lambda * z

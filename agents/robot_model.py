@@ -1,0 +1,71 @@
+"""One arm's rigid-body model, read by Pinocchio from the same MJCF file the plant simulates.
+
+Frames: everything here is in the robot's **base frame** (the MJCF file's world); the agent
+converts world-frame data of the scenario into it once, at start-up. The fingertip point is the
+centre of the fingertip sphere (site ``tip``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from coop import models
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class RobotModel:
+    """Dynamics (1) and fingertip kinematics of one arm.
+
+    Attributes:
+        n: number of joints n_i.
+        damping: viscous joint friction, the diagonal of D_i [N m s/rad].
+        q_lower, q_upper: joint limits [rad].
+    """
+
+    def __init__(self, model_name: str):
+        self.model = pin.buildModelFromMJCF(str(models.model_path(model_name)))
+        self.data = self.model.createData()
+        self.tip_frame = self.model.getFrameId(models.TIP_SITE)
+        self.n = self.model.nv
+        self.damping = self.model.damping.copy()
+        self.q_lower = self.model.lowerPositionLimit.copy()
+        self.q_upper = self.model.upperPositionLimit.copy()
+
+    def tip_position(self, q: np.ndarray) -> np.ndarray:
+        """Fingertip centre in the base frame [m]."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.tip_frame].translation.copy()
+
+    def tip_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fingertip centre [m] and its 3 x n position Jacobian J = dp/dq [m/rad], base frame."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        J = pin.getFrameJacobian(self.model, self.data, self.tip_frame, _LWA)[:3]
+        return self.data.oMf[self.tip_frame].translation.copy(), J
+
+    def tip_jacobian_and_rate(self, q: np.ndarray, v: np.ndarray):
+        """Fingertip centre p [m], J [m/rad] and dJ/dt along velocity v [m/(rad s)], base frame.
+
+        dJ/dt = sum_k (dJ/dq_k) v_k: the time variation of the Jacobian when the joints move at
+        v. Pinocchio needs computeJointJacobiansTimeVariation first, or it returns zeros.
+        """
+        m, d = self.model, self.data
+        pin.computeJointJacobiansTimeVariation(m, d, q, v)
+        pin.updateFramePlacements(m, d)
+        J = pin.getFrameJacobian(m, d, self.tip_frame, _LWA)[:3]
+        Jdot = pin.getFrameJacobianTimeVariation(m, d, self.tip_frame, _LWA)[:3]
+        return d.oMf[self.tip_frame].translation.copy(), J, Jdot
+
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """H(q) a + C(q, v) v + D v + g(q) [N m], the left side of (1).
+
+        Pinocchio's RNEA already includes the rotor armature in H; D v is added here.
+        """
+        return pin.rnea(self.model, self.data, q, v, a) + self.damping * v
+
+    def inertia(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia matrix H(q) [kg m^2], armature included."""
+        H = pin.crba(self.model, self.data, q)
+        return np.triu(H) + np.triu(H, 1).T

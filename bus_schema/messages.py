@@ -1,0 +1,186 @@
+"""Every message exchanged over the bus, as frozen dataclasses with a msgpack codec.
+
+This module holds the control-loop messages; the dashboard-bound DiagMsg and TruthMsg
+live in :mod:`bus_schema.monitoring` and are re-exported here.
+
+Wire format: one msgpack map per message, with a ``"v"`` entry equal to
+:data:`SCHEMA_VERSION` and short string field names, listed in each class docstring.
+Float scalars are msgpack float64; arrays are msgpack ``bin`` holding little-endian
+float64 values (``bin<f8[n]>`` below), chosen over lists by measurement (BENCHMARKS.md).
+Entries not listed are ignored, so adding an optional entry does not need a new version;
+removing or changing one does.
+
+Conventions: joint quantities are in joint order of the robot's model, positions in
+[rad], velocities in [rad/s], torques in [N·m]; ``seq`` is the control step index k.
+``decode`` accepts untrusted bytes and raises only
+:class:`bus_schema.errors.BusSchemaError`. ``encode`` does not check finiteness: a NaN
+torque is sent, and the receiver rejects and counts it where it can be seen.
+Decoded arrays are read-only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import SCHEMA_VERSION, Message
+from .codec import WIRE_ARRAYS, ArrayFormat, pack_map, read_float, read_seq, read_str
+from .codec import unpack_map
+from .monitoring import DiagMsg, RobotTruth, TruthMsg
+
+__all__ = [
+    "END_REASONS", "MESSAGE_TYPES", "SCHEMA_VERSION",
+    "DiagMsg", "EndMsg", "RobotTruth", "StateMsg", "TorqueMsg", "TruthMsg",
+]  # fmt: skip
+
+#: Allowed values of :attr:`EndMsg.reason`.
+END_REASONS = ("complete", "fault", "stopped")
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class StateMsg(Message):
+    """Measured joint positions, plant -> agent, on ``keys.state(run, robot)``.
+
+    Positions only: velocities and forces are what the agent's observer estimates.
+
+    Attributes:
+        seq: control step index k (>= 0); the agent answers with a TorqueMsg of same seq.
+        sim_time_s: simulation time of the measurement [s].
+        q: joint positions, float64[n] [rad].
+
+    Wire map: ``{"v": 1, "k": seq, "t": sim_time_s, "q": bin<f8[n]>}``.
+    """
+
+    seq: int
+    sim_time_s: float
+    q: np.ndarray
+
+    def __post_init__(self) -> None:
+        self._seq()
+        self._float("sim_time_s")
+        self._vec("q")
+
+    def encode(self) -> bytes:
+        """Payload bytes of this message."""
+        return self._encode(WIRE_ARRAYS)
+
+    def _encode(self, arrays: ArrayFormat) -> bytes:
+        q = arrays.pack(self.q)
+        return pack_map({"v": SCHEMA_VERSION, "k": self.seq, "t": self.sim_time_s, "q": q})
+
+    @classmethod
+    def decode(cls, payload: bytes, *, key: str, n: int | None = None) -> StateMsg:
+        """Validate and decode a payload that arrived on ``key``.
+
+        Args:
+            payload: untrusted bytes from the bus.
+            key: key expression it arrived on, used in error messages.
+            n: expected number of joints, or None to accept any.
+
+        Raises:
+            BusSchemaError: the payload is rejected; ``kind`` says why.
+        """
+        return cls._decode(payload, key, n, WIRE_ARRAYS)
+
+    @classmethod
+    def _decode(cls, payload: bytes, key: str, n: int | None, arrays: ArrayFormat) -> StateMsg:
+        m = unpack_map(payload, key, SCHEMA_VERSION)
+        return cls._trusted(
+            read_seq(m, key),
+            read_float(m, key, "t", "sim_time_s"),
+            arrays.read(m, key, "q", "q", n),
+        )
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class TorqueMsg(Message):
+    """Joint torque command, agent -> plant, on ``keys.torque(run, robot)``.
+
+    Attributes:
+        seq: seq of the StateMsg this command answers (>= 0).
+        tau: joint torques to apply, float64[n] [N·m].
+        compute_s: wall-clock time the agent spent computing tau [s].
+
+    Wire map: ``{"v": 1, "k": seq, "tau": bin<f8[n]>, "c": compute_s}``.
+    """
+
+    seq: int
+    tau: np.ndarray
+    compute_s: float
+
+    def __post_init__(self) -> None:
+        self._seq()
+        self._vec("tau")
+        self._float("compute_s")
+
+    def encode(self) -> bytes:
+        """Payload bytes of this message."""
+        tau = WIRE_ARRAYS.pack(self.tau)
+        return pack_map({"v": SCHEMA_VERSION, "k": self.seq, "tau": tau, "c": self.compute_s})
+
+    @classmethod
+    def decode(cls, payload: bytes, *, key: str, n: int | None = None) -> TorqueMsg:
+        """Validate and decode; arguments as :meth:`StateMsg.decode`."""
+        m = unpack_map(payload, key, SCHEMA_VERSION)
+        return cls._trusted(
+            read_seq(m, key),
+            WIRE_ARRAYS.read(m, key, "tau", "tau", n),
+            read_float(m, key, "c", "compute_s"),
+        )
+
+
+@dataclass(frozen=True, eq=False, slots=True)
+class EndMsg(Message):
+    """End of the run, plant -> everyone, on ``keys.end(run)``.
+
+    Attributes:
+        seq: last control step index k that was simulated (>= 0).
+        sim_time_s: simulation time at the end [s].
+        reason: ``"complete"`` (scenario finished), ``"fault"`` (an error stopped the
+            plant, see detail) or ``"stopped"`` (the user interrupted it).
+        detail: one human sentence, may be empty.
+
+    Wire map: ``{"v": 1, "k": seq, "t": sim_time_s, "why": reason, "msg": detail}``.
+    """
+
+    seq: int
+    sim_time_s: float
+    reason: str
+    detail: str = ""
+
+    def __post_init__(self) -> None:
+        self._seq()
+        self._float("sim_time_s")
+        if self.reason not in END_REASONS:
+            raise ValueError(f"EndMsg.reason must be one of {END_REASONS}, got {self.reason!r}")
+        self._str("detail")
+
+    def encode(self) -> bytes:
+        """Payload bytes of this message."""
+        return pack_map({
+            "v": SCHEMA_VERSION, "k": self.seq, "t": self.sim_time_s,
+            "why": self.reason, "msg": self.detail,
+        })  # fmt: skip
+
+    @classmethod
+    def decode(cls, payload: bytes, *, key: str, n: int | None = None) -> EndMsg:
+        """Validate and decode; ``n`` is unused, accepted so that every ``decode``
+        has the same signature."""
+        d = unpack_map(payload, key, SCHEMA_VERSION)
+        return cls._trusted(
+            read_seq(d, key),
+            read_float(d, key, "t", "sim_time_s"),
+            read_str(d, key, "why", "reason", END_REASONS),
+            read_str(d, key, "msg", "detail"),
+        )
+
+
+#: Message class of each kind returned by :func:`bus_schema.keys.parse`.
+MESSAGE_TYPES: dict[str, type[Message]] = {
+    "state": StateMsg,
+    "torque": TorqueMsg,
+    "diag": DiagMsg,
+    "truth": TruthMsg,
+    "end": EndMsg,
+}

@@ -1,0 +1,34 @@
+"""The in-process transport: plant and agents in one process, through the bus's messages.
+
+Every message is encoded and decoded exactly as over Zenoh, so the in-process run exercises
+the same schema, and the same bytes reach the same handlers. Only the oracle velocity variant
+needs something the bus never carries (the true joint velocity), and it exists only here.
+"""
+
+from __future__ import annotations
+
+from agents.node import AgentNode
+from bus_schema import StateMsg, TorqueMsg, keys
+
+
+class InprocExchange:
+    """Hands each StateMsg to its robot's AgentNode and returns its replies."""
+
+    def __init__(self, scenario, velocity: str | None = None, run: str = "inproc"):
+        self.run = run
+        self.velocity = velocity or scenario.velocity
+        self.agents = {r.name: AgentNode(scenario, r.name, self.velocity) for r in scenario.robots}
+
+    def __call__(self, states: dict, truths: dict) -> dict:
+        replies = {}
+        for name, state in states.items():
+            agent = self.agents[name]
+            msg = StateMsg.decode(state.encode(), key=keys.state(self.run, name), n=agent.n)
+            qdot_true = truths[name].qdot if self.velocity == "oracle" else None
+            torque, diag = agent.on_state(msg, qdot_true)
+            # The diagnostics feed no control path: they are handed over as they are.
+            replies[name] = (
+                TorqueMsg.decode(torque.encode(), key=keys.torque(self.run, name), n=agent.n),
+                diag,
+            )
+        return replies

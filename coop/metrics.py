@@ -1,0 +1,81 @@
+"""Metrics of a run, computed from its recorded truth alone (the arrays of truth.npz).
+
+Windows (from the scenario, so the short test scenario gets its own):
+- force: the span of the scenario's ``sine`` force segments (25 <= t <= 65 s in the paper),
+  or every instant with a non-zero desired force if there is none;
+- tracking and slip: the circles, [circle_start_s, circle_end_s] (20 <= t <= 70 s);
+- velocity: t >= 1 s, after the observer's start-up transient.
+
+Definitions, per robot R:
+- force error = R.force_normal - R.force_desired [N]; RMS and max of its absolute value;
+- tracking error = || R.tip_pos - R.tip_pos_desired || [mm] (3-D, so the fingertip's pressing
+  into the rubber-like contact counts); RMS and max;
+- velocity error = R.qdot_est - R.qdot [rad/s]: sqrt(mean over samples of its squared norm);
+- object_slip_mm: the largest displacement, over the circles, of the object relative to the
+  mean of the fingertip centres, from where it was at the circles' start;
+- object_held: over [lift_end_s, put_down_start_s] every fingertip pushes (normal force > 0)
+  and the object stays off its stand (at least OFF_STAND_M above where it rested).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Height above its resting place from which the object counts as off the stand [m].
+OFF_STAND_M = 0.002
+
+
+def _window(t, lo, hi):
+    return (t >= lo - 1e-9) & (t <= hi + 1e-9)
+
+
+def force_window(scenario, t: np.ndarray, force_desired: np.ndarray) -> np.ndarray:
+    sines = [s for s in scenario.force_segments if s.kind == "sine"]
+    if sines:
+        mask = np.zeros_like(t, dtype=bool)
+        for s in sines:
+            mask |= _window(t, s.start_s, s.end_s)
+        return mask
+    return force_desired != 0
+
+
+def robot_metrics(scenario, truth: dict, name: str) -> dict:
+    """Force, tracking, velocity and torque figures of robot ``name`` (see module docstring)."""
+    t = truth["t"]
+    fd = truth[f"{name}.force_desired"]
+    f_err = (truth[f"{name}.force_normal"] - fd)[force_window(scenario, t, fd)]
+    track = _window(t, scenario.path.circle_start_s, scenario.path.circle_end_s)
+    e_mm = 1000 * np.linalg.norm(truth[f"{name}.tip_pos"] - truth[f"{name}.tip_pos_desired"], axis=1)[track]
+    v_err = (truth[f"{name}.qdot_est"] - truth[f"{name}.qdot"])[t >= 1.0]
+
+    def rms(x):
+        return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
+
+    def peak(x):
+        return float(np.max(np.abs(x))) if x.size else float("nan")
+
+    return {
+        "force_rms_err_N": rms(f_err),
+        "force_max_err_N": peak(f_err),
+        "track_rms_mm": rms(e_mm),
+        "track_max_mm": peak(e_mm),
+        "velocity_rms_err_rad_s": float(np.sqrt(np.mean(np.sum(v_err**2, axis=1)))) if v_err.size else float("nan"),
+        "torque_max_Nm": peak(truth[f"{name}.tau"]),
+    }
+
+
+def object_metrics(scenario, truth: dict) -> dict:
+    """object_held and object_slip_mm (see module docstring)."""
+    t = truth["t"]
+    path = scenario.path
+    names = scenario.robot_names
+    tips = np.mean([truth[f"{r}.tip_pos"] for r in names], axis=0)
+    rel = truth["object.pos"] - tips
+    circles = _window(t, path.circle_start_s, path.circle_end_s)
+    slip = float(1000 * np.max(np.linalg.norm(rel[circles] - rel[circles][0], axis=1))) if circles.any() else float("nan")
+    hold = _window(t, path.lift_end_s, path.put_down_start_s)
+    z_min = scenario.object.center_on_stand_m[2] + OFF_STAND_M
+    pushing = all(np.all(truth[f"{r}.force_normal"][hold] > 0) for r in names)
+    raised = bool(np.all(truth["object.pos"][hold, 2] > z_min))
+    held = bool(hold.any() and pushing and raised)
+    return {"object_held": held, "object_slip_mm": slip}

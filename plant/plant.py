@@ -1,0 +1,168 @@
+"""The plant: MuJoCo simulates every arm and the object, and alone knows the truth.
+
+It applies joint torques (clipped to each actuator's range), steps the physics, and gives out
+joint positions, which is all an agent may ever receive. It also records what no agent may get:
+joint velocities, wrist force/torque readings, contact forces and the object's pose.
+
+A MuJoCo warning (an unstable simulation) raises :class:`coop.errors.SimulationError` at the
+step where it happened, instead of letting NaNs or a silent reset through.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from coop.errors import SimulationError
+from plant import scene
+
+_WARNINGS = [w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING]
+
+
+@dataclass
+class TorqueCounters:
+    """Per-robot counts of torques the plant had to change before applying them.
+
+    Attributes:
+        clipped: control steps where at least one joint torque was outside its range [count].
+        rejected: control steps where the torque was not finite; the previous one was held.
+    """
+
+    clipped: int = 0
+    rejected: int = 0
+
+
+@dataclass
+class RobotTruth:
+    """What the plant knows of one robot after a step; frames are the world frame.
+
+    Attributes:
+        q: joint positions [rad].
+        qdot: joint velocities [rad/s].
+        tau: the torques actually applied during the last step [N m].
+        force_world: total contact force the fingertip applies on the object [N].
+        ft_force_sensor: wrist force sensor reading, in the sensor site frame [N].
+        tip_pos: fingertip sphere centre [m].
+    """
+
+    q: np.ndarray
+    qdot: np.ndarray
+    tau: np.ndarray
+    force_world: np.ndarray
+    ft_force_sensor: np.ndarray
+    tip_pos: np.ndarray
+
+
+@dataclass
+class Plant:
+    """MuJoCo world of a scenario; one :meth:`step` advances one control period."""
+
+    scenario: object
+    model: mujoco.MjModel = field(init=False)
+    data: mujoco.MjData = field(init=False)
+
+    def __post_init__(self):
+        self.model = scene.build_spec(self.scenario).compile()
+        self.data = mujoco.MjData(self.model)
+        self.robot_names = [r.name for r in self.scenario.robots]
+        self.idx = scene.index(self.model, self.robot_names)
+        self.substeps = int(self.scenario.physics_substeps)
+        self.counters = {name: TorqueCounters() for name in self.robot_names}
+        self._tau = {name: np.zeros(len(self.idx.robot_dof[name])) for name in self.robot_names}
+        self._ctrl_lo = self.model.actuator_ctrlrange[:, 0].copy()
+        self._ctrl_hi = self.model.actuator_ctrlrange[:, 1].copy()
+        self._contact_force = np.zeros(6)
+        self.steps = 0
+
+    # -- configuration -------------------------------------------------------------------
+
+    def set_joint_positions(self, name: str, q: np.ndarray) -> None:
+        """Place robot ``name`` at joint positions ``q`` [rad], at rest (before the run)."""
+        self.data.qpos[self.idx.robot_qpos[name]] = q
+        self.data.qvel[self.idx.robot_dof[name]] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+
+    def torque_limits(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper joint torque limits [N m] of robot ``name``."""
+        ctrl = self.idx.robot_ctrl[name]
+        return self._ctrl_lo[ctrl].copy(), self._ctrl_hi[ctrl].copy()
+
+    # -- the loop ------------------------------------------------------------------------
+
+    @property
+    def time_s(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    def joint_positions(self, name: str) -> np.ndarray:
+        """True joint positions of robot ``name`` [rad] (encoders are applied elsewhere)."""
+        return self.data.qpos[self.idx.robot_qpos[name]].copy()
+
+    def apply_torques(self, name: str, tau: np.ndarray) -> np.ndarray:
+        """Set robot ``name``'s joint torques [N m] for the next step; returns what is applied.
+
+        A non-finite torque is rejected and the previous one held (zero-order hold); a torque
+        outside an actuator's range is clipped to it. Both are counted, never raised.
+        """
+        ctrl = self.idx.robot_ctrl[name]
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != self._tau[name].shape or not np.all(np.isfinite(tau)):
+            self.counters[name].rejected += 1
+            tau = self._tau[name]
+        lo, hi = self._ctrl_lo[ctrl], self._ctrl_hi[ctrl]
+        clipped = np.clip(tau, lo, hi)
+        if np.any(clipped != tau):
+            self.counters[name].clipped += 1
+        self._tau[name] = clipped
+        self.data.ctrl[ctrl] = clipped
+        return clipped
+
+    def step(self) -> None:
+        """Advance one control period: ``physics_substeps`` MuJoCo steps, warnings as errors."""
+        m, d = self.model, self.data
+        for _ in range(self.substeps):
+            mujoco.mj_step(m, d)
+        for w in _WARNINGS:
+            if d.warning[w].number > 0:
+                raise SimulationError(float(d.time), f"MuJoCo warning {w.name} "
+                                      f"(info {d.warning[w].lastinfo})")
+        self.steps += 1
+
+    # -- truth ---------------------------------------------------------------------------
+
+    def fingertip_force_world(self, name: str) -> np.ndarray:
+        """Sum of the contact forces robot ``name``'s fingertip applies on the object [N], world."""
+        total = np.zeros(3)
+        tip, obj = self.idx.fingertip_geom[name], self.idx.object_geom
+        d = self.data
+        for i in range(d.ncon):
+            c = d.contact[i]
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if {g1, g2} != {tip, obj}:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, self._contact_force)
+            # The contact frame's first row is the normal, from geom1 toward geom2; the force
+            # computed is the one geom1 applies on geom2.
+            f_world = c.frame.reshape(3, 3).T @ self._contact_force[:3]
+            total += f_world if g1 == tip else -f_world
+        return total
+
+    def robot_truth(self, name: str) -> RobotTruth:
+        """Everything the plant knows of robot ``name`` now (see :class:`RobotTruth`)."""
+        d = self.data
+        adr = self.idx.ft_force_adr[name]
+        return RobotTruth(
+            q=d.qpos[self.idx.robot_qpos[name]].copy(),
+            qdot=d.qvel[self.idx.robot_dof[name]].copy(),
+            tau=self._tau[name].copy(),
+            force_world=self.fingertip_force_world(name),
+            ft_force_sensor=d.sensordata[adr:adr + 3].copy(),
+            tip_pos=d.site_xpos[self.idx.tip_site[name]].copy(),
+        )
+
+    def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Object position [m] and orientation quaternion (w, x, y, z), world frame."""
+        a = self.idx.object_qpos
+        return self.data.qpos[a:a + 3].copy(), self.data.qpos[a + 3:a + 7].copy()

@@ -1,0 +1,127 @@
+"""The MuJoCo world: every robot of the scenario, the held object and its stand.
+
+The world frame is the paper's palm frame: at the base of the first robot (the a465), z up,
+x pointing toward the other arm. Each robot's MJCF file is attached unchanged at its base pose,
+under the prefix ``"<robot>/"``, so that the plant simulates exactly the file the agents load.
+
+Contact design (why): the object must be held by two fingertips pushing with the desired force
+alone, without slip. Fingertips collide with nothing but the object, through explicit contact
+pairs with elliptic cones, torsional friction (condim 6) and a stiff, rubber-like normal
+(solref). The arm links do not collide at all: the paper's task keeps them apart.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from coop import models
+
+#: Contact pair fingertip-object: solref = (time constant [s], damping ratio), and solimp.
+#: The time constant is a few physics steps: stiffer than MuJoCo's 0.02 s default, which let a
+#: held box creep down. See PARAMETERS.md for the measured penetration at 40 N.
+FINGERTIP_SOLREF = (0.002, 1.0)
+FINGERTIP_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+#: Friction multipliers of noslip_iterations and impratio (elliptic cones): a held object
+#: must not creep more than 2 mm in 50 s.
+NOSLIP_ITERATIONS = 20
+IMPRATIO = 10.0
+
+STAND_HALF_SIZE_XY_M = (0.05, 0.03)
+OBJECT_GEOM = "object"
+STAND_GEOM = "stand"
+
+
+@dataclass(frozen=True)
+class SceneIndex:
+    """Indices into the compiled model, resolved once so the hot loop does no name lookups.
+
+    Attributes:
+        robot_qpos: robot name -> qpos addresses of its joints.
+        robot_dof: robot name -> dof addresses of its joints.
+        robot_ctrl: robot name -> actuator indices.
+        fingertip_geom: robot name -> geom id of its fingertip.
+        tip_site: robot name -> site id of its fingertip centre.
+        ft_force_adr: robot name -> sensordata address of its wrist force sensor (3 values).
+        object_body: body id of the held object.
+        object_geom: geom id of the held object.
+        object_qpos: qpos address of the object's free joint (position xyz, then quat wxyz).
+    """
+
+    robot_qpos: dict[str, np.ndarray]
+    robot_dof: dict[str, np.ndarray]
+    robot_ctrl: dict[str, np.ndarray]
+    fingertip_geom: dict[str, int]
+    tip_site: dict[str, int]
+    ft_force_adr: dict[str, int]
+    object_body: int
+    object_geom: int
+    object_qpos: int
+
+
+def _yaw_quat(yaw_rad: float) -> list[float]:
+    return [float(np.cos(yaw_rad / 2)), 0.0, 0.0, float(np.sin(yaw_rad / 2))]
+
+
+def build_spec(scenario) -> mujoco.MjSpec:
+    """Assemble the world as an MjSpec (not compiled), from the scenario's robots and object."""
+    spec = mujoco.MjSpec()
+    spec.modelname = f"coop_{scenario.name}"
+    spec.option.timestep = scenario.physics_timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = IMPRATIO
+    spec.option.noslip_iterations = NOSLIP_ITERATIONS
+
+    world = spec.worldbody
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.01],
+                   rgba=[0.55, 0.6, 0.65, 1])
+    world.add_light(pos=[0.6, -1.0, 2.5], dir=[0, 0.4, -1])
+
+    obj = scenario.object
+    center = np.asarray(obj.center_on_stand_m, dtype=float)
+    half = np.asarray(obj.half_size_m, dtype=float)
+    stand_top_z = center[2] - half[2]
+    world.add_geom(name=STAND_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX,
+                   size=[*STAND_HALF_SIZE_XY_M, stand_top_z / 2],
+                   pos=[center[0], center[1], stand_top_z / 2], rgba=[0.45, 0.35, 0.25, 1],
+                   friction=[obj.friction[0], 0.005, 0.0001])
+
+    body = world.add_body(name="object", pos=center.tolist())
+    body.add_freejoint(name="object")
+    body.add_geom(name=OBJECT_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=half.tolist(),
+                  mass=obj.mass_kg, rgba=[0.2, 0.55, 0.85, 1], friction=list(obj.friction))
+
+    for robot in scenario.robots:
+        child = mujoco.MjSpec.from_file(str(models.model_path(robot.model)))
+        frame = world.add_frame(pos=list(robot.base_pos_in_world_m),
+                                quat=_yaw_quat(np.deg2rad(robot.base_yaw_deg)))
+        frame.attach_body(child.body("base"), f"{robot.name}/", "")
+        mu, torsional, rolling = obj.friction
+        spec.add_pair(name=f"{robot.name}/grip", geomname1=f"{robot.name}/{models.FINGERTIP_GEOM}",
+                      geomname2=OBJECT_GEOM, condim=6,
+                      friction=[mu, mu, torsional, rolling, rolling],
+                      solref=list(FINGERTIP_SOLREF), solimp=list(FINGERTIP_SOLIMP))
+    return spec
+
+
+def index(model: mujoco.MjModel, robot_names: list[str]) -> SceneIndex:
+    """Resolve the names of the compiled scene into indices (see :class:`SceneIndex`)."""
+    qpos, dof, ctrl, tip_geom, tip_site, ft = {}, {}, {}, {}, {}, {}
+    for name in robot_names:
+        # The robot's joints, in file order, are those attached under its prefix.
+        jids = [j for j in range(model.njnt) if model.joint(j).name.startswith(f"{name}/")]
+        qpos[name] = np.array([model.jnt_qposadr[j] for j in jids])
+        dof[name] = np.array([model.jnt_dofadr[j] for j in jids])
+        by_joint = {int(model.actuator_trnid[a, 0]): a for a in range(model.nu)}
+        ctrl[name] = np.array([by_joint[j] for j in jids])
+        tip_geom[name] = model.geom(f"{name}/{models.FINGERTIP_GEOM}").id
+        tip_site[name] = model.site(f"{name}/{models.TIP_SITE}").id
+        ft[name] = int(model.sensor_adr[model.sensor(f"{name}/ft_force").id])
+    obj_joint = model.joint("object").id
+    return SceneIndex(qpos, dof, ctrl, tip_geom, tip_site, ft,
+                      object_body=model.body("object").id,
+                      object_geom=model.geom(OBJECT_GEOM).id,
+                      object_qpos=int(model.jnt_qposadr[obj_joint]))

@@ -1,0 +1,162 @@
+"""Key expressions of bus_schema.keys: format, parse round trip, name checks."""
+
+from __future__ import annotations
+
+import string
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from bus_schema import BusSchemaError, keys
+from bus_schema.keys import BadNameError, check_name, new_run_id
+from coop.errors import ConfigError, CoopError
+
+RUN = "run-01"
+names = st.text(alphabet=string.ascii_letters + string.digits + "_-", min_size=1, max_size=64)
+robot_names = names.filter(lambda s: s not in ("alive", "truth", "end"))
+
+
+def test_key_formats():
+    assert keys.state(RUN, "left") == "coop/run-01/left/q"
+    assert keys.torque(RUN, "left") == "coop/run-01/left/tau"
+    assert keys.diag(RUN, "left") == "coop/run-01/left/diag"
+    assert keys.truth(RUN) == "coop/run-01/truth"
+    assert keys.end(RUN) == "coop/run-01/end"
+    assert keys.alive(RUN, "plant") == "coop/run-01/alive/plant"
+    assert keys.alive(RUN, "dashboard") == "coop/run-01/alive/dashboard"
+    assert keys.alive(RUN, keys.agent_role("left")) == "coop/run-01/alive/agent/left"
+    assert keys.alive_all(RUN) == "coop/run-01/alive/**"
+
+
+@pytest.mark.parametrize(
+    "key, expected",
+    [
+        (keys.state(RUN, "left"), ("state", "left")),
+        (keys.torque(RUN, "right"), ("torque", "right")),
+        (keys.diag(RUN, "r_2"), ("diag", "r_2")),
+        (keys.truth(RUN), ("truth", None)),
+        (keys.end(RUN), ("end", None)),
+        (keys.alive(RUN, "plant"), ("alive", None)),
+        (keys.alive(RUN, "dashboard"), ("alive", None)),
+        (keys.alive(RUN, "agent/left"), ("alive", "left")),
+    ],
+)
+def test_parse(key, expected):
+    assert keys.parse(RUN, key) == expected
+
+
+@settings(derandomize=True, max_examples=100)
+@given(run=names, robot=robot_names)
+def test_parse_round_trip(run, robot):
+    for kind, make in (("state", keys.state), ("torque", keys.torque), ("diag", keys.diag)):
+        assert keys.parse(run, make(run, robot)) == (kind, robot)
+    assert keys.parse(run, keys.truth(run)) == ("truth", None)
+    assert keys.parse(run, keys.end(run)) == ("end", None)
+    role = keys.agent_role(robot)
+    assert keys.role_from_alive_key(run, keys.alive(run, role)) == role
+    assert keys.parse(run, keys.alive(run, role)) == ("alive", robot)
+
+
+@pytest.mark.parametrize(
+    "key",
+    [
+        "coop/other/left/q",  # another run
+        "coop/run-01",
+        "coop/run-01/",
+        "coop/run-01/left",
+        "coop/run-01/left/qdot",
+        "coop/run-01/left/q/extra",
+        "coop/run-01/alive/q",  # a robot named "alive" is reserved
+        "coop/run-01/alive",
+        "coop/run-01/alive/agent",
+        "coop/run-01/alive/agent/a/b",
+        "coop/run-01/alive/robot",
+        "coop/run-01/truth/q",
+        "coop/run-01/bad name/q",
+        "coop/run-010/left/q",
+        "robots/run-01/left/q",
+        "",
+        None,
+    ],
+)
+def test_parse_rejects_unknown_keys(key):
+    with pytest.raises(BusSchemaError) as info:
+        keys.parse(RUN, key)
+    assert info.value.kind == "wrong_key"
+    assert info.value.key == str(key)
+
+
+def test_role_from_alive_key():
+    assert keys.role_from_alive_key(RUN, "coop/run-01/alive/plant") == "plant"
+    assert keys.role_from_alive_key(RUN, "coop/run-01/alive/agent/left") == "agent/left"
+    for key in ("coop/run-01/left/q", "coop/run-01/alive/robot", "coop/x/alive/plant"):
+        with pytest.raises(BusSchemaError) as info:
+            keys.role_from_alive_key(RUN, key)
+        assert info.value.kind == "wrong_key"
+
+
+@settings(derandomize=True, max_examples=300)
+@given(key=st.text(max_size=80) | st.builds("coop/run-01/{}".format, st.text(max_size=40)))
+def test_parse_arbitrary_keys_only_raise_schema_error(key):
+    try:
+        kind, robot = keys.parse(RUN, key)
+    except BusSchemaError as error:
+        assert error.kind == "wrong_key"
+    else:
+        assert kind in ("state", "torque", "diag", "truth", "end", "alive")
+
+
+@pytest.mark.parametrize("value", ["a", "A-z_09", "x" * 64, "20250101T120000Z-0a1b2c3d"])
+def test_check_name_accepts(value):
+    assert check_name("run", value) == value
+    assert check_name("robot", value) == value
+
+
+@pytest.mark.parametrize(
+    "value", ["", "x" * 65, "a/b", "a*", "a b", "a.b", "$x", "a#", "é", "left\n", 3, None, b"ab"]
+)
+@pytest.mark.parametrize("kind", ["run", "robot"])
+def test_check_name_rejects(kind, value):
+    with pytest.raises(BadNameError) as info:
+        check_name(kind, value)
+    error = info.value
+    assert isinstance(error, ValueError) and isinstance(error, ConfigError)
+    assert isinstance(error, CoopError)
+    assert error.field == kind and error.value == value
+    message = str(error)
+    assert message.startswith(f"{kind} = ") and "letters, digits" in message
+    assert message.count(". ") == 0 and message.endswith(".")  # one sentence
+
+
+@pytest.mark.parametrize("value", ["alive", "truth", "end"])
+def test_reserved_robot_names(value):
+    check_name("run", value)  # fine as a run id: it is not the third chunk
+    with pytest.raises(BadNameError, match="reserved"):
+        check_name("robot", value)
+
+
+def test_check_name_unknown_kind_is_a_programming_error():
+    with pytest.raises(ValueError):
+        check_name("robots", "left")
+
+
+def test_key_functions_check_names():
+    with pytest.raises(BadNameError, match="^run = "):
+        keys.state("a/b", "left")
+    with pytest.raises(BadNameError, match="^robot = "):
+        keys.torque(RUN, "*")
+    with pytest.raises(BadNameError, match="^run = "):
+        keys.truth("")
+    with pytest.raises(BadNameError, match="^role = "):
+        keys.alive(RUN, "agent")
+    with pytest.raises(BadNameError, match="^robot = "):
+        keys.alive(RUN, "agent/a/b")
+
+
+def test_new_run_id_is_valid_and_unique():
+    ids = {new_run_id() for _ in range(200)}
+    assert len(ids) == 200
+    for run in ids:
+        assert check_name("run", run) == run
+        assert keys.parse(run, keys.end(run)) == ("end", None)
