@@ -1,0 +1,173 @@
+"""The ``coop`` command.
+
+    coop run [--scenario paper] [--transport inproc] [--velocity observer] [--out DIR] ...
+
+A wrong argument or scenario value stops the program with one sentence naming the field and
+the fix (exit status 2); it never ends in a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from coop.errors import CoopError, ConfigError
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS_DIR = REPO_ROOT / "scenarios"
+
+
+def resolve_scenario_path(value: str) -> Path:
+    """A scenario given as a path to a TOML file, or as the name of one in scenarios/."""
+    path = Path(value)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ConfigError("--scenario", value, "give an existing TOML file")
+        return path
+    candidate = SCENARIOS_DIR / f"{value}.toml"
+    if not candidate.is_file():
+        names = sorted(p.stem for p in SCENARIOS_DIR.glob("*.toml"))
+        raise ConfigError("--scenario", value, f"give a TOML file or one of {names}")
+    return candidate
+
+
+def load_with_overrides(args):
+    """The scenario named by --scenario, with the command line's overrides applied."""
+    from coop.scenario import load_scenario, with_overrides
+
+    scenario = load_scenario(resolve_scenario_path(args.scenario))
+    changes = {}
+    if getattr(args, "velocity", None):
+        changes["velocity"] = args.velocity
+    if getattr(args, "control_period", None) is not None:
+        changes["control_period_s"] = args.control_period
+    if getattr(args, "physics_substeps", None) is not None:
+        changes["physics_substeps"] = args.physics_substeps
+    if getattr(args, "duration", None) is not None:
+        changes["duration_s"] = args.duration
+    if getattr(args, "quantize", None) is not None:
+        changes["sensing__encoder_counts_per_deg"] = args.quantize
+    if getattr(args, "noise", None) is not None:
+        changes["sensing__noise_std_rad"] = args.noise
+    if getattr(args, "seed", None) is not None:
+        changes["sensing__seed"] = args.seed
+    if getattr(args, "filter_cutoff", None) is not None:
+        changes["difference__filter_cutoff_hz"] = args.filter_cutoff
+    return with_overrides(scenario, **changes) if changes else scenario
+
+
+def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="paper",
+                   help="scenario name in scenarios/ or path to a TOML file (default: paper)")
+    p.add_argument("--velocity", choices=("observer", "difference", "oracle"),
+                   help="joint velocity source of the law (default: the scenario's)")
+    p.add_argument("--control-period", type=float, metavar="S",
+                   help="control period [s] (default: the scenario's, 0.001)")
+    p.add_argument("--physics-substeps", type=int, metavar="N",
+                   help="physics steps per control period (default: the scenario's)")
+    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds of sim time")
+    p.add_argument("--quantize", type=float, metavar="COUNTS_PER_DEG",
+                   help="encoder resolution, e.g. 200 as on the A255 (default: ideal)")
+    p.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std [rad]")
+    p.add_argument("--seed", type=int, help="seed of the encoder noise")
+    p.add_argument("--filter-cutoff", type=float, metavar="HZ",
+                   help="difference variant: first-order filter cut-off [Hz] (0: none)")
+
+
+def default_out_dir(scenario_name: str) -> Path:
+    return Path("runs") / f"{scenario_name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+class Progress:
+    """A tqdm bar over sim time, with the real-time factor and the current phase."""
+
+    def __init__(self, scenario, enabled: bool = True):
+        from tqdm import tqdm
+
+        self.scenario = scenario
+        self.bar = tqdm(total=round(scenario.duration_s, 3), unit="s", disable=not enabled,
+                        bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} s sim [{elapsed}<{remaining}{postfix}]")
+        self.start = time.perf_counter()
+        self.every = max(1, round(0.25 / scenario.control_period_s))
+
+    def __call__(self, k: int, t: float) -> None:
+        if k % self.every:
+            return
+        wall = time.perf_counter() - self.start
+        self.bar.n = round(t, 3)
+        self.bar.set_postfix_str(f"RTF {t / wall if wall > 0 else 0:.2f}, {self.scenario.phase_at(t).name}",
+                                 refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.n = round(self.scenario.duration_s, 3)
+        self.bar.close()
+
+
+def cmd_run(args) -> int:
+    scenario = load_with_overrides(args)
+    out = Path(args.out) if args.out else default_out_dir(scenario.name)
+    if args.transport != "inproc":
+        from coop import launcher  # the distributed runtime
+
+        return launcher.run_distributed(scenario, out, args)
+    if scenario.velocity == "oracle" and args.transport != "inproc":
+        raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
+    from coop.experiment import run_inproc
+
+    progress = Progress(scenario, enabled=not args.no_progress)
+    try:
+        metrics = run_inproc(scenario, out, progress=progress)
+    finally:
+        progress.close()
+    print_summary(metrics, out)
+    return 0
+
+
+def print_summary(metrics: dict, out: Path) -> None:
+    print(f"run directory: {out}")
+    print(f"  {metrics['sim_time_s']:.1f} s simulated in {metrics['wall_s']:.1f} s "
+          f"(real-time factor {metrics['real_time_factor']:.2f}); object held: "
+          f"{metrics['object_held']}, slip {metrics['object_slip_mm']:.2f} mm")
+    for name, r in metrics["robots"].items():
+        print(f"  {name}: force RMS error {r['force_rms_err_N']:.3f} N (max {r['force_max_err_N']:.3f}), "
+              f"tracking RMS {r['track_rms_mm']:.3f} mm (max {r['track_max_mm']:.3f}), "
+              f"velocity RMS error {r['velocity_rms_err_rad_s']:.4f} rad/s")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="coop", description=(
+        "Decentralized control of cooperative robots without velocity-force measurements."))
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run an experiment and write its run directory")
+    add_scenario_arguments(run)
+    run.add_argument("--transport", choices=("inproc", "zenoh"), default="zenoh",
+                     help="inproc: one process; zenoh: plant, agents and dashboard as processes")
+    run.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                     help="lockstep: the plant waits for every torque; realtime: wall clock")
+    run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=cmd_run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except CoopError as error:
+        print(f"coop: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("coop: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
