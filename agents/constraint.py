@@ -67,7 +67,9 @@ def pseudo_inverse(J_phi: np.ndarray) -> np.ndarray:
 def orthogonalize(J_phi: np.ndarray, J_phi_dot: np.ndarray) -> Orthogonalization:
     """J_phi^+, Q = I - J_phi^+ J_phi, and their derivatives along the velocity of J_phi_dot."""
     n = J_phi.shape[1]
-    A_inv = np.linalg.inv(J_phi @ J_phi.T)
+    A = J_phi @ J_phi.T
+    # One contact (m = 1) is the common case: a scalar reciprocal beats a general inverse.
+    A_inv = 1.0 / A if A.shape == (1, 1) else np.linalg.inv(A)
     J_plus = J_phi.T @ A_inv
     Q = np.eye(n) - J_plus @ J_phi
     A_dot = J_phi_dot @ J_phi.T + J_phi @ J_phi_dot.T

@@ -103,8 +103,9 @@ class JointDesired:
             h = t - self._t_last
             guess = guess + h * self._qdot_last + 0.5 * h * h * self._qddot_last
         q_d, J = solve_ik(self.robot, x, guess)
-        qdot_d = np.linalg.solve(J, xd)
+        J_inv = np.linalg.inv(J)  # one inverse serves both solves below
+        qdot_d = J_inv @ xd
         _, _, Jdot = self.robot.tip_jacobian_and_rate(q_d, qdot_d)
-        qddot_d = np.linalg.solve(J, xdd - Jdot @ qdot_d)
+        qddot_d = J_inv @ (xdd - Jdot @ qdot_d)
         self.q_last, self._qdot_last, self._qddot_last, self._t_last = q_d, qdot_d, qddot_d, t
         return DesiredState(x, xd, xdd, q_d, qdot_d, qddot_d)

@@ -11,8 +11,11 @@ Definitions, per robot R:
 - tracking error = || R.tip_pos - R.tip_pos_desired || [mm] (3-D, so the fingertip's pressing
   into the rubber-like contact counts); RMS and max;
 - velocity error = R.qdot_est - R.qdot [rad/s]: sqrt(mean over samples of its squared norm);
-- object_slip_mm: the largest displacement, over the circles, of the object relative to the
-  mean of the fingertip centres, from where it was at the circles' start;
+- object_slip_mm: the creep of the object in the grasp: its position relative to the mean of
+  the fingertip centres, sampled once per circle at the same phase (t_i + k 2 pi / omega), and
+  the largest displacement of those samples from the first. Sampling at one phase removes the
+  periodic motion of the sphere centres as the fingertips roll on the faces with the arms'
+  changing orientation (about 0.6 mm peak to peak), which is not slip;
 - object_held: over [lift_end_s, put_down_start_s] every fingertip pushes (normal force > 0)
   and the object stays off its stand (at least OFF_STAND_M above where it rested).
 """
@@ -71,8 +74,12 @@ def object_metrics(scenario, truth: dict) -> dict:
     names = scenario.robot_names
     tips = np.mean([truth[f"{r}.tip_pos"] for r in names], axis=0)
     rel = truth["object.pos"] - tips
-    circles = _window(t, path.circle_start_s, path.circle_end_s)
-    slip = float(1000 * np.max(np.linalg.norm(rel[circles] - rel[circles][0], axis=1))) if circles.any() else float("nan")
+    period = 2 * np.pi / path.circle_omega_rad_s if path.circle_omega_rad_s > 0 else np.inf
+    span = path.circle_end_s - path.circle_start_s
+    marks = path.circle_start_s + period * np.arange(int(np.floor(span / period + 1e-9)) + 1) if np.isfinite(period) else np.array([path.circle_start_s, path.circle_end_s])
+    rows = np.searchsorted(t, marks - 1e-9)
+    rows = rows[rows < len(t)]
+    slip = float(1000 * np.max(np.linalg.norm(rel[rows] - rel[rows[0]], axis=1))) if rows.size else float("nan")
     hold = _window(t, path.lift_end_s, path.put_down_start_s)
     z_min = scenario.object.center_on_stand_m[2] + OFF_STAND_M
     pushing = all(np.all(truth[f"{r}.force_normal"][hold] > 0) for r in names)

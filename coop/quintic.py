@@ -74,8 +74,14 @@ class QuinticSegment:
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity, acceleration at the time t [s], each of shape (d,)."""
-        p, v, a = self.sample(np.array([t], dtype=float))
-        return p[0], v[0], a[0]
+        # Same arithmetic as sample(), on (d,) rows: this is on every control step's path.
+        T = self.duration_s
+        tau = min(max((float(t) - self.t0_s) / T, 0.0), 1.0)
+        c0, c1, c2, c3, c4, c5 = self.coefficients
+        p = c0 + tau * (c1 + tau * (c2 + tau * (c3 + tau * (c4 + tau * c5))))
+        v = (c1 + tau * (2.0 * c2 + tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5)))) / T
+        a = (2.0 * c2 + tau * (6.0 * c3 + tau * (12.0 * c4 + tau * 20.0 * c5))) / (T * T)
+        return p, v, a
 
 
 def quintic_hermite(t: float, t0_s: float, p0: ArrayLike, v0: ArrayLike, a0: ArrayLike,

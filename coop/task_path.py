@@ -108,7 +108,10 @@ class _Piecewise:
 
     def __call__(self, t: float) -> State:
         k = max(bisect.bisect_right(self.starts, t) - 1, 0)
-        p, v, a = self.segments[k].sample(np.array([float(t)]))
+        segment = self.segments[k]
+        if isinstance(segment, QuinticSegment):
+            return segment(t)  # its scalar path, cheaper than a one-row sample
+        p, v, a = segment.sample(np.array([float(t)]))
         return p[0], v[0], a[0]
 
 
