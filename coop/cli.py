@@ -46,8 +46,6 @@ def load_with_overrides(args):
         changes["control_period_s"] = args.control_period
     if getattr(args, "physics_substeps", None) is not None:
         changes["physics_substeps"] = args.physics_substeps
-    if getattr(args, "duration", None) is not None:
-        changes["duration_s"] = args.duration
     if getattr(args, "quantize", None) is not None:
         changes["sensing__encoder_counts_per_deg"] = args.quantize
     if getattr(args, "noise", None) is not None:
@@ -68,7 +66,8 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
                    help="control period [s] (default: the scenario's, 0.001)")
     p.add_argument("--physics-substeps", type=int, metavar="N",
                    help="physics steps per control period (default: the scenario's)")
-    p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds of sim time")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="stop after S seconds of sim time (the scenario itself is unchanged)")
     p.add_argument("--quantize", type=float, metavar="COUNTS_PER_DEG",
                    help="encoder resolution, e.g. 200 as on the A255 (default: ideal)")
     p.add_argument("--noise", type=float, metavar="RAD", help="encoder noise std [rad]")
@@ -110,17 +109,21 @@ class Progress:
 def cmd_run(args) -> int:
     scenario = load_with_overrides(args)
     out = Path(args.out) if args.out else default_out_dir(scenario.name)
-    if args.transport != "inproc":
-        from coop import launcher  # the distributed runtime
-
-        return launcher.run_distributed(scenario, out, args)
     if scenario.velocity == "oracle" and args.transport != "inproc":
         raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
+    if args.transport != "inproc":
+        try:
+            from coop import launcher  # the distributed runtime
+        except ImportError:
+            raise ConfigError("--transport", args.transport, "the distributed runtime is not "
+                              "installed in this version: use --transport inproc") from None
+
+        return launcher.run_distributed(scenario, out, args)
     from coop.experiment import run_inproc
 
     progress = Progress(scenario, enabled=not args.no_progress)
     try:
-        metrics = run_inproc(scenario, out, progress=progress)
+        metrics = run_inproc(scenario, out, progress=progress, stop_after_s=args.duration)
     finally:
         progress.close()
     print_summary(metrics, out)
@@ -138,6 +141,11 @@ def print_summary(metrics: dict, out: Path) -> None:
               f"velocity RMS error {r['velocity_rms_err_rad_s']:.4f} rad/s")
 
 
+def default_transport() -> str:
+    """zenoh once the distributed runtime (coop.launcher) exists, inproc until then."""
+    return "zenoh" if (Path(__file__).parent / "launcher.py").is_file() else "inproc"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="coop", description=(
         "Decentralized control of cooperative robots without velocity-force measurements."))
@@ -145,8 +153,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run an experiment and write its run directory")
     add_scenario_arguments(run)
-    run.add_argument("--transport", choices=("inproc", "zenoh"), default="zenoh",
-                     help="inproc: one process; zenoh: plant, agents and dashboard as processes")
+    run.add_argument("--transport", choices=("inproc", "zenoh"), default=default_transport(),
+                     help="inproc: one process; zenoh: plant, agents and dashboard as processes "
+                          "(default: zenoh where the distributed runtime is installed)")
     run.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                      help="lockstep: the plant waits for every torque; realtime: wall clock")
     run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")

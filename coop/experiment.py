@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from coop import rundir
+from coop.errors import ConfigError
 from coop.inproc import InprocExchange
 from coop.metrics import object_metrics, robot_metrics
 from plant.loop import PlantLoop
@@ -63,14 +64,24 @@ def finish(out_dir: Path, scenario, truth: dict, metrics: dict) -> None:
     rundir.write_metrics(out_dir, metrics)
 
 
-def run_inproc(scenario, out_dir: Path, progress=None) -> dict:
-    """The whole scenario with plant and agents in this process; returns metrics.json's dict."""
+def stop_steps(scenario, stop_after_s: float | None) -> int:
+    """Control steps to run: the whole scenario, or up to ``stop_after_s`` seconds of it."""
+    if stop_after_s is None:
+        return scenario.n_steps
+    if not stop_after_s > 0:
+        raise ConfigError("--duration", stop_after_s, "give a positive number of seconds")
+    return min(scenario.n_steps, round(stop_after_s / scenario.control_period_s))
+
+
+def run_inproc(scenario, out_dir: Path, progress=None, stop_after_s: float | None = None) -> dict:
+    """The scenario with plant and agents in this process; returns metrics.json's dict."""
+    steps = stop_steps(scenario, stop_after_s)
     start = time.perf_counter()
     loop = PlantLoop(scenario)
     exchange = InprocExchange(scenario)
     faults: list = []
     try:
-        loop.run(exchange, progress=progress)
+        loop.run(exchange, progress=progress, steps=steps)
     finally:
         truth = loop.recorder.truth()
         wall_s = time.perf_counter() - start

@@ -123,11 +123,14 @@ class Plant:
         """Advance one control period: ``physics_substeps`` MuJoCo steps, warnings as errors."""
         m, d = self.model, self.data
         for _ in range(self.substeps):
+            t_before = float(d.time)
             mujoco.mj_step(m, d)
-        for w in _WARNINGS:
-            if d.warning[w].number > 0:
-                raise SimulationError(float(d.time), f"MuJoCo warning {w.name} "
-                                      f"(info {d.warning[w].lastinfo})")
+            # Checked after every substep: on a bad state MuJoCo resets the data (time back to
+            # 0), so a later check would report the wrong time and simulate from the reset.
+            for w in _WARNINGS:
+                if d.warning[w].number > 0:
+                    raise SimulationError(t_before, f"MuJoCo warning {w.name} "
+                                          f"(info {d.warning[w].lastinfo})")
         self.steps += 1
 
     # -- truth ---------------------------------------------------------------------------

@@ -1,0 +1,117 @@
+"""agents/desired.py along the whole paper scenario: q_d = IK(x_d), qdot_d, qddot_d.
+
+Every 10 ms over 0..90 s, for both robots, the agent's JointDesired (called in time order, as the
+agent calls it, so its warm start is exercised) must reproduce the fingertip path, give
+derivatives that match finite differences, stay inside the joint limits, keep the elbow bent
+and keep the 3x3 position Jacobian away from singularity (Assumption 1).
+
+Measured on this model and paper.toml (sampled every 10 ms), for the record:
+    smallest singular value of J: a465 0.198 m/rad, a255 0.163 m/rad (SIGMA_MIN = 0.05);
+    smallest |q_elbow|: a465 83.8 deg, a255 82.4 deg;
+    largest finite-difference errors: qdot_d 1.2e-9 rad/s, qddot_d 3.2e-6 rad/s^2 (at t = 70 s).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from agents.desired import InverseKinematicsError, JointDesired, solve_ik
+from agents.robot_model import RobotModel
+from coop import models
+from coop.scenario import load_scenario
+from coop.task_path import TaskPath
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+PAPER = load_scenario(SCENARIOS / "paper.toml")
+SAMPLE_S = 0.01
+#: Assumption 1: smallest singular value of the 3x3 position Jacobian dp/dq [m/rad] along the
+#: whole desired trajectory. 0.05 m/rad: at that value a 1 mm/s tip speed needs 0.02 rad/s.
+SIGMA_MIN = 0.05
+ELBOW_MIN_RAD = np.deg2rad(20.0)
+#: IK reproduces the path [m]; Newton stops at 1e-12 m.
+IK_TOL_M = 1e-9
+#: Central differences in time with h = 1e-6 s. Each neighbouring IK solution is polished by one
+#: more Newton step (the IK stops anywhere below 1e-12 m, which /2h would turn into ~1e-6 rad/s).
+#: qdot_d: truncation O(h^2 |q'''|) ~ 1e-11, rounding ~1e-10 -> tol 1e-8 rad/s.
+#: qddot_d: the path is C2 only, so at a breakpoint (sampled exactly, e.g. 20 s, 70 s) the
+#: difference of qdot_d carries O(h |jump of q'''|) ~ 3e-6 (measured); elsewhere ~1e-9 -> tol
+#: 1e-5 rad/s^2, against qddot_d values of O(0.1-1) rad/s^2.
+H = 1e-6
+QDOT_TOL = 1e-8
+QDDOT_TOL = 1e-5
+
+
+def _polished_ik(robot, target, seed):
+    q, _ = solve_ik(robot, target, seed)
+    p, J = robot.tip_jacobian(q)
+    q = q + np.linalg.solve(J, target - p)
+    return q, robot.tip_jacobian(q)[1]
+
+
+@pytest.fixture(scope="module", params=PAPER.robot_names)
+def along_path(request):
+    """Per-sample results for one robot along the whole paper trajectory."""
+    name = request.param
+    spec = PAPER.robot(name)
+    robot = RobotModel(spec.model)
+    path = TaskPath(PAPER, name, models.fingertip_radius_m(spec.model))
+    desired = JointDesired(robot, path, spec.R_world_base, spec.base_pos_in_world_m, spec.ik_seed_rad)
+    ts = np.round(np.arange(round(PAPER.duration_s / SAMPLE_S) + 1) * SAMPLE_S, 10)
+    out = {k: [] for k in ("q_d", "ik_err", "sigma_min", "qdot_err", "qddot_err", "qdot_d", "qddot_d")}
+    for t in ts:
+        d = desired(t)
+        p, J = robot.tip_jacobian(d.q_d)
+        out["q_d"].append(d.q_d)
+        out["qdot_d"].append(d.qdot_d)
+        out["qddot_d"].append(d.qddot_d)
+        out["ik_err"].append(np.linalg.norm(p - d.x_d))
+        out["sigma_min"].append(np.linalg.svd(J, compute_uv=False)[-1])
+        (xp, vp_x, _), (xm, vm_x, _) = desired.to_base(*path(t + H)), desired.to_base(*path(t - H))
+        qp, Jp = _polished_ik(robot, xp, d.q_d)
+        qm, Jm = _polished_ik(robot, xm, d.q_d)
+        out["qdot_err"].append(np.max(np.abs((qp - qm) / (2 * H) - d.qdot_d)))
+        vp, vm = np.linalg.solve(Jp, vp_x), np.linalg.solve(Jm, vm_x)
+        out["qddot_err"].append(np.max(np.abs((vp - vm) / (2 * H) - d.qddot_d)))
+    res = {k: np.array(v) for k, v in out.items()}
+    res["name"], res["robot"], res["t"] = name, robot, ts
+    print(f"{name}: min singular value {res['sigma_min'].min():.4f} m/rad, "
+          f"min |q_elbow| {np.degrees(np.abs(res['q_d'][:, 2]).min()):.2f} deg, "
+          f"max FD errors qdot {res['qdot_err'].max():.3g}, qddot {res['qddot_err'].max():.3g}")
+    return res
+
+
+def test_ik_reproduces_the_task_path(along_path):
+    assert along_path["ik_err"].max() < IK_TOL_M
+
+
+def test_qdot_d_is_the_derivative_of_q_d(along_path):
+    assert along_path["qdot_err"].max() < QDOT_TOL
+    assert np.abs(along_path["qdot_d"]).max() > 0.01  # the arm does move
+
+
+def test_qddot_d_is_the_derivative_of_qdot_d(along_path):
+    assert along_path["qddot_err"].max() < QDDOT_TOL
+    assert np.abs(along_path["qddot_d"]).max() > 0.05
+
+
+def test_joint_limits_respected(along_path):
+    robot, q = along_path["robot"], along_path["q_d"]
+    assert np.all(q > robot.q_lower) and np.all(q < robot.q_upper)
+
+
+def test_no_singularity_assumption_1(along_path):
+    assert along_path["sigma_min"].min() > SIGMA_MIN
+
+
+def test_elbow_stays_bent(along_path):
+    q_elbow = along_path["q_d"][:, 2]
+    assert np.abs(q_elbow).min() > ELBOW_MIN_RAD
+    assert np.all(np.sign(q_elbow) == np.sign(q_elbow[0]))  # never flips to the other branch
+
+
+def test_unreachable_target_raises():
+    robot = RobotModel("a465")
+    with pytest.raises(InverseKinematicsError) as err:
+        solve_ik(robot, np.array([3.0, 0.0, 0.5]), np.array([0.0, 0.4, 1.4]))
+    assert err.value.residual_m > 1.0

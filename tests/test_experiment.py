@@ -1,0 +1,163 @@
+"""`coop run --transport inproc` end to end (coop/cli.py, coop/experiment.py, coop/rundir.py):
+the run directory of issue 2, section 6, the closed-loop quality on the 6 s short scenario,
+determinism, and the command line's error handling.
+
+Two short runs (6 s of sim time each, about 4 s of wall time each).
+Measured on short.toml: force RMS error 0.40 N, tracking RMS 0.13 mm (a465) / 0.10 mm (a255).
+"""
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coop import rundir
+from coop.cli import main
+from coop.metrics import object_metrics, robot_metrics
+from coop.scenario import load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+SHORT = load_scenario(SCENARIOS / "short.toml")
+TOP_KEYS = ("scenario", "transport", "mode", "velocity", "control_period_s", "sim_time_s", "steps",
+            "wall_s", "real_time_factor", "object_held", "object_slip_mm", "plant_pid", "faults",
+            "robots")
+ROBOT_KEYS = ("force_rms_err_N", "force_max_err_N", "track_rms_mm", "track_max_mm",
+              "velocity_rms_err_rad_s", "torque_max_Nm", "pid")
+#: Arrays of truth.npz (issue 2, section 6) with their trailing shape; N rows each.
+ROBOT_ARRAYS = {"q": (3,), "qdot": (3,), "qdot_est": (3,), "tau": (3,), "force_normal": (),
+                "force_desired": (), "force_world": (3,), "tip_pos": (3,), "tip_pos_desired": (3,)}
+OBJECT_ARRAYS = {"object.pos": (3,), "object.quat": (4,)}
+#: Closed-loop quality asked for by issue 2 (the paper scenario's bounds, on the short one).
+FORCE_RMS_MAX_N = 1.0
+TRACK_RMS_MAX_MM = 1.0
+
+
+def coop_run(out: Path) -> int:
+    return main(["run", "--transport", "inproc", "--scenario", "short", "--out", str(out), "--no-progress"])
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "short"
+    assert coop_run(out) == 0
+    return out
+
+
+def test_run_directory_has_the_three_files(run_dir):
+    assert {p.name for p in run_dir.iterdir()} >= {rundir.METRICS, rundir.TRUTH, rundir.SCENARIO}
+
+
+def test_metrics_keys_and_values(run_dir):
+    m = rundir.read_metrics(run_dir)
+    for key in TOP_KEYS:
+        assert key in m, key
+    assert (m["scenario"], m["transport"], m["mode"], m["velocity"]) == ("short", "inproc", "lockstep", "observer")
+    assert m["control_period_s"] == SHORT.control_period_s
+    assert m["steps"] == SHORT.n_steps == 6000
+    assert m["sim_time_s"] == pytest.approx(SHORT.duration_s, abs=1e-9)
+    assert m["wall_s"] > 0 and m["real_time_factor"] == pytest.approx(m["sim_time_s"] / m["wall_s"])
+    assert isinstance(m["object_held"], bool)
+    assert m["faults"] == []
+    assert m["plant_pid"] == os.getpid()  # in process
+    assert set(m["robots"]) == set(SHORT.robot_names)
+    for name, r in m["robots"].items():
+        for key in ROBOT_KEYS:
+            assert key in r, (name, key)
+        assert r["pid"] == os.getpid()
+        for key in ROBOT_KEYS[:-1]:
+            assert isinstance(r[key], float) and math.isfinite(r[key]), (name, key)
+
+
+def test_truth_arrays_one_row_per_control_period(run_dir):
+    truth = rundir.read_truth(run_dir)
+    N = SHORT.n_steps
+    np.testing.assert_allclose(truth["t"], np.arange(N) * SHORT.control_period_s, rtol=0, atol=1e-12)
+    expected = {"t": ()} | OBJECT_ARRAYS
+    for R in SHORT.robot_names:
+        expected |= {f"{R}.{k}": s for k, s in ROBOT_ARRAYS.items()}
+    for key, trailing in expected.items():
+        assert key in truth, key
+        assert truth[key].shape == (N, *trailing), key
+        assert np.all(np.isfinite(truth[key])), key
+    q = truth["object.quat"]
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-9)
+
+
+def test_metrics_are_computed_from_truth(run_dir):
+    """metrics.json's figures equal coop.metrics applied to truth.npz (JSON floats round-trip)."""
+    m, truth = rundir.read_metrics(run_dir), rundir.read_truth(run_dir)
+    sc = load_scenario(run_dir / rundir.SCENARIO)
+    assert object_metrics(sc, truth) == {k: m[k] for k in ("object_held", "object_slip_mm")}
+    for name in sc.robot_names:
+        recomputed = robot_metrics(sc, truth, name)
+        assert recomputed == {k: m["robots"][name][k] for k in recomputed}
+
+
+def test_scenario_toml_is_the_input(run_dir):
+    assert load_scenario(run_dir / rundir.SCENARIO) == SHORT
+
+
+def test_object_held_force_and_tracking(run_dir):
+    m = rundir.read_metrics(run_dir)
+    assert m["object_held"] is True
+    for name, r in m["robots"].items():
+        assert r["force_rms_err_N"] < FORCE_RMS_MAX_N, name
+        assert r["track_rms_mm"] < TRACK_RMS_MAX_MM, name
+        assert r["torque_clipped"] == 0 and r["torque_rejected"] == 0, name
+
+
+def test_two_runs_are_bit_identical(run_dir, tmp_path):
+    """Every array of truth.npz has the same dtype, shape and bytes. (The .npz files themselves
+    are zip archives that carry a write time, so their bytes may differ.)"""
+    assert coop_run(tmp_path / "again") == 0
+    a, b = rundir.read_truth(run_dir), rundir.read_truth(tmp_path / "again")
+    assert a.keys() == b.keys()
+    for key in a:
+        assert a[key].dtype == b[key].dtype and a[key].shape == b[key].shape, key
+        assert a[key].tobytes() == b[key].tobytes(), key
+
+
+@pytest.mark.parametrize("args", [
+    ["--scenario", "no-such-scenario"],
+    ["--scenario", "missing.toml"],
+    ["--scenario", "short", "--control-period", "-1"],
+    ["--scenario", "short", "--control-period", "0.0007"],  # 6 s is not a whole number of periods
+])
+def test_cli_errors_exit_2_with_one_line(args, tmp_path, capsys):
+    out = tmp_path / "out"
+    status = main(["run", "--transport", "inproc", "--out", str(out), "--no-progress", *args])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("coop: error: "), err
+    assert not out.exists()  # nothing was run
+
+
+def test_oracle_is_refused_over_the_bus(tmp_path, capsys, monkeypatch):
+    """--velocity oracle --transport zenoh must stop with exit status 2 before anything starts.
+    A stand-in launcher records whether the distributed runtime would have been started."""
+    import sys
+    import types
+
+    started = []
+    fake = types.ModuleType("coop.launcher")
+    fake.run_distributed = lambda *a, **k: started.append(a) or 0
+    monkeypatch.setitem(sys.modules, "coop.launcher", fake)
+    monkeypatch.setattr("coop.launcher", fake, raising=False)
+    status = main(["run", "--transport", "zenoh", "--velocity", "oracle", "--scenario", "short",
+                   "--out", str(tmp_path / "out"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert started == []
+    assert status == 2 and len(err.strip().splitlines()) == 1
+
+
+def test_duration_stops_the_run_early(tmp_path, capsys):
+    out = tmp_path / "early"
+    status = main(["run", "--transport", "inproc", "--scenario", "short", "--duration", "1.0",
+                   "--out", str(out), "--no-progress"])
+    assert status == 0, capsys.readouterr().err
+    m = rundir.read_metrics(out)
+    assert m["steps"] == 1000 and m["sim_time_s"] == pytest.approx(1.0)
