@@ -36,7 +36,8 @@ PREFIX = "coop"
 
 # Kinds returned by parse(); the per-robot ones map to their key suffix.
 STATE, TORQUE, DIAG, TRUTH, END, ALIVE = "state", "torque", "diag", "truth", "end", "alive"
-_ROBOT_SUFFIX = {STATE: "q", TORQUE: "tau", DIAG: "diag"}
+PID = "pid"
+_ROBOT_SUFFIX = {STATE: "q", TORQUE: "tau", DIAG: "diag", PID: "pid"}
 _SUFFIX_KIND = {suffix: kind for kind, suffix in _ROBOT_SUFFIX.items()}
 
 #: Plain roles of liveliness tokens; agents use :func:`agent_role`.
@@ -118,6 +119,15 @@ def diag(run: str, robot: str) -> str:
     return _robot_key(run, robot, DIAG)
 
 
+def pid(run: str, robot: str) -> str:
+    """Queryable of the agent of ``robot``, answering its process id: ``coop/<run>/<robot>/pid``.
+
+    The plant asks once it sees the agent's liveliness token, for metrics.json; the reply's
+    codec is in :mod:`coop.hello`.
+    """
+    return _robot_key(run, robot, PID)
+
+
 def truth(run: str) -> str:
     """Key of :class:`TruthMsg`, plant -> dashboard: ``coop/<run>/truth``."""
     return f"{PREFIX}/{check_name('run', run)}/{TRUTH}"
@@ -187,7 +197,7 @@ def parse(run: str, key: str) -> tuple[str, str | None]:
     """Route a key: which message kind it carries, and for which robot.
 
     Returns:
-        ``(kind, robot)`` with kind one of ``"state"``, ``"torque"``, ``"diag"``,
+        ``(kind, robot)`` with kind one of ``"state"``, ``"torque"``, ``"diag"``, ``"pid"``,
         ``"truth"``, ``"end"``, ``"alive"``; ``robot`` is ``None`` for run-wide keys and
         for liveliness keys of the plant or dashboard.
 

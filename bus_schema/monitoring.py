@@ -33,9 +33,9 @@ class DiagMsg(Message):
         sim_time_s: simulation time of that StateMsg [s].
         q_hat: observer estimate of the joint positions, float64[n] [rad].
         qdot_hat: observer estimate of the joint velocities, float64[n] [rad/s].
-        z: observer internal state, float64[n] [rad/s].
-        s: sliding variable of the controller, float64[n] [rad/s].
-        r: reference velocity of the controller, float64[n] [rad/s].
+        z: observation error z = q - q_hat, float64[n] [rad].
+        s: the agent's estimate of s = qdot - qdot_r (6), float64[n] [rad/s].
+        r: the agent's estimate of r = qdot - qdot_o = zdot + Lambda z (9), float64[n] [rad/s].
         q_d: desired joint positions, float64[n] [rad].
         lambda_d: desired contact forces, float64[m], m >= 0 [N], in the convention
             (frame and ordering) of the controller that computes them.

@@ -1,6 +1,12 @@
 """The ``coop`` command.
 
     coop run [--scenario paper] [--transport inproc] [--velocity observer] [--out DIR] ...
+    coop plant --run RUN_ID --scenario S --out DIR --listen tcp/0.0.0.0:7447 [--mode realtime]
+    coop agent --run RUN_ID --scenario S --robot a465 --connect tcp/PLANT_HOST:7447
+    coop dashboard --run RUN_ID --scenario S --connect tcp/PLANT_HOST:7447
+
+``coop run --transport zenoh`` (the default) starts the three roles as processes on this
+host (:mod:`coop.launcher`); each role can also be started by hand, on any host.
 
 A wrong argument or scenario value stops the program with one sentence naming the field and
 the fix (exit status 2); it never ends in a traceback.
@@ -112,13 +118,11 @@ def cmd_run(args) -> int:
     if scenario.velocity == "oracle" and args.transport != "inproc":
         raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
     if args.transport != "inproc":
-        try:
-            from coop import launcher  # the distributed runtime
-        except ImportError:
-            raise ConfigError("--transport", args.transport, "the distributed runtime is not "
-                              "installed in this version: use --transport inproc") from None
+        from coop import launcher  # the distributed runtime
 
         return launcher.run_distributed(scenario, out, args)
+    if args.mode != "lockstep":
+        raise ConfigError("--mode", args.mode, "real time needs --transport zenoh")
     from coop.experiment import run_inproc
 
     progress = Progress(scenario, enabled=not args.no_progress)
@@ -130,20 +134,20 @@ def cmd_run(args) -> int:
     return 0
 
 
+def _fmt(value, spec: str) -> str:
+    # A run that lost the object has NaN errors, written as null in metrics.json.
+    return "n/a" if value is None else format(value, spec)
+
+
 def print_summary(metrics: dict, out: Path) -> None:
     print(f"run directory: {out}")
-    print(f"  {metrics['sim_time_s']:.1f} s simulated in {metrics['wall_s']:.1f} s "
-          f"(real-time factor {metrics['real_time_factor']:.2f}); object held: "
-          f"{metrics['object_held']}, slip {metrics['object_slip_mm']:.2f} mm")
+    print(f"  {_fmt(metrics['sim_time_s'], '.1f')} s simulated in {_fmt(metrics['wall_s'], '.1f')} s "
+          f"(real-time factor {_fmt(metrics['real_time_factor'], '.2f')}); object held: "
+          f"{metrics['object_held']}, slip {_fmt(metrics['object_slip_mm'], '.2f')} mm")
     for name, r in metrics["robots"].items():
-        print(f"  {name}: force RMS error {r['force_rms_err_N']:.3f} N (max {r['force_max_err_N']:.3f}), "
-              f"tracking RMS {r['track_rms_mm']:.3f} mm (max {r['track_max_mm']:.3f}), "
-              f"velocity RMS error {r['velocity_rms_err_rad_s']:.4f} rad/s")
-
-
-def default_transport() -> str:
-    """zenoh once the distributed runtime (coop.launcher) exists, inproc until then."""
-    return "zenoh" if (Path(__file__).parent / "launcher.py").is_file() else "inproc"
+        print(f"  {name}: force RMS error {_fmt(r['force_rms_err_N'], '.3f')} N (max {_fmt(r['force_max_err_N'], '.3f')}), "
+              f"tracking RMS {_fmt(r['track_rms_mm'], '.3f')} mm (max {_fmt(r['track_max_mm'], '.3f')}), "
+              f"velocity RMS error {_fmt(r['velocity_rms_err_rad_s'], '.4f')} rad/s")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -153,15 +157,64 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run an experiment and write its run directory")
     add_scenario_arguments(run)
-    run.add_argument("--transport", choices=("inproc", "zenoh"), default=default_transport(),
-                     help="inproc: one process; zenoh: plant, agents and dashboard as processes "
-                          "(default: zenoh where the distributed runtime is installed)")
+    run.add_argument("--transport", choices=("inproc", "zenoh"), default="zenoh",
+                     help="inproc: one process; zenoh (default): plant, agents and dashboard "
+                          "as processes")
     run.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                      help="lockstep: the plant waits for every torque; realtime: wall clock")
     run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_timing_arguments(run)
+    run.add_argument("--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)")
+    run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
     run.set_defaults(func=cmd_run)
+    add_role_parsers(sub)
     return parser
+
+
+def add_timing_arguments(p: argparse.ArgumentParser) -> None:
+    """The plant's exchange settings, shared by `coop run` and `coop plant`."""
+    p.add_argument("--timeout", type=float, default=1.0, metavar="S",
+                   help="lockstep: a torque missing after S s is a fault (default 1)")
+    p.add_argument("--deadline", type=float, metavar="S",
+                   help="realtime: torque k is due S s after step k starts (default: half a period)")
+    p.add_argument("--truth-every", type=int, default=10, metavar="STEPS",
+                   help="publish the truth for the dashboard every STEPS steps (default 10, 0: never)")
+
+
+def add_role_parsers(sub) -> None:
+    """`coop plant`, `coop agent` and `coop dashboard`: one process each (see coop.launcher)."""
+    from coop.role_common import add_role_arguments
+
+    plant = sub.add_parser("plant", help="the simulation; writes the run directory")
+    add_scenario_arguments(plant)
+    add_role_arguments(plant)
+    plant.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
+    plant.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                       help="lockstep: wait for every torque; realtime: wall clock, zero-order hold")
+    add_timing_arguments(plant)
+    plant.set_defaults(func=_role("coop.plant_role", "cmd_plant"))
+
+    agent = sub.add_parser("agent", help="one robot's controller-observer")
+    add_scenario_arguments(agent)
+    add_role_arguments(agent)
+    agent.add_argument("--robot", required=True, help="name of the robot in the scenario, e.g. a465")
+    agent.set_defaults(func=_role("coop.agent_role", "cmd_agent"))
+
+    dash = sub.add_parser("dashboard", help="watches the truth and the diagnostics")
+    add_scenario_arguments(dash)
+    add_role_arguments(dash)
+    dash.set_defaults(func=_role("coop.dashboard_role", "cmd_dashboard"))
+
+
+def _role(module: str, name: str):
+    # Imported on use: `coop run --transport inproc` must not need zenoh at all.
+    def call(args):
+        import importlib
+
+        return getattr(importlib.import_module(module), name)(args)
+
+    return call
 
 
 def main(argv: list[str] | None = None) -> int:

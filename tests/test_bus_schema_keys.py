@@ -160,3 +160,11 @@ def test_new_run_id_is_valid_and_unique():
     for run in ids:
         assert check_name("run", run) == run
         assert keys.parse(run, keys.end(run)) == ("end", None)
+
+
+def test_pid_key_is_per_robot_and_parses_back():
+    run = "r1"
+    key = keys.pid(run, "a465")
+    assert key == "coop/r1/a465/pid"
+    assert keys.parse(run, key) == (keys.PID, "a465")
+    assert keys.pid(run, "a255") != key

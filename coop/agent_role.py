@@ -1,0 +1,132 @@
+"""``coop agent --robot NAME``: one robot's controller-observer as its own process.
+
+It knows only its own robot: it builds its AgentNode from a copy of the scenario that holds
+only that robot, subscribes to that robot's state key and nothing else of any robot, and
+publishes that robot's torque and diagnostics. The other subscriptions are run-wide
+control keys: the end message and the plant's liveliness token.
+
+Order of declarations, which start-up relies on: pid queryable, publishers, subscribers,
+then the liveliness token. Zenoh keeps one session's declarations in order on its link, so
+when the plant sees the token, the state subscription is already routed and the first
+StateMsg is not lost.
+
+Exit status: 0 after an EndMsg "complete"; 1 after any other EndMsg, when the plant's
+token disappears after it was seen (within a few ms of the plant's death), or when the
+plant does not appear within ``--startup-timeout``; 130 on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+
+import zenoh
+from bus_schema import BusSchemaError, EndMsg, RejectCounter, SequenceGuard, StateMsg, keys
+from coop.errors import ConfigError
+from coop.role_common import RunMember
+
+
+def agent_keys(run: str, robot: str) -> dict[str, list[str]]:
+    """Every key expression the agent of ``robot`` subscribes to, by purpose.
+
+    ``data``: the only per-robot subscription, its own state; ``control``: run-wide keys
+    that carry no robot data; ``liveliness``: tokens it watches. The agent declares exactly
+    these (tests check the list).
+    """
+    return {"data": [keys.state(run, robot)], "control": [keys.end(run)],
+            "liveliness": [keys.alive(run, keys.PLANT_ROLE)]}
+
+
+def own_part(scenario, robot: str):
+    """The scenario with only ``robot`` in it: the agent must not know the other robots."""
+    return dataclasses.replace(scenario, robots=(scenario.robot(robot),))
+
+
+class AgentProcess(RunMember):
+    """The bus side of one agent; :meth:`wait` returns the exit status."""
+
+    def __init__(self, session, run: str, scenario, robot: str):
+        from agents.node import AgentNode
+        from coop.hello import serve_pid
+
+        if scenario.velocity == "oracle":
+            raise ConfigError("--velocity", "oracle",
+                              "the oracle needs the true velocity, which never goes over the bus; "
+                              "use --transport inproc")
+        super().__init__(run)
+        self.robot = robot
+        self.node = AgentNode(own_part(scenario, robot), robot)
+        self.n = self.node.n
+        self.keys = agent_keys(run, robot)
+        self.rejects = RejectCounter()
+        self.state_key = keys.state(run, robot)
+        self.guard = SequenceGuard(self.state_key)
+        self.steps = 0
+        block = zenoh.CongestionControl.BLOCK
+        self._pid = serve_pid(session, run, robot, os.getpid())
+        self.tau_pub = session.declare_publisher(keys.torque(run, robot), congestion_control=block)
+        self.diag_pub = session.declare_publisher(keys.diag(run, robot), congestion_control=block)
+        (data_key,), (end_key,), (plant_key,) = (self.keys[k] for k in ("data", "control", "liveliness"))
+        self.subs = [session.declare_subscriber(data_key, self._on_state),
+                     session.declare_subscriber(end_key, self._on_end),
+                     session.liveliness().declare_subscriber(plant_key, self.on_plant, history=True)]
+        self.token = session.liveliness().declare_token(keys.alive(run, keys.agent_role(robot)))
+
+    def _on_state(self, sample) -> None:
+        # Runs on Zenoh's thread: computing here saves a thread hop (~50 µs) per step.
+        try:
+            msg = StateMsg.decode(sample.payload.to_bytes(), key=self.state_key, n=self.n)
+            self.guard.check(msg.seq)
+        except BusSchemaError as error:
+            self.rejects.add(error)
+            return
+        try:
+            torque, diag = self.node.on_state(msg)
+            self.guard.accept(msg.seq)
+            # Torque first: the plant waits for it, the dashboard can wait for diag.
+            self.tau_pub.put(torque.encode())
+            self.diag_pub.put(diag.encode())
+            self.steps += 1
+        except Exception as error:  # a bug or a numerical failure: stop loudly, not silently
+            self.finish(1, f"step {msg.seq} failed: {type(error).__name__}: {error}")
+
+    def _on_end(self, sample) -> None:
+        try:
+            end = EndMsg.decode(sample.payload.to_bytes(), key=keys.end(self.run))
+        except BusSchemaError as error:
+            self.rejects.add(error)
+            return
+        if end.reason == "complete":
+            self.finish(0, f"end of run at t = {end.sim_time_s:.3f} s")
+        else:
+            self.finish(1, f"the plant ended the run ({end.reason}: {end.detail})")
+
+
+
+
+def cmd_agent(args) -> int:
+    """Entry point of ``coop agent``."""
+    from coop.cli import load_with_overrides
+    from coop.role_common import sigterm_as_interrupt
+    from coop.zenoh_session import config_from_args, open_session
+
+    sigterm_as_interrupt()
+    scenario = load_with_overrides(args)
+    run = keys.check_name("run", args.run)
+    robot = keys.check_name("robot", args.robot)
+    scenario.robot(robot)  # ConfigError naming the valid robots
+    if scenario.velocity == "oracle":
+        raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
+    conf = config_from_args(args, connect_timeout_s=args.startup_timeout)
+    with open_session(conf) as session:
+        agent = AgentProcess(session, run, scenario, robot)
+        try:
+            status = agent.wait(args.startup_timeout)
+        except KeyboardInterrupt:
+            print(f"coop agent {robot}: interrupted", file=sys.stderr)
+            return 130
+    rejected = agent.rejects.total
+    print(f"coop agent {robot}: {agent.message}; {agent.steps} steps, {rejected} payloads rejected",
+          file=sys.stderr if status else sys.stdout)
+    return status

@@ -1,0 +1,160 @@
+"""``coop run --transport zenoh``: plant, one agent per robot and the dashboard as processes.
+
+The launcher
+  - writes the resolved scenario to ``<out>/scenario.toml`` and hands that file to every
+    child, so command-line overrides reach all of them identically;
+  - picks a free TCP port on 127.0.0.1 and a fresh run id; the plant listens (router), the
+    others connect (clients);
+  - starts each child in its own process group (``sys.executable -m coop.cli <role> ...``),
+    so that a Ctrl-C in the terminal reaches the launcher only, which forwards SIGINT to its
+    children and to nothing else;
+  - shows the progress bar from the plant's TruthMsg (sim time, real-time factor, phase);
+  - waits for every child, and fails with one sentence if any of them failed;
+  - writes the children's real pids (``Popen.pid``) into metrics.json: "plant_pid", each
+    robot's "pid", and "dashboard_pid".
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from bus_schema import BusSchemaError, TruthMsg, keys
+from coop.errors import ConfigError, CoopError
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+#: After the plant exits, how long the others may take to leave before being stopped [s].
+GRACE_S = 5.0
+#: Polling period of the children and of the progress bar [s].
+POLL_S = 0.1
+
+
+class ChildFailed(CoopError):
+    """A role process exited with a non-zero status."""
+
+
+def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robots, args) -> dict:
+    """Command line of every role, by name ("plant", "agent <robot>", "dashboard")."""
+    base = [sys.executable, "-m", "coop.cli"]
+    common = ["--run", run, "--scenario", str(scenario_file)]
+    timing = ["--mode", getattr(args, "mode", "lockstep"), "--timeout", str(getattr(args, "timeout", 1.0)),
+              "--truth-every", str(getattr(args, "truth_every", 10))]
+    if getattr(args, "duration", None) is not None:  # stop early: the plant's business only
+        timing += ["--duration", str(args.duration)]
+    if getattr(args, "deadline", None) is not None:
+        timing += ["--deadline", str(args.deadline)]
+    cmds = {"plant": base + ["plant", *common, "--out", str(out), "--listen", endpoint, *timing]}
+    for r in robots:
+        cmds[f"agent {r}"] = base + ["agent", *common, "--robot", r, "--connect", endpoint]
+    if not getattr(args, "no_dashboard", False):
+        cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint]
+    return cmds
+
+
+def _spawn(cmds: dict) -> dict[str, subprocess.Popen]:
+    env = dict(os.environ)
+    # The children import this checkout, whatever the current directory is.
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
+    procs = {}
+    for name, cmd in cmds.items():
+        procs[name] = subprocess.Popen(cmd, env=env, start_new_session=True)
+    return procs
+
+
+def _signal_all(procs: dict, sig: int) -> None:
+    for p in procs.values():
+        if p.poll() is None:
+            try:
+                p.send_signal(sig)  # by Popen object: only the processes we started
+            except ProcessLookupError:
+                pass
+
+
+def _wait_all(procs: dict, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            pass
+
+
+class _TruthWatcher:
+    """Latest (seq, sim time) of the run's TruthMsg, for the progress bar."""
+
+    def __init__(self, session, run: str, robots):
+        self.latest: tuple[int, float] | None = None
+        key = keys.truth(run)
+
+        def on_truth(sample) -> None:
+            try:
+                msg = TruthMsg.decode(sample.payload.to_bytes(), key=key, robots=robots)
+            except BusSchemaError:
+                return  # the bar just skips a bad sample; the dashboard counts them
+            self.latest = (msg.seq, msg.sim_time_s)
+
+        self.sub = session.declare_subscriber(key, on_truth)
+
+
+def run_distributed(scenario, out: Path, args) -> int:
+    """Run ``scenario`` as separate processes over Zenoh; returns the exit status."""
+    from coop import rundir
+    from coop.cli import Progress, print_summary
+    from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
+
+    if scenario.velocity == "oracle":
+        raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
+    out = Path(out).resolve()
+    rundir.write_scenario(out, scenario)
+    run = keys.new_run_id()
+    endpoint = local_endpoint(getattr(args, "port", None) or free_port())
+    cmds = role_commands(out / rundir.SCENARIO, out, run, endpoint, scenario.robot_names, args)
+    procs = _spawn(cmds)
+    progress = None
+    status, failed = 0, []
+    try:
+        with open_session(make_config(connect=[endpoint], connect_timeout_s=30.0)) as session:
+            watcher = _TruthWatcher(session, run, scenario.robot_names)
+            plant_done_at = None
+            while any(p.poll() is None for p in procs.values()):
+                if watcher.latest is not None:
+                    if progress is None:  # start the RTF clock when the sim clock starts
+                        progress = Progress(scenario, enabled=not getattr(args, "no_progress", False))
+                    k, t = watcher.latest
+                    progress(k - k % progress.every, t)
+                if procs["plant"].poll() is not None:
+                    plant_done_at = plant_done_at or time.monotonic()
+                    if time.monotonic() - plant_done_at > GRACE_S:
+                        _signal_all(procs, signal.SIGTERM)  # a role that missed the end
+                time.sleep(POLL_S)
+    except KeyboardInterrupt:
+        _signal_all(procs, signal.SIGINT)
+        _wait_all(procs, GRACE_S)
+        _signal_all(procs, signal.SIGKILL)
+        status = 130
+    finally:
+        if progress is not None:
+            progress.close()
+        _wait_all(procs, GRACE_S)
+    failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode != 0]
+    if status == 130:
+        print("coop: interrupted; the children were stopped", file=sys.stderr)
+        return 130
+    if failed:
+        print(f"coop: error: {', '.join(failed)} failed; see the messages above "
+              f"(run directory: {out})", file=sys.stderr)
+        return 1
+    metrics = rundir.read_metrics(out)
+    metrics["plant_pid"] = procs["plant"].pid
+    for r in scenario.robot_names:
+        metrics["robots"][r]["pid"] = procs[f"agent {r}"].pid
+    if "dashboard" in procs:
+        metrics["dashboard_pid"] = procs["dashboard"].pid
+    metrics["launcher_pid"] = os.getpid()
+    rundir.write_metrics(out, metrics)
+    print_summary(metrics, out)
+    return 0

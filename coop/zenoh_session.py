@@ -1,0 +1,155 @@
+"""Opening the Zenoh session of a role: from a config file, or from listen/connect endpoints.
+
+Topology used by ``coop run`` (one host, no multicast)::
+
+    plant      mode "router", listens on tcp/127.0.0.1:<port>
+    agents     mode "client", connect to that endpoint
+    dashboard  mode "client", connects to it
+    launcher   mode "client", connects to it (progress bar only)
+
+A router forwards between its clients, so every message goes through the plant's process
+(in Zenoh's Rust threads, not in Python). Multicast scouting is off unless a config file
+turns it on: on a shared machine it would join other people's experiments, and on
+localhost it only adds start-up time.
+
+Across hosts, give the plant ``--listen tcp/0.0.0.0:7447`` and every other role
+``--connect tcp/<plant-host>:7447``, or one ``--zenoh-config FILE`` (json5) per role;
+flags given on the command line override the file's entries.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import socket
+from pathlib import Path
+
+from coop.errors import ConfigError
+
+#: Modes a session may run in (Zenoh's own names).
+SESSION_MODES = ("router", "peer", "client")
+#: Retry period of a connect endpoint that is not up yet [ms]: a role started before the
+#: plant finds it within this time once it listens (Zenoh's default starts at 1000 ms).
+RETRY_PERIOD_MS = 100
+
+
+def add_endpoint_arguments(p: argparse.ArgumentParser) -> None:
+    """The flags every role takes to reach the bus."""
+    g = p.add_argument_group("zenoh")
+    g.add_argument("--zenoh-config", metavar="FILE",
+                   help="Zenoh config file (json5); --listen/--connect override its endpoints")
+    g.add_argument("--listen", action="append", default=[], metavar="ENDPOINT",
+                   help="endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable)")
+    g.add_argument("--connect", action="append", default=[], metavar="ENDPOINT",
+                   help="endpoint to connect to, e.g. tcp/plant-host:7447 (repeatable)")
+    g.add_argument("--zenoh-mode", choices=SESSION_MODES,
+                   help="session mode (default: router if listening, else client)")
+
+
+def endpoint_argv(args) -> list[str]:
+    """The endpoint flags of ``args`` as a command line, to pass them on to a child."""
+    out: list[str] = []
+    if getattr(args, "zenoh_config", None):
+        out += ["--zenoh-config", str(args.zenoh_config)]
+    for ep in getattr(args, "listen", []) or []:
+        out += ["--listen", ep]
+    for ep in getattr(args, "connect", []) or []:
+        out += ["--connect", ep]
+    return out
+
+
+def _check_endpoint(flag: str, ep: object) -> str:
+    # Zenoh's own error for "127.0.0.1:7447" is a long Rust chain; one sentence is better.
+    if not isinstance(ep, str) or "/" not in ep or ep.startswith("/") or ep.endswith("/"):
+        raise ConfigError(flag, ep, "write an endpoint as <protocol>/<address>, "
+                                    "e.g. tcp/127.0.0.1:7447")
+    return ep
+
+
+def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: str | None = None,
+                connect_timeout_s: float = 30.0):
+    """A zenoh.Config for one role.
+
+    Args:
+        zenoh_config: path of a json5 config file, or None for an empty config.
+        listen: endpoints to listen on, e.g. ``["tcp/127.0.0.1:7447"]``.
+        connect: endpoints to connect to.
+        mode: ``"router"``, ``"peer"`` or ``"client"``; default: the file's, else router
+            when listening and client otherwise.
+        connect_timeout_s: how long a connecting session waits for its peer to listen [s].
+
+    Raises:
+        ConfigError: unreadable file, malformed endpoint, or neither file nor endpoints.
+    """
+    import zenoh
+
+    listen = [_check_endpoint("--listen", ep) for ep in listen]
+    connect = [_check_endpoint("--connect", ep) for ep in connect]
+    if zenoh_config:
+        path = Path(zenoh_config)
+        if not path.is_file():
+            raise ConfigError("--zenoh-config", zenoh_config, "give an existing json5 file")
+        try:
+            conf = zenoh.Config.from_file(str(path))
+        except Exception as e:  # zenoh raises ZError with the parser's message
+            raise ConfigError("--zenoh-config", zenoh_config, f"fix the file ({e})") from None
+    else:
+        if not listen and not connect:
+            raise ConfigError("--connect", None, "give --listen or --connect endpoints, "
+                                                 "or a --zenoh-config file")
+        conf = zenoh.Config()
+        conf.insert_json5("scouting/multicast/enabled", "false")
+        mode = mode or ("router" if listen else "client")
+    if mode:
+        conf.insert_json5("mode", json.dumps(mode))
+    if listen:
+        conf.insert_json5("listen/endpoints", json.dumps(listen))
+    if connect:
+        conf.insert_json5("connect/endpoints", json.dumps(connect))
+        # Start-order independence: a client's open() retries until the plant listens,
+        # for at most connect_timeout_s, then fails (Zenoh's default fails at once).
+        conf.insert_json5("connect/timeout_ms", json.dumps(round(connect_timeout_s * 1000)))
+        conf.insert_json5("connect/retry", json.dumps(
+            {"period_init_ms": RETRY_PERIOD_MS, "period_max_ms": 1000,
+             "period_increase_factor": 1.5}))
+    return conf
+
+
+def config_from_args(args, default_mode: str | None = None, connect_timeout_s: float = 30.0):
+    """make_config() from the flags of :func:`add_endpoint_arguments`."""
+    return make_config(args.zenoh_config, args.listen, args.connect,
+                       args.zenoh_mode or default_mode, connect_timeout_s)
+
+
+@contextlib.contextmanager
+def open_session(conf):
+    """A Zenoh session that is always closed (a process with callback subscribers hangs
+    at exit otherwise)."""
+    import zenoh
+
+    try:
+        session = zenoh.open(conf)
+    except Exception as e:
+        raise ConfigError("zenoh", str(e).splitlines()[0] if str(e) else type(e).__name__,
+                          "check the endpoints and the config file (is the port free?)") from None
+    try:
+        yield session
+    finally:
+        session.close()
+
+
+def free_port(host: str = "127.0.0.1") -> int:
+    """A TCP port that was free a moment ago (the OS picks it) [port number].
+
+    There is a short window in which another program could take it; the plant then fails
+    to listen, with a clear error, rather than talking to a stranger.
+    """
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return s.getsockname()[1]
+
+
+def local_endpoint(port: int) -> str:
+    """``tcp/127.0.0.1:<port>``."""
+    return f"tcp/127.0.0.1:{port}"

@@ -1,0 +1,165 @@
+"""Integration tests of the distributed runtime: real processes, real Zenoh on localhost.
+
+Every test uses its own run id and its own free port, so tests can run in parallel
+(pytest -n) without hearing each other. The short scenario over Zenoh takes about 10 s on
+2 shared cores; the hand-started runs are cut to a fraction of a second with --duration.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bus_schema import keys
+from coop import rundir
+from coop.agent_role import agent_keys
+from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
+
+REPO = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+ROBOTS = ("a465", "a255")
+
+
+def coop(*argv: str, **kw) -> subprocess.Popen:
+    """``python -m coop.cli ARGV`` as a child process."""
+    return subprocess.Popen([sys.executable, "-m", "coop.cli", *argv], env=ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+
+
+def finish(p: subprocess.Popen, timeout: float = 60) -> tuple[int, str]:
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        pytest.fail(f"{p.args[3]} did not finish in {timeout} s: {err[-2000:]}")
+    return p.returncode, out + err
+
+
+def role_args(run: str, port: int, role: str, *extra: str) -> list[str]:
+    ep = local_endpoint(port)
+    flag = ["--listen", ep] if role == "plant" else ["--connect", ep]
+    return [role, "--run", run, "--scenario", "short", *flag, "--startup-timeout", "20", *extra]
+
+
+@pytest.fixture(scope="module")
+def zenoh_short(tmp_path_factory):
+    """One `coop run` of the short scenario over Zenoh (lockstep), shared by two tests."""
+    out = tmp_path_factory.mktemp("zenoh-short")
+    code, log = finish(coop("run", "--scenario", "short", "--out", str(out), "--no-progress"), 120)
+    return out, code, log
+
+
+def test_short_scenario_end_to_end_over_zenoh(zenoh_short):
+    out, code, log = zenoh_short
+    assert code == 0, log
+    for name in (rundir.METRICS, rundir.TRUTH, rundir.SCENARIO):
+        assert (out / name).is_file()
+    m = rundir.read_metrics(out)
+    assert m["transport"] == "zenoh" and m["mode"] == "lockstep"
+    assert m["steps"] == 6000 and m["object_held"] is True
+    pids = [m["plant_pid"], *(m["robots"][r]["pid"] for r in ROBOTS), m["dashboard_pid"]]
+    assert len(set(pids)) == len(pids), pids
+    assert os.getpid() not in pids and m["launcher_pid"] not in pids
+    assert all(p > 0 for p in pids)
+    assert sum(m["bus_rejects"].values()) == 0
+    assert m["latency_us"]["p50"] > 0
+
+
+def test_inproc_and_zenoh_lockstep_are_bit_identical(zenoh_short, tmp_path):
+    from coop.experiment import run_inproc
+    from coop.scenario import load_scenario
+
+    out, code, log = zenoh_short
+    assert code == 0, log
+    run_inproc(load_scenario(out / rundir.SCENARIO), tmp_path)
+    a, b = rundir.read_truth(tmp_path), rundir.read_truth(out)
+    assert a.keys() == b.keys()
+    different = [k for k in a if not np.array_equal(a[k], b[k])]
+    assert different == []
+
+
+def test_agent_code_subscribes_to_its_own_data_key_only():
+    run = keys.new_run_id()
+    for robot, other in (("a465", "a255"), ("a255", "a465")):
+        declared = agent_keys(run, robot)
+        assert declared["data"] == [keys.state(run, robot)]
+        every = [k for ks in declared.values() for k in ks]
+        assert not any(other in k for k in every), every
+        assert not any("*" in k for k in every), every  # no wildcard could catch the other's
+
+
+def test_an_agent_session_receives_nothing_of_the_other_robot(tmp_path):
+    """A session subscribed like agent a465 sees only a465 (and run-wide) traffic, while a
+    wildcard spy proves that a255's traffic did flow on the same router."""
+    run, port = keys.new_run_id(), free_port()
+    plant = coop(*role_args(run, port, "plant", "--duration", "0.3", "--out", str(tmp_path)))
+    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
+    like_a465, spy, lock = [], [], threading.Lock()
+    with open_session(make_config(connect=[local_endpoint(port)])) as s:
+        def collect(into):
+            return lambda sample: (lock.acquire(), into.append(str(sample.key_expr)), lock.release())
+        subs = [s.declare_subscriber(k, collect(like_a465))
+                for k in agent_keys(run, "a465")["data"] + agent_keys(run, "a465")["control"]]
+        subs.append(s.declare_subscriber(f"coop/{run}/**", collect(spy)))
+        results = [finish(p) for p in (plant, *agents)]
+        time.sleep(0.2)
+    del subs
+    assert all(code == 0 for code, _ in results), results
+    assert any("a255" in k for k in spy), "the spy saw no a255 traffic at all"
+    assert like_a465 and not any("a255" in k for k in like_a465)
+    assert set(like_a465) <= {keys.state(run, "a465"), keys.end(run)}
+
+
+@pytest.mark.parametrize("plant_first", [False, True], ids=["agents-first", "plant-first"])
+def test_start_order_does_not_matter(tmp_path, plant_first):
+    run, port = keys.new_run_id(), free_port()
+    start_plant = lambda: coop(*role_args(run, port, "plant", "--duration", "0.2",  # noqa: E731
+                                          "--out", str(tmp_path)))
+    procs = [start_plant()] if plant_first else []
+    procs += [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
+    procs.append(coop(*role_args(run, port, "dashboard")))
+    if not plant_first:
+        time.sleep(1.5)  # the agents are up and retrying before the plant listens
+        procs.insert(0, start_plant())
+    results = [finish(p) for p in procs]
+    assert [code for code, _ in results] == [0] * len(procs), results
+    assert rundir.read_metrics(tmp_path)["steps"] == 200
+
+
+def test_agent_exits_within_a_second_when_the_plant_dies(tmp_path):
+    run, port = keys.new_run_id(), free_port()
+    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path)))
+    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
+    time.sleep(4.0)  # the run is under way (short lasts about 10 s over the bus)
+    assert plant.poll() is None and all(a.poll() is None for a in agents)
+    plant.kill()
+    killed = time.monotonic()
+    for a in agents:
+        code, log = finish(a, timeout=5)
+        assert code == 1 and "plant went away" in log, log
+    assert time.monotonic() - killed < 1.5  # 1 s promised, plus the reading of the pipes
+    finish(plant)
+
+
+def test_oracle_is_refused_over_the_bus():
+    run, port = keys.new_run_id(), free_port()
+    code, log = finish(coop(*role_args(run, port, "agent", "--robot", "a465",
+                                       "--velocity", "oracle")))
+    assert code == 2 and "oracle" in log and "Traceback" not in log
+
+
+@pytest.mark.slow
+def test_paper_scenario_over_zenoh(tmp_path):
+    code, log = finish(coop("run", "--scenario", "paper", "--out", str(tmp_path), "--no-progress"),
+                       timeout=900)
+    assert code == 0, log
+    m = rundir.read_metrics(tmp_path)
+    assert m["steps"] == 90000 and m["object_held"] is True and m["faults"] == []
