@@ -88,14 +88,19 @@ class ControllerObserver:
         self._free = free_motion(self.model.n)
         self._z_prev = np.zeros(self.model.n)
 
-    def step(self, t: float, q: np.ndarray, qdot_true: np.ndarray | None = None) -> StepOutput:
-        """One control period at time t [s] from the measured joint positions q [rad]."""
+    def step(self, t: float, q: np.ndarray, qdot_true: np.ndarray | None = None,
+             periods: int = 1) -> StepOutput:
+        """One control period at time t [s] from the measured joint positions q [rad].
+
+        ``periods``: control periods since the previous measurement processed (1 unless
+        measurements were skipped).
+        """
         q = np.asarray(q, dtype=float)
         if self.velocity is None:
             self.velocity = make_velocity_source(
                 self.velocity_variant, q, self.Lambda, self.k_d, self.period_s,
                 self.scenario.difference.filter_cutoff_hz)
-        e = self.velocity.estimate(q, qdot_true)
+        e = self.velocity.estimate(q, qdot_true, periods)
         d = self.desired(t)
         constrained = self.scenario.constrained_at(t)
         Lam, beta = self.Lambda, self.beta
@@ -116,8 +121,8 @@ class ControllerObserver:
         qddot_r = reference.qddot_r_hat(o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam,
                                         pddot_d, pdot, pdot_d, beta, delta_p)
         tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d)
-        self.velocity.update(qddot_r)
-        r_hat = (e.z - self._z_prev) / self.period_s + Lam * e.z
+        self.velocity.update(qddot_r, periods)
+        r_hat = (e.z - self._z_prev) / (self.period_s * periods) + Lam * e.z
         self._z_prev = e.z
         x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos
         return StepOutput(tau, e.q_hat, e.qdot_hat, e.qdot_o, e.z, e.qdot_hat - qdot_r, r_hat,

@@ -22,11 +22,14 @@ class AgentNode:
         self.name = robot_name
         self.controller = ControllerObserver(scenario, robot_name, velocity)
         self.n = self.controller.model.n
+        self.last_seq: int | None = None
 
     def on_state(self, msg: StateMsg, qdot_true: np.ndarray | None = None) -> tuple[TorqueMsg, DiagMsg]:
         """One control period from a (validated) state message; ``qdot_true`` only for oracle."""
         start = time.perf_counter()
-        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true)
+        periods = 1 if self.last_seq is None else max(1, msg.seq - self.last_seq)
+        self.last_seq = msg.seq
+        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods)
         compute_s = time.perf_counter() - start
         torque = TorqueMsg(seq=msg.seq, tau=out.tau, compute_s=compute_s)
         diag = DiagMsg(seq=msg.seq, sim_time_s=msg.sim_time_s, q_hat=out.q_hat,

@@ -38,8 +38,13 @@ class Observer:
         z = q - self.q_hat
         return z, self.qdot_o_hat + (self.Lambda + self.k_d) * z
 
-    def update(self, z: np.ndarray, qdot_hat: np.ndarray, qddot_r_hat: np.ndarray) -> None:
-        """One forward-Euler step of (13)-(14) over the control period."""
-        T = self.period_s
+    def update(self, z: np.ndarray, qdot_hat: np.ndarray, qddot_r_hat: np.ndarray,
+               periods: int = 1) -> None:
+        """One forward-Euler step of (13)-(14) over ``periods`` control periods.
+
+        More than one period when the measurements of the steps between were never
+        processed (a real-time agent that skips to the newest state).
+        """
+        T = self.period_s * periods
         self.q_hat = self.q_hat + T * qdot_hat
         self.qdot_o_hat = self.qdot_o_hat + T * (qddot_r_hat + self.k_d * self.Lambda * z)

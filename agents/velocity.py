@@ -6,7 +6,9 @@
 - ``oracle``: the true joint velocity from the simulator. For evaluation only: it exists in
   process, never over the bus (an agent on the bus receives joint positions alone).
 
-Each gives the law the same four signals: q_hat, qdot_hat, qdot_o and z. Without an observer,
+Each gives the law the same four signals: q_hat, qdot_hat, qdot_o and z. ``periods`` is the
+number of control periods since the last measurement processed (1, except for a real-time
+agent that skipped to the newest state). Without an observer,
 q_hat = q and z = 0, so (8) gives qdot_o = qdot_hat.
 """
 
@@ -40,14 +42,14 @@ class ObserverVelocity:
         self.Lambda = float(Lambda)
         self._last: Estimate | None = None
 
-    def estimate(self, q, qdot_true=None) -> Estimate:
+    def estimate(self, q, qdot_true=None, periods: int = 1) -> Estimate:
         z, qdot_hat = self.observer.outputs(q)
         self._last = Estimate(self.observer.q_hat.copy(), qdot_hat, qdot_hat - self.Lambda * z, z)
         return self._last
 
-    def update(self, qddot_r_hat) -> None:
+    def update(self, qddot_r_hat, periods: int = 1) -> None:
         e = self._last
-        self.observer.update(e.z, e.qdot_hat, qddot_r_hat)
+        self.observer.update(e.z, e.qdot_hat, qddot_r_hat, periods)
 
 
 class DifferenceVelocity:
@@ -59,28 +61,28 @@ class DifferenceVelocity:
         self.q_prev = np.array(q0, dtype=float)
         self.v = np.zeros_like(self.q_prev)
 
-    def estimate(self, q, qdot_true=None) -> Estimate:
-        raw = (q - self.q_prev) / self.period_s
+    def estimate(self, q, qdot_true=None, periods: int = 1) -> Estimate:
+        raw = (q - self.q_prev) / (self.period_s * periods)
         self.q_prev = np.array(q, dtype=float)
         self.v = self.alpha * self.v + (1.0 - self.alpha) * raw
         zero = np.zeros_like(self.v)
         return Estimate(self.q_prev.copy(), self.v.copy(), self.v.copy(), zero)
 
-    def update(self, qddot_r_hat) -> None:
+    def update(self, qddot_r_hat, periods: int = 1) -> None:
         pass
 
 
 class OracleVelocity:
     """The simulator's true joint velocity (in-process evaluation only)."""
 
-    def estimate(self, q, qdot_true=None) -> Estimate:
+    def estimate(self, q, qdot_true=None, periods: int = 1) -> Estimate:
         if qdot_true is None:
             raise ConfigError("velocity", "oracle", "the oracle needs the true velocity, which "
                               "only the in-process transport has: use --transport inproc")
         v = np.array(qdot_true, dtype=float)
         return Estimate(np.array(q, dtype=float), v, v.copy(), np.zeros_like(v))
 
-    def update(self, qddot_r_hat) -> None:
+    def update(self, qddot_r_hat, periods: int = 1) -> None:
         pass
 
 

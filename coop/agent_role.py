@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import sys
+import threading
 
 import zenoh
 from bus_schema import BusSchemaError, EndMsg, RejectCounter, SequenceGuard, StateMsg, keys
@@ -46,14 +47,10 @@ def own_part(scenario, robot: str):
 class AgentProcess(RunMember):
     """The bus side of one agent; :meth:`wait` returns the exit status."""
 
-    def __init__(self, session, run: str, scenario, robot: str):
+    def __init__(self, session, run: str, scenario, robot: str, latest_only: bool = False):
         from agents.node import AgentNode
         from coop.hello import serve_pid
 
-        if scenario.velocity == "oracle":
-            raise ConfigError("--velocity", "oracle",
-                              "the oracle needs the true velocity, which never goes over the bus; "
-                              "use --transport inproc")
         super().__init__(run)
         self.robot = robot
         self.node = AgentNode(own_part(scenario, robot), robot)
@@ -63,18 +60,46 @@ class AgentProcess(RunMember):
         self.state_key = keys.state(run, robot)
         self.guard = SequenceGuard(self.state_key)
         self.steps = 0
+        self.skipped = 0
+        # Real time: a worker computes on the newest state only, so a slow step never builds
+        # a queue of stale states. Lockstep has one state in flight: computing on Zenoh's
+        # thread saves the hop (~50 µs per step).
+        self._newest = None
+        self._slot = threading.Lock()
+        self._arrived = threading.Event()
+        self._worker = None
+        if latest_only:
+            self._worker = threading.Thread(target=self._work, name=f"agent-{robot}", daemon=True)
+            self._worker.start()
         block = zenoh.CongestionControl.BLOCK
         self._pid = serve_pid(session, run, robot, os.getpid())
         self.tau_pub = session.declare_publisher(keys.torque(run, robot), congestion_control=block)
         self.diag_pub = session.declare_publisher(keys.diag(run, robot), congestion_control=block)
         (data_key,), (end_key,), (plant_key,) = (self.keys[k] for k in ("data", "control", "liveliness"))
-        self.subs = [session.declare_subscriber(data_key, self._on_state),
+        on_state = self._keep_newest if latest_only else self._on_state
+        self.subs = [session.declare_subscriber(data_key, on_state),
                      session.declare_subscriber(end_key, self._on_end),
                      session.liveliness().declare_subscriber(plant_key, self.on_plant, history=True)]
         self.token = session.liveliness().declare_token(keys.alive(run, keys.agent_role(robot)))
 
+    def _keep_newest(self, sample) -> None:
+        with self._slot:
+            if self._newest is not None:
+                self.skipped += 1  # the worker had not taken the previous one: stale now
+            self._newest = sample
+        self._arrived.set()
+
+    def _work(self) -> None:
+        while not self.done.is_set():
+            if not self._arrived.wait(0.1):
+                continue
+            self._arrived.clear()
+            with self._slot:
+                sample, self._newest = self._newest, None
+            if sample is not None:
+                self._on_state(sample)
+
     def _on_state(self, sample) -> None:
-        # Runs on Zenoh's thread: computing here saves a thread hop (~50 µs) per step.
         try:
             msg = StateMsg.decode(sample.payload.to_bytes(), key=self.state_key, n=self.n)
             self.guard.check(msg.seq)
@@ -103,8 +128,6 @@ class AgentProcess(RunMember):
             self.finish(1, f"the plant ended the run ({end.reason}: {end.detail})")
 
 
-
-
 def cmd_agent(args) -> int:
     """Entry point of ``coop agent``."""
     from coop.cli import load_with_overrides
@@ -116,17 +139,21 @@ def cmd_agent(args) -> int:
     run = keys.check_name("run", args.run)
     robot = keys.check_name("robot", args.robot)
     scenario.robot(robot)  # ConfigError naming the valid robots
-    if scenario.velocity == "oracle":
-        raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
+    if scenario.velocity == "oracle":  # refused before any session is opened
+        raise ConfigError("--velocity", "oracle",
+                          "the oracle needs the true velocity, which never goes over the bus; "
+                          "use --transport inproc")
     conf = config_from_args(args, connect_timeout_s=args.startup_timeout)
     with open_session(conf) as session:
-        agent = AgentProcess(session, run, scenario, robot)
+        agent = AgentProcess(session, run, scenario, robot,
+                             latest_only=getattr(args, "mode", "lockstep") == "realtime")
         try:
             status = agent.wait(args.startup_timeout)
         except KeyboardInterrupt:
             print(f"coop agent {robot}: interrupted", file=sys.stderr)
             return 130
     rejected = agent.rejects.total
-    print(f"coop agent {robot}: {agent.message}; {agent.steps} steps, {rejected} payloads rejected",
+    print(f"coop agent {robot}: {agent.message}; {agent.steps} steps ({agent.skipped} stale states "
+          f"skipped), {rejected} payloads rejected",
           file=sys.stderr if status else sys.stdout)
     return status

@@ -40,26 +40,25 @@ def resolve_scenario_path(value: str) -> Path:
     return candidate
 
 
+#: Command-line flag (argparse dest) -> scenario field it overrides (see with_overrides).
+OVERRIDES = {
+    "velocity": "velocity",
+    "control_period": "control_period_s",
+    "physics_substeps": "physics_substeps",
+    "quantize": "sensing__encoder_counts_per_deg",
+    "noise": "sensing__noise_std_rad",
+    "seed": "sensing__seed",
+    "filter_cutoff": "difference__filter_cutoff_hz",
+}
+
+
 def load_with_overrides(args):
     """The scenario named by --scenario, with the command line's overrides applied."""
     from coop.scenario import load_scenario, with_overrides
 
     scenario = load_scenario(resolve_scenario_path(args.scenario))
-    changes = {}
-    if getattr(args, "velocity", None):
-        changes["velocity"] = args.velocity
-    if getattr(args, "control_period", None) is not None:
-        changes["control_period_s"] = args.control_period
-    if getattr(args, "physics_substeps", None) is not None:
-        changes["physics_substeps"] = args.physics_substeps
-    if getattr(args, "quantize", None) is not None:
-        changes["sensing__encoder_counts_per_deg"] = args.quantize
-    if getattr(args, "noise", None) is not None:
-        changes["sensing__noise_std_rad"] = args.noise
-    if getattr(args, "seed", None) is not None:
-        changes["sensing__seed"] = args.seed
-    if getattr(args, "filter_cutoff", None) is not None:
-        changes["difference__filter_cutoff_hz"] = args.filter_cutoff
+    changes = {field: getattr(args, flag) for flag, field in OVERRIDES.items()
+               if getattr(args, flag, None) is not None}
     return with_overrides(scenario, **changes) if changes else scenario
 
 
@@ -199,6 +198,8 @@ def add_role_parsers(sub) -> None:
     add_scenario_arguments(agent)
     add_role_arguments(agent)
     agent.add_argument("--robot", required=True, help="name of the robot in the scenario, e.g. a465")
+    agent.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
+                       help="realtime: compute on the newest state only, skipping stale ones")
     agent.set_defaults(func=_role("coop.agent_role", "cmd_agent"))
 
     dash = sub.add_parser("dashboard", help="watches the truth and the diagnostics")

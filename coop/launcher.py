@@ -49,7 +49,8 @@ def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robot
         timing += ["--deadline", str(args.deadline)]
     cmds = {"plant": base + ["plant", *common, "--out", str(out), "--listen", endpoint, *timing]}
     for r in robots:
-        cmds[f"agent {r}"] = base + ["agent", *common, "--robot", r, "--connect", endpoint]
+        cmds[f"agent {r}"] = base + ["agent", *common, "--robot", r, "--connect", endpoint,
+                                     "--mode", getattr(args, "mode", "lockstep")]
     if not getattr(args, "no_dashboard", False):
         cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint]
     return cmds

@@ -163,3 +163,22 @@ def test_paper_scenario_over_zenoh(tmp_path):
     assert code == 0, log
     m = rundir.read_metrics(tmp_path)
     assert m["steps"] == 90000 and m["object_held"] is True and m["faults"] == []
+
+
+def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
+    """Real time on the short scenario: the run completes, whatever the machine's load, and
+    metrics.json reports the deadline misses (count and ratio) and the state-to-torque
+    latency percentiles. Holding the object is not asserted: on 2 shared cores the agents
+    may miss most deadlines (the zero-order hold then applies older torques)."""
+    out = tmp_path / "rt"
+    code, log = finish(coop("run", "--scenario", "short", "--mode", "realtime", "--out", str(out),
+                            "--no-progress", "--no-dashboard"), 120)
+    assert code == 0, log
+    m = rundir.read_metrics(out)
+    assert m["mode"] == "realtime"
+    miss = m["deadline_miss"]
+    assert 0 <= miss["count"] <= m["steps"] * len(ROBOTS)
+    assert miss["ratio"] == pytest.approx(miss["count"] / (m["steps"] * len(ROBOTS)))
+    lat = m["latency_us"]
+    assert 0 < lat["p50"] <= lat["p99"] <= lat["max"]
+    assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
