@@ -107,7 +107,8 @@ class RobotTruth(Message):
     Attributes:
         q: joint positions, float64[n] [rad].
         qdot: joint velocities, float64[n] [rad/s].
-        tau: joint torques applied by the plant this step, float64[n] [N·m].
+        tau: joint torques applied over the previous control period [t - T, t), float64[n] [N·m]
+            (the TruthMsg of step k is published before torque k exists).
         force_world: force the fingertip applies on the object, float64[3] [N],
             world frame.
         tip_pos: fingertip position, float64[3] [m], world frame.

@@ -10,6 +10,16 @@ then the liveliness token. Zenoh keeps one session's declarations in order on it
 when the plant sees the token, the state subscription is already routed and the first
 StateMsg is not lost.
 
+Untrusted input: every payload is decoded and checked before it touches the node, and a
+rejected one is counted per kind (:class:`bus_schema.RejectCounter`, logged once per kind);
+the plant fetches the counts at the end (:mod:`coop.faults`) into metrics.json. The state's
+seq must grow: in lockstep by exactly 1 (anything further ahead is "future_seq"), in real
+time by at most ``SequenceGuard.max_gap``. An EndMsg is honoured only if its seq is
+plausible, i.e. not older than the last state accepted ("stale_seq") and not ahead of it by
+more than that gap ("future_seq"): the plant's end carries the seq of the last state it
+published. A forged but well-formed state or end with a plausible seq cannot be told from
+the plant's own here; access control on the bus keeps strangers from publishing them.
+
 Exit status: 0 after an EndMsg "complete"; 1 after any other EndMsg, when the plant's
 token disappears after it was seen (within a few ms of the plant's death), or when the
 plant does not appear within ``--startup-timeout``; 130 on Ctrl-C.
@@ -47,8 +57,10 @@ def own_part(scenario, robot: str):
 class AgentProcess(RunMember):
     """The bus side of one agent; :meth:`wait` returns the exit status."""
 
-    def __init__(self, session, run: str, scenario, robot: str, latest_only: bool = False):
+    def __init__(self, session, run: str, scenario, robot: str, latest_only: bool = False,
+                 net=None):
         from agents.node import AgentNode
+        from coop.faults import serve_rejects
         from coop.hello import serve_pid
 
         super().__init__(run)
@@ -58,7 +70,9 @@ class AgentProcess(RunMember):
         self.keys = agent_keys(run, robot)
         self.rejects = RejectCounter()
         self.state_key = keys.state(run, robot)
-        self.guard = SequenceGuard(self.state_key)
+        self.end_key = keys.end(run)
+        # Lockstep: the plant sends every step, so the next state is exactly last + 1.
+        self.guard = SequenceGuard(self.state_key, max_gap=1000 if latest_only else 1)
         self.steps = 0
         self.skipped = 0
         # Real time: a worker computes on the newest state only, so a slow step never builds
@@ -73,8 +87,12 @@ class AgentProcess(RunMember):
             self._worker.start()
         block = zenoh.CongestionControl.BLOCK
         self._pid = serve_pid(session, run, robot, os.getpid())
+        self._rejects_q = serve_rejects(session, run, robot, self.rejects)
         self.tau_pub = session.declare_publisher(keys.torque(run, robot), congestion_control=block)
         self.diag_pub = session.declare_publisher(keys.diag(run, robot), congestion_control=block)
+        if net is not None:  # injected network faults (coop.netfault), off by default
+            self.tau_pub = net.wrap(self.tau_pub, "torque", robot)
+            self.diag_pub = net.wrap(self.diag_pub, "diag", robot)
         (data_key,), (end_key,), (plant_key,) = (self.keys[k] for k in ("data", "control", "liveliness"))
         on_state = self._keep_newest if latest_only else self._on_state
         self.subs = [session.declare_subscriber(data_key, on_state),
@@ -101,8 +119,12 @@ class AgentProcess(RunMember):
 
     def _on_state(self, sample) -> None:
         try:
+            if str(sample.key_expr) != self.state_key:
+                raise BusSchemaError(str(sample.key_expr), "wrong_key", f"expected {self.state_key!r}")
             msg = StateMsg.decode(sample.payload.to_bytes(), key=self.state_key, n=self.n)
-            self.guard.check(msg.seq)
+            # Lockstep starts at step 0: a first "state" further ahead is not the plant's.
+            first = self.guard.last is None and self._worker is None
+            self.guard.check(msg.seq, expected=0 if first else None)
         except BusSchemaError as error:
             self.rejects.add(error)
             return
@@ -116,9 +138,22 @@ class AgentProcess(RunMember):
         except Exception as error:  # a bug or a numerical failure: stop loudly, not silently
             self.finish(1, f"step {msg.seq} failed: {type(error).__name__}: {error}")
 
+    def _check_end_seq(self, seq: int) -> None:
+        """The plant's end carries the seq of its last state: refuse an implausible one."""
+        last = self.guard.last
+        if last is not None and seq < last:
+            raise BusSchemaError(self.end_key, "stale_seq",
+                                 f"end at seq {seq} is older than the last state {last}")
+        if seq > (last if last is not None else 0) + self.guard.max_gap:
+            raise BusSchemaError(self.end_key, "future_seq",
+                                 f"end at seq {seq} is too far ahead of the last state {last}")
+
     def _on_end(self, sample) -> None:
         try:
-            end = EndMsg.decode(sample.payload.to_bytes(), key=keys.end(self.run))
+            if str(sample.key_expr) != self.end_key:
+                raise BusSchemaError(str(sample.key_expr), "wrong_key", f"expected {self.end_key!r}")
+            end = EndMsg.decode(sample.payload.to_bytes(), key=self.end_key)
+            self._check_end_seq(end.seq)
         except BusSchemaError as error:
             self.rejects.add(error)
             return
@@ -143,17 +178,23 @@ def cmd_agent(args) -> int:
         raise ConfigError("--velocity", "oracle",
                           "the oracle needs the true velocity, which never goes over the bus; "
                           "use --transport inproc")
+    from coop.netfault import from_args as net_from_args
+
+    net = net_from_args(args)
     conf = config_from_args(args, connect_timeout_s=args.startup_timeout)
     with open_session(conf) as session:
         agent = AgentProcess(session, run, scenario, robot,
-                             latest_only=getattr(args, "mode", "lockstep") == "realtime")
+                             latest_only=getattr(args, "mode", "lockstep") == "realtime",
+                             net=net)
         try:
             status = agent.wait(args.startup_timeout)
         except KeyboardInterrupt:
             print(f"coop agent {robot}: interrupted", file=sys.stderr)
             return 130
     rejected = agent.rejects.total
+    kinds = ", ".join(f"{c} {k}" for k, c in agent.rejects.as_dict().items() if c)
     print(f"coop agent {robot}: {agent.message}; {agent.steps} steps ({agent.skipped} stale states "
-          f"skipped), {rejected} payloads rejected",
+          f"skipped), {rejected} payloads rejected" + (f" ({kinds})" if kinds else "")
+          + (f"; injected network faults {net.stats}" if net is not None else ""),
           file=sys.stderr if status else sys.stdout)
     return status

@@ -116,12 +116,21 @@ def cmd_run(args) -> int:
     out = Path(args.out) if args.out else default_out_dir(scenario.name)
     if scenario.velocity == "oracle" and args.transport != "inproc":
         raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
+    if getattr(args, "viewer", None) and (args.transport == "inproc" or getattr(args, "no_dashboard", False)):
+        raise ConfigError("--viewer", args.viewer, "the viewer is the dashboard's: it needs "
+                                                   "--transport zenoh and no --no-dashboard")
     if args.transport != "inproc":
         from coop import launcher  # the distributed runtime
 
         return launcher.run_distributed(scenario, out, args)
     if args.mode != "lockstep":
         raise ConfigError("--mode", args.mode, "real time needs --transport zenoh")
+    if any(getattr(args, f, 0) for f in ("net_loss", "net_delay_ms", "net_jitter_ms")):
+        raise ConfigError("--net-loss/--net-delay-ms/--net-jitter-ms", "set", "network faults are "
+                          "injected in the bus layer: they need --transport zenoh")
+    if getattr(args, "access_control", False):
+        raise ConfigError("--access-control", True, "access control is the bus's: it needs "
+                                                    "--transport zenoh")
     from coop.experiment import run_inproc
 
     progress = Progress(scenario, enabled=not args.no_progress)
@@ -166,8 +175,14 @@ def build_parser() -> argparse.ArgumentParser:
     add_timing_arguments(run)
     run.add_argument("--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)")
     run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
+    from coop.dashboard_role import add_viewer_argument
+
+    add_viewer_argument(run)
     run.set_defaults(func=cmd_run)
     add_role_parsers(sub)
+    from coop.access import add_security_parsers
+
+    add_security_parsers(sub)  # `coop access`, run's --access-control, the --net-* flags
     return parser
 
 
@@ -205,7 +220,14 @@ def add_role_parsers(sub) -> None:
     dash = sub.add_parser("dashboard", help="watches the truth and the diagnostics")
     add_scenario_arguments(dash)
     add_role_arguments(dash)
+    from coop.dashboard_role import add_dashboard_arguments
+
+    add_dashboard_arguments(dash)
     dash.set_defaults(func=_role("coop.dashboard_role", "cmd_dashboard"))
+
+    report = sub.add_parser("report", help="figure1.png and report.md of a run directory")
+    report.add_argument("dir", metavar="DIR", help="run directory (with truth.npz and metrics.json)")
+    report.set_defaults(func=_role("coop.report", "cmd_report"))
 
 
 def _role(module: str, name: str):

@@ -1,8 +1,13 @@
-"""``coop dashboard``: the process that watches a run (truth and every agent's diagnostics).
+"""``coop dashboard``: the process that watches a run and records it with Rerun.
 
-For now it only counts what it receives and prints one line at the end; the Rerun views come
-in a later issue. The plant never waits for it: a dashboard may join late, leave early, or
-not run at all. It writes nothing into the run directory (the plant writes it all).
+It subscribes to the plant's TruthMsg and every agent's DiagMsg, and logs them to
+``DIR/recording.rrd`` and to the chosen viewer (``--viewer spawn|web|none``, see
+:mod:`dashboards.viewer`) on the blueprint of :mod:`dashboards.blueprint`. The plant never
+waits for it: a dashboard may join late, leave early, or not run at all. The Zenoh callbacks
+only queue the payloads; decoding and logging happen on a worker thread
+(:mod:`dashboards.live`), which drops and counts what it cannot keep up with. At exit it
+writes ``DIR/dashboard.json`` (counters: "dropped", "unpaired", "logged_samples",
+"rejected", "received"), which the launcher merges into metrics.json.
 
 Exit status: 0 after an EndMsg (whatever its reason: the dashboard itself did not fail);
 1 if no EndMsg arrives and the plant disappears, or no plant appears within
@@ -11,51 +16,58 @@ Exit status: 0 after an EndMsg (whatever its reason: the dashboard itself did no
 
 from __future__ import annotations
 
+import json
 import sys
+import time
+from pathlib import Path
 
-from bus_schema import BusSchemaError, DiagMsg, EndMsg, RejectCounter, TruthMsg, keys
+from bus_schema import BusSchemaError, EndMsg, keys
+from coop.errors import ConfigError
 from coop.role_common import RunMember
+
+DASHBOARD_JSON = "dashboard.json"
+#: Longest wait for the recording's sinks at exit [s]: a viewer that never came up (a spawn
+#: without a working display) must not hold the dashboard forever.
+FLUSH_TIMEOUT_S = 5.0
+
+
+def add_dashboard_arguments(p) -> None:
+    """Flags of ``coop dashboard`` beyond the role's common ones."""
+    p.add_argument("--out", metavar="DIR",
+                   help="directory of recording.rrd and dashboard.json (default: runs/<scenario>-<time>)")
+    add_viewer_argument(p)
+    p.add_argument("--web-port", type=int, metavar="PORT",
+                   help="--viewer web: HTTP port of the web viewer on 127.0.0.1 (default: a free one)")
+    p.add_argument("--linger", type=float, default=0.0, metavar="S",
+                   help="--viewer web: keep serving S s after the end of the run (default 0)")
+
+
+def add_viewer_argument(p) -> None:
+    """``--viewer``, shared by ``coop run`` and ``coop dashboard``."""
+    p.add_argument("--viewer", metavar="spawn|web|none",
+                   help="spawn: native Rerun viewer (default when a display exists); web: serve the "
+                        "web viewer and print its URL; none (default without a display). "
+                        "DIR/recording.rrd is written whatever the viewer")
 
 
 class DashboardProcess(RunMember):
-    """Counts valid TruthMsg and DiagMsg per robot; rejects are counted, never shown."""
+    """Follows one run: its end, the plant's liveliness, and the data (see LiveDashboard)."""
 
-    def __init__(self, session, run: str, scenario):
+    def __init__(self, session, run: str, scenario, live):
         super().__init__(run)
-        self.names = tuple(scenario.robot_names)
-        self.rejects = RejectCounter()
-        self.counts = {"truth": 0, **{f"{r}.diag": 0 for r in self.names}}
-        self.last_truth: TruthMsg | None = None
-        self.subs = [session.declare_subscriber(keys.truth(run), self._on_truth),
+        self.live = live
+        self.rejects = live.rejects
+        self.subs = [session.declare_subscriber(keys.truth(run), live.on_truth),
                      session.declare_subscriber(keys.end(run), self._on_end),
                      session.liveliness().declare_subscriber(
                          keys.alive(run, keys.PLANT_ROLE), self.on_plant, history=True)]
-        for r in self.names:
-            self.subs.append(session.declare_subscriber(keys.diag(run, r), self._diag_callback(r)))
+        for r in scenario.robot_names:
+            self.subs.append(session.declare_subscriber(keys.diag(run, r), live.diag_callback(r)))
         self.token = session.liveliness().declare_token(keys.alive(run, keys.DASHBOARD_ROLE))
 
-    def _on_truth(self, sample) -> None:
-        try:
-            msg = TruthMsg.decode(sample.payload.to_bytes(), key=keys.truth(self.run),
-                                  robots=self.names)
-        except BusSchemaError as error:
-            self.rejects.add(error)
-            return
-        self.last_truth = msg
-        self.counts["truth"] += 1
-
-    def _diag_callback(self, robot: str):
-        key = keys.diag(self.run, robot)
-
-        def on_diag(sample) -> None:
-            try:
-                DiagMsg.decode(sample.payload.to_bytes(), key=key)
-            except BusSchemaError as error:
-                self.rejects.add(error)
-                return
-            self.counts[f"{robot}.diag"] += 1
-
-        return on_diag
+    @property
+    def counts(self) -> dict:
+        return self.live.counts
 
     def _on_end(self, sample) -> None:
         try:
@@ -66,26 +78,75 @@ class DashboardProcess(RunMember):
         self.finish(0, f"run ended ({end.reason}) at t = {end.sim_time_s:.3f} s")
 
 
+def start_recording(scenario, run: str, out: Path, viewer: str, web_port=None):
+    """The Rerun side: recording (file + viewer), static scene, styles; returns (logger, rec, url)."""
+    from dashboards.blueprint import build_blueprint
+    from dashboards.scene3d import SceneGeometry
+    from dashboards.series import SeriesLogger
+    from dashboards.viewer import open_recording
 
+    rec, url = open_recording(run, out, viewer, build_blueprint(scenario.robot_names), web_port=web_port)
+    geometry = SceneGeometry(scenario)
+    geometry.log_static(rec)
+    logger = SeriesLogger(rec, scenario, geometry)
+    logger.log_styles({r: len(a) for r, a in geometry.robot_qpos.items()})
+    logger.log_arrow_styles()
+    return logger, rec, url
 
 
 def cmd_dashboard(args) -> int:
     """Entry point of ``coop dashboard``."""
-    from coop.cli import load_with_overrides
+    from coop.cli import default_out_dir, load_with_overrides
     from coop.role_common import sigterm_as_interrupt
     from coop.zenoh_session import config_from_args, open_session
+    from dashboards.live import LiveDashboard
+    from dashboards.viewer import check_viewer
 
     sigterm_as_interrupt()
     scenario = load_with_overrides(args)
     run = keys.check_name("run", args.run)
-    with open_session(config_from_args(args, connect_timeout_s=args.startup_timeout)) as session:
-        dash = DashboardProcess(session, run, scenario)
+    viewer = check_viewer(getattr(args, "viewer", None))
+    if getattr(args, "linger", 0.0) < 0:
+        raise ConfigError("--linger", args.linger, "give 0 or a positive number of seconds")
+    out = Path(args.out) if getattr(args, "out", None) else default_out_dir(scenario.name)
+    out.mkdir(parents=True, exist_ok=True)
+    live = LiveDashboard(scenario, run)  # queues from the first sample on, logs once attached
+    rec = None
+    status = 130
+    try:
+        with open_session(config_from_args(args, connect_timeout_s=args.startup_timeout)) as session:
+            dash = DashboardProcess(session, run, scenario, live)  # subscribe first: miss nothing
+            try:
+                logger, rec, url = start_recording(scenario, run, out, viewer, getattr(args, "web_port", None))
+                live.attach(logger)
+                if url:
+                    print(f"coop dashboard: web viewer at {url}", flush=True)
+                status = dash.wait(args.startup_timeout)
+            except KeyboardInterrupt:
+                print("coop dashboard: interrupted", file=sys.stderr)
+            time.sleep(0.2)  # the last truth may trail the end message
+    finally:
+        live.close()
+        stats = {**live.stats(), "cpu_s": round(time.process_time(), 3)}  # all threads [s]
+        (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
         try:
-            status = dash.wait(args.startup_timeout)
+            if rec is not None:
+                rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError as error:  # a viewer that went away; the file sink is flushed first
+            print(f"coop dashboard: warning: the viewer did not take all the data ({error})",
+                  file=sys.stderr)
+    if rec is None:
+        return status
+    if url and status == 0 and args.linger > 0:
+        try:
+            time.sleep(args.linger)
         except KeyboardInterrupt:
-            print("coop dashboard: interrupted", file=sys.stderr)
-            return 130
-    counts = ", ".join(f"{v} {k}" for k, v in dash.counts.items())
-    print(f"coop dashboard: {dash.message}; received {counts}; "
-          f"{dash.rejects.total} payloads rejected", file=sys.stderr if status else sys.stdout)
+            pass
+    rec.disconnect()
+    if status == 130:
+        return 130
+    counts = ", ".join(f"{v} {k}" for k, v in stats["received"].items())
+    print(f"coop dashboard: {dash.message}; received {counts}; {stats['rejected']} payloads rejected, "
+          f"{stats['dropped']} dropped; {stats['logged_samples']} samples in {out / 'recording.rrd'}",
+          file=sys.stderr if status else sys.stdout)
     return status

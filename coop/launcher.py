@@ -52,7 +52,9 @@ def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robot
         cmds[f"agent {r}"] = base + ["agent", *common, "--robot", r, "--connect", endpoint,
                                      "--mode", getattr(args, "mode", "lockstep")]
     if not getattr(args, "no_dashboard", False):
-        cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint]
+        cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint, "--out", str(out)]
+        if getattr(args, "viewer", None):
+            cmds["dashboard"] += ["--viewer", args.viewer]
     return cmds
 
 
@@ -101,6 +103,18 @@ class _TruthWatcher:
         self.sub = session.declare_subscriber(key, on_truth)
 
 
+def _dashboard_counters(out: Path) -> dict:
+    """"dashboard_dropped" (payloads the dashboard dropped) and "dashboard_unpaired" from
+    ``out/dashboard.json``; both None if the dashboard wrote no such file."""
+    import json
+
+    try:
+        stats = json.loads((out / "dashboard.json").read_text())
+        return {"dashboard_dropped": int(stats["dropped"]), "dashboard_unpaired": int(stats["unpaired"])}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {"dashboard_dropped": None, "dashboard_unpaired": None}
+
+
 def run_distributed(scenario, out: Path, args) -> int:
     """Run ``scenario`` as separate processes over Zenoh; returns the exit status."""
     from coop import rundir
@@ -109,16 +123,24 @@ def run_distributed(scenario, out: Path, args) -> int:
 
     if scenario.velocity == "oracle":
         raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc")
+    if not getattr(args, "no_dashboard", False) and getattr(args, "viewer", None):
+        from dashboards.viewer import check_viewer
+
+        check_viewer(args.viewer)  # before any launch: a wrong viewer is a ConfigError
     out = Path(out).resolve()
     rundir.write_scenario(out, scenario)
     run = keys.new_run_id()
     endpoint = local_endpoint(getattr(args, "port", None) or free_port())
     cmds = role_commands(out / rundir.SCENARIO, out, run, endpoint, scenario.robot_names, args)
+    from coop.access import secure_role_commands
+
+    cmds, access = secure_role_commands(cmds, scenario, run, args)  # --access-control, --net-*
     procs = _spawn(cmds)
     progress = None
     status, failed = 0, []
     try:
-        with open_session(make_config(connect=[endpoint], connect_timeout_s=30.0)) as session:
+        with open_session(make_config(access.launcher_config if access else None,
+                                      connect=[endpoint], connect_timeout_s=30.0)) as session:
             watcher = _TruthWatcher(session, run, scenario.robot_names)
             plant_done_at = None
             while any(p.poll() is None for p in procs.values()):
@@ -129,7 +151,10 @@ def run_distributed(scenario, out: Path, args) -> int:
                     progress(k - k % progress.every, t)
                 if procs["plant"].poll() is not None:
                     plant_done_at = plant_done_at or time.monotonic()
-                    if time.monotonic() - plant_done_at > GRACE_S:
+                    late = time.monotonic() - plant_done_at
+                    if late > 2 * GRACE_S:
+                        _signal_all(procs, signal.SIGKILL)  # it ignored the SIGTERM too
+                    elif late > GRACE_S:
                         _signal_all(procs, signal.SIGTERM)  # a role that missed the end
                 time.sleep(POLL_S)
     except KeyboardInterrupt:
@@ -141,13 +166,18 @@ def run_distributed(scenario, out: Path, args) -> int:
         if progress is not None:
             progress.close()
         _wait_all(procs, GRACE_S)
+        _signal_all(procs, signal.SIGKILL)  # nothing the launcher started outlives it
+        _wait_all(procs, GRACE_S)
+        if access is not None:
+            access.remove()  # the credentials were for this run only
     failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode != 0]
     if status == 130:
         print("coop: interrupted; the children were stopped", file=sys.stderr)
         return 130
     if failed:
-        print(f"coop: error: {', '.join(failed)} failed; see the messages above "
-              f"(run directory: {out})", file=sys.stderr)
+        from coop.faults import describe_fault
+        print(describe_fault(out) or f"coop: error: {', '.join(failed)} failed; see the messages "
+              f"above (run directory: {out})", file=sys.stderr)
         return 1
     metrics = rundir.read_metrics(out)
     metrics["plant_pid"] = procs["plant"].pid
@@ -155,6 +185,7 @@ def run_distributed(scenario, out: Path, args) -> int:
         metrics["robots"][r]["pid"] = procs[f"agent {r}"].pid
     if "dashboard" in procs:
         metrics["dashboard_pid"] = procs["dashboard"].pid
+        metrics.update(_dashboard_counters(out))
     metrics["launcher_pid"] = os.getpid()
     rundir.write_metrics(out, metrics)
     print_summary(metrics, out)

@@ -5,7 +5,11 @@ Sequence:
   2. wait until the agent of every robot of the scenario is alive (``--startup-timeout``),
      and ask each for its pid (:mod:`coop.hello`) for metrics.json;
   3. run :class:`plant.loop.PlantLoop` with a :class:`coop.zenoh_exchange.ZenohExchange`;
-  4. publish the EndMsg, write truth.npz, metrics.json and scenario.toml into ``--out``,
+     on a fault of the exchange (an agent went away, a reply timed out, deadlines missed),
+     brake every arm for ``HOLD_S`` of simulated time (:func:`plant.brake.safe_stop`) and
+     record the fault in metrics.json's "faults" (:mod:`coop.faults`);
+  4. ask every agent for its rejection counts (:func:`coop.faults.query_rejects`),
+     publish the EndMsg, write truth.npz, metrics.json and scenario.toml into ``--out``,
      then wait (at most 2 s) for the other roles to leave, so that the router, which lives
      in this process, stays up until they have received the end.
 
@@ -28,12 +32,17 @@ from coop.errors import ConfigError, CoopError
 
 #: How long the plant keeps its router up after the end, for the others to leave [s].
 LINGER_S = 2.0
+#: Braked hold after a fault of the exchange [s of simulated time].
+HOLD_S = 1.0
 
 
 def cmd_plant(args) -> int:
     """Entry point of ``coop plant``."""
     from coop.cli import default_out_dir, load_with_overrides
+    from coop.errors import SimulationError
     from coop.experiment import finish, stop_steps, summarize
+    from coop.faults import fault_record, query_rejects
+    from plant.brake import safe_stop
     from coop.hello import query_pid
     from coop.role_common import Liveliness, sigterm_as_interrupt
     from coop.zenoh_exchange import ExchangeFault, ZenohExchange
@@ -49,6 +58,9 @@ def cmd_plant(args) -> int:
     if args.truth_every < 0:
         raise ConfigError("--truth-every", args.truth_every, "give 0 (never) or a step count")
     run = keys.check_name("run", args.run)
+    from coop.netfault import from_args as net_from_args
+
+    net = net_from_args(args)
     steps = stop_steps(scenario, args.duration)
     out = Path(args.out) if args.out else default_out_dir(scenario.name)
     agents = {keys.agent_role(r): r for r in scenario.robot_names}
@@ -58,7 +70,7 @@ def cmd_plant(args) -> int:
     with open_session(config_from_args(args, connect_timeout_s=args.startup_timeout)) as session:
         exchange = ZenohExchange(session, run, scenario, n, mode=args.mode, timeout_s=args.timeout,
                                  deadline_s=args.deadline, truth_every=args.truth_every,
-                                 object_pose=loop.plant.object_pose)
+                                 object_pose=loop.plant.object_pose, net=net)
         running = [False]
 
         def on_change(role: str, alive: bool) -> None:
@@ -78,13 +90,26 @@ def cmd_plant(args) -> int:
         except KeyboardInterrupt:
             return 130
         running[0] = True
-        faults: list[str] = []
+        faults: list[dict] = []
+        stop_summary = None
         reason, status = "complete", 0
         start = time.perf_counter()
+        T = scenario.control_period_s
         try:
             loop.run(exchange, steps=steps)
-        except (ExchangeFault, CoopError) as error:
-            faults.append(str(error))
+        except ExchangeFault as error:
+            faults.append(fault_record(error.role, error.kind, error.step * T, str(error),
+                                       step=error.step, detected_unix_s=error.detected_unix_s))
+            reason, status = "fault", 1
+            # The exchange raised before row k was recorded: brake from row k on.
+            stop_summary = safe_stop(loop, error.step, getattr(args, "hold", None) or HOLD_S)
+            print(f"coop plant: fault: {error}; every arm braked for "
+                  f"{stop_summary['hold_s']:g} s (object moved "
+                  f"{stop_summary['object_displacement_mm']:.1f} mm)", file=sys.stderr)
+        except CoopError as error:
+            kind = "simulation" if isinstance(error, SimulationError) else "error"
+            faults.append(fault_record(keys.PLANT_ROLE, kind, max(exchange.k, 0) * T, str(error),
+                                       step=max(exchange.k, 0)))
             reason, status = "fault", 1
             print(f"coop plant: fault: {error}", file=sys.stderr)
         except KeyboardInterrupt:
@@ -92,8 +117,9 @@ def cmd_plant(args) -> int:
         wall_s = time.perf_counter() - start
         running[0] = False
         k_last = max(exchange.k, 0)
-        end = EndMsg(seq=k_last, sim_time_s=k_last * scenario.control_period_s, reason=reason,
-                     detail=faults[0] if faults else "")
+        agent_rejects = {r: query_rejects(session, run, r) for r in scenario.robot_names}
+        end = EndMsg(seq=k_last, sim_time_s=k_last * T, reason=reason,
+                     detail=faults[0]["detail"] if faults else "")
         session.put(keys.end(run), end.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
         truth = loop.recorder.truth()
         metrics = summarize(scenario, truth, transport="zenoh", mode=args.mode,
@@ -101,7 +127,11 @@ def cmd_plant(args) -> int:
                             robot_pids=pids, faults=faults, compute_s=loop.compute_s,
                             torque_counters=loop.plant.counters,
                             extra={"loop_wall_s": loop.wall_s or wall_s, "run_id": run,
-                                   "end_reason": reason, **exchange.timing_metrics()})
+                                   "end_reason": reason, "safe_stop": stop_summary,
+                                   "net_faults": net.as_dict() if net is not None else None,
+                                   **exchange.timing_metrics()})
+        for r in scenario.robot_names:
+            metrics["robots"][r]["agent_bus_rejects"] = agent_rejects[r]
         finish(out, scenario, truth, metrics)
         # Keep the router up until the others got the end (they drop their tokens).
         live.wait_for(lambda roles, seen: roles <= {keys.PLANT_ROLE}, LINGER_S)

@@ -15,7 +15,19 @@ Two modes:
   are counted as late and still used if they are the newest.
 
 Every payload is untrusted: a failed decode or sequence check is counted in ``rejects`` and
-the payload dropped, never applied.
+the payload dropped, never applied; a sample whose key is not the one subscribed to counts
+as "wrong_key". Only a well-formed message whose seq is exactly the step being collected can
+be used: replays (stale or duplicate seq) and messages from the future are rejected. What
+this layer cannot tell apart is a forged, well-formed message with the right seq that
+arrives before the agent's own; keeping strangers off the torque keys is the job of
+Zenoh's access control (README, "Safety and security").
+
+Faults (:class:`ExchangeFault`, with the role, the kind and the wall time it was detected):
+"agent_gone" (the agent's liveliness token disappeared: a SIGKILLed process's within a few
+ms), "timeout" (lockstep: a reply missing after ``timeout_s``), "deadline" (real time: no
+valid torque at all, late ones included, from one agent for ``silence_s``, i.e. a frozen
+agent, whose token would only go at its lease). Deadline misses alone are not a fault:
+on 2 shared cores a slow but alive agent misses many, and the zero-order hold covers them.
 """
 
 from __future__ import annotations
@@ -33,8 +45,30 @@ from coop.errors import CoopError
 TAU, DIAG, GONE = "tau", "diag", "gone"
 
 
+#: Real time: an agent from which no valid torque (late ones included) arrived for this
+#: long is frozen: a fault [s]. libfranka stops after 20 lost packets in a row (20 ms at
+#: 1 kHz); an agent on 2 shared cores can be late for longer and still be alive.
+SILENCE_S = 0.25
+#: Real time: the agents' first torque may take this long after the first state [s].
+FIRST_REPLY_S = 2.0
+
+
 class ExchangeFault(CoopError):
-    """The plant cannot go on: a reply timed out in lockstep, or an agent went away."""
+    """The plant cannot go on: a reply timed out in lockstep, or an agent went away.
+
+    Attributes:
+        role: liveliness role of the agent at fault, e.g. ``"agent/a465"``.
+        kind: ``"agent_gone"``, ``"timeout"`` or ``"deadline"``.
+        step: control step k at which it was detected.
+        detected_unix_s: wall time (time.time()) at which the plant learned of it [s]:
+            for "agent_gone", when the liveliness DELETE reached the plant.
+    """
+
+    def __init__(self, message: str, *, role: str = "", kind: str = "timeout", step: int = 0,
+                 detected_unix_s: float | None = None):
+        super().__init__(message)
+        self.role, self.kind, self.step = role, kind, step
+        self.detected_unix_s = time.time() if detected_unix_s is None else detected_unix_s
 
 
 class ZenohExchange:
@@ -50,11 +84,12 @@ class ZenohExchange:
         deadline_s: realtime: time after the start of step k by which torque k must be in [s].
         truth_every: publish a TruthMsg every this many steps (0: never) [steps].
         object_pose: callable returning the object's (pos [m], quat wxyz), for the TruthMsg.
+        net: :class:`coop.netfault.NetFaults` to inject on the state and truth puts, or None.
     """
 
     def __init__(self, session, run: str, scenario, n: dict[str, int], *, mode: str = "lockstep",
                  timeout_s: float = 1.0, deadline_s: float | None = None, truth_every: int = 10,
-                 object_pose=None):
+                 object_pose=None, silence_s: float = SILENCE_S, net=None):
         self._object_pose = object_pose
         self.run, self.scenario, self.n, self.mode = run, scenario, n, mode
         self.names = tuple(scenario.robot_names)
@@ -68,6 +103,9 @@ class ZenohExchange:
         self.state_pubs = {r: session.declare_publisher(keys.state(run, r), congestion_control=block)
                            for r in self.names}
         self.truth_pub = session.declare_publisher(keys.truth(run))
+        if net is not None:  # injected network faults (coop.netfault), off by default
+            self.state_pubs = {r: net.wrap(p, "state", r) for r, p in self.state_pubs.items()}
+            self.truth_pub = net.wrap(self.truth_pub, "truth")
         self.guards = {}
         self.subs = []
         for r in self.names:
@@ -79,6 +117,8 @@ class ZenohExchange:
         self.latency_s = {r: [] for r in self.names}
         self.held: dict[str, tuple] = {}
         self.miss = dict.fromkeys(self.names, 0)
+        self.silence_s = silence_s
+        self.heard: dict[str, float] = {}  # robot -> perf_counter of its newest valid torque
         self.late = dict.fromkeys(self.names, 0)
         self.start: float | None = None
         self.k = -1
@@ -87,14 +127,15 @@ class ZenohExchange:
         put = self.inbox.put
 
         def on_sample(sample) -> None:
-            # Zenoh's thread: no decoding here, just hand the bytes over with their time.
-            put((kind, robot, key, sample.payload.to_bytes(), time.perf_counter()))
+            # Zenoh's thread: no decoding here, just hand the bytes over with their time
+            # and the key they came on (checked against ``key`` on the plant's thread).
+            put((kind, robot, str(sample.key_expr), sample.payload.to_bytes(), time.perf_counter()))
 
         return on_sample
 
     def agent_gone(self, robot: str) -> None:
         """Called (from any thread) when an agent's liveliness token disappears."""
-        self.inbox.put((GONE, robot, "", b"", time.perf_counter()))
+        self.inbox.put((GONE, robot, "", b"", time.time()))
 
     # --- one step ---
     def __call__(self, states: dict, truths: dict) -> dict:
@@ -123,6 +164,12 @@ class ZenohExchange:
             tau, diag = got.get((TAU, r)), got.get((DIAG, r))
             if tau is None:  # only in real time: lockstep raised already
                 self.miss[r] += 1
+                heard = self.heard.get(r)
+                silent = time.perf_counter() - (heard if heard is not None else self.start)
+                if silent > (self.silence_s if heard is not None else FIRST_REPLY_S):
+                    raise ExchangeFault(
+                        f"no torque from the agent of {r} for {silent * 1e3:.0f} ms (step {k})",
+                        role=f"agent/{r}", kind="deadline", step=k)
                 tau = self.held.get(r, (None, None))[0]
                 if tau is None:  # nothing valid yet: no torque rather than a guess
                     tau = self._zero_torque(k, r)
@@ -145,14 +192,18 @@ class ZenohExchange:
                 if self.mode == "realtime":
                     return got
                 missing = ", ".join(f"{kind} of {r}" for kind, r in sorted(want))
-                raise ExchangeFault(f"no {missing} for step {k} within {self.timeout_s:g} s") from None
+                first = sorted(want)[0][1]
+                raise ExchangeFault(f"no {missing} for step {k} within {self.timeout_s:g} s",
+                                    role=f"agent/{first}", kind="timeout", step=k) from None
             kind, r, key, payload, arrived = item
             if kind == GONE:
-                raise ExchangeFault(f"the agent of {r} went away at step {k}")
+                raise ExchangeFault(f"the agent of {r} went away at step {k}", role=f"agent/{r}",
+                                    kind="agent_gone", step=k, detected_unix_s=arrived)
             msg = self._decode(kind, r, key, payload, k)
             if msg is None:
                 continue
             if kind == TAU:
+                self.heard[r] = arrived
                 sent = self.sent_at.get(msg.seq)
                 if sent is not None:
                     self.latency_s[r].append(arrived - sent)
@@ -176,6 +227,8 @@ class ZenohExchange:
     def _decode(self, kind: str, r: str, key: str, payload: bytes, k: int):
         guard = self.guards[kind, r]
         try:
+            if key != guard.key:  # Zenoh delivers only what matches; checked all the same
+                raise BusSchemaError(key, "wrong_key", f"expected {guard.key!r}")
             if kind == TAU:
                 msg = TorqueMsg.decode(payload, key=key, n=self.n[r])
             else:

@@ -1,0 +1,292 @@
+"""Zenoh authentication and access control for a run: who may say and hear what on the bus.
+
+The plant's session is the Zenoh router; every other role is a client of it, and the router
+filters what goes in and out of each client by the user name the client authenticated with
+(``transport/auth/usrpwd``). What each user may do, for a scenario with robots R:
+
+==================  ====================================================================
+user                allowed (everything else is denied: ``default_permission: "deny"``)
+==================  ====================================================================
+``plant``           the router's own identity; its own traffic is local to the router and
+                    not filtered. As a client of another router (not used by ``coop
+                    run``) it may publish every state, the truth and the end, read every
+                    torque and diag, query every pid/rejects, and hold the plant token.
+``agent-<R>``       subscribe to ``coop/<run>/<R>/q`` and ``coop/<run>/end``; watch the
+                    plant's liveliness token; publish ``<R>/tau`` and ``<R>/diag``; answer
+                    queries on ``<R>/pid`` and ``<R>/rejects``; hold ``alive/agent/<R>``.
+``dashboard``       subscribe to ``coop/<run>/truth``, every ``<R>/diag`` and the end; watch
+                    the plant's token; hold ``alive/dashboard``. It publishes nothing. The
+                    launcher of ``coop run`` uses these credentials for its progress bar.
+==================  ====================================================================
+
+A session with wrong credentials cannot open (``zenoh.open`` fails at once); one without
+credentials is refused by the router as well, and would in any case match no subject, so the
+default "deny" lets nothing through. Denials are silent: a denied ``put()`` returns normally,
+a denied subscriber simply receives nothing.
+
+Files written by :func:`write_access_files` (mode 0600, in a 0700 directory):
+
+- ``credentials.txt``: the router's dictionary, one ``user:password`` per line;
+- ``plant.json5``: the router's config (mode, usrpwd with the dictionary, access_control);
+- ``agent-<R>.json5``, ``dashboard.json5``: each client's config (mode, user, password).
+
+None of them holds an endpoint: ``--listen``/``--connect`` on the command line add those.
+Passwords are 24 random bytes from :mod:`secrets` (urlsafe base64), new at every call.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import secrets
+from dataclasses import dataclass
+from pathlib import Path
+
+from bus_schema import keys
+from coop.errors import ConfigError
+
+PLANT_USER, DASHBOARD_USER = "plant", "dashboard"
+CREDENTIALS = "credentials.txt"
+
+
+def agent_user(robot: str) -> str:
+    """User name of the agent of ``robot``: ``"agent-<robot>"``."""
+    return f"agent-{keys.check_name('robot', robot)}"
+
+
+def users(robots) -> list[str]:
+    """Every user of a run with these robots: plant, one agent per robot, dashboard."""
+    return [PLANT_USER, *(agent_user(r) for r in robots), DASHBOARD_USER]
+
+
+def _rule(rule_id: str, flow: str, messages: list[str], key_exprs: list[str]) -> dict:
+    return {"id": rule_id, "permission": "allow", "flows": [flow], "messages": messages,
+            "key_exprs": key_exprs}
+
+
+def user_rules(run: str, robots, user: str) -> list[dict]:
+    """The allow rules of one user; ``run`` may be ``"*"`` (rules for any run id).
+
+    "ingress" is what the client sends to the router, "egress" what the router sends to it.
+    """
+    if run != "*":
+        keys.check_name("run", run)
+    base = f"{keys.PREFIX}/{run}"
+    end, plant_token = f"{base}/{keys.END}", f"{base}/{keys.ALIVE}/{keys.PLANT_ROLE}"
+    watch_plant = [
+        _rule(f"{user}:watch-plant-in", "ingress",
+              ["declare_liveliness_subscriber", "liveliness_query"], [plant_token]),
+        _rule(f"{user}:watch-plant-out", "egress", ["liveliness_token"], [plant_token]),
+    ]
+    robot_key = lambda r, suffix: f"{base}/{r}/{suffix}"  # noqa: E731
+    if user == DASHBOARD_USER:
+        read = [f"{base}/{keys.TRUTH}", end, *(robot_key(r, "diag") for r in robots)]
+        return [_rule(f"{user}:read-in", "ingress", ["declare_subscriber"], read),
+                _rule(f"{user}:read-out", "egress", ["put"], read),
+                _rule(f"{user}:token", "ingress", ["liveliness_token"],
+                      [f"{base}/{keys.ALIVE}/{keys.DASHBOARD_ROLE}"]), *watch_plant]
+    if user == PLANT_USER:
+        send = [*(robot_key(r, "q") for r in robots), f"{base}/{keys.TRUTH}", end]
+        hear = [*(robot_key(r, s) for r in robots for s in ("tau", "diag"))]
+        ask = [*(robot_key(r, s) for r in robots for s in ("pid", "rejects"))]
+        return [_rule(f"{user}:send", "ingress", ["put"], send),
+                _rule(f"{user}:send-match", "egress", ["declare_subscriber"], send),
+                _rule(f"{user}:hear-in", "ingress", ["declare_subscriber"], hear),
+                _rule(f"{user}:hear-out", "egress", ["put"], hear),
+                _rule(f"{user}:ask-in", "ingress", ["query"], ask),
+                _rule(f"{user}:ask-out", "egress", ["reply"], ask),
+                _rule(f"{user}:token", "ingress", ["liveliness_token"], [plant_token]),
+                _rule(f"{user}:watch-in", "ingress",
+                      ["declare_liveliness_subscriber", "liveliness_query"],
+                      [f"{base}/{keys.ALIVE}/**"]),
+                _rule(f"{user}:watch-out", "egress", ["liveliness_token"],
+                      [f"{base}/{keys.ALIVE}/**"])]
+    for r in robots:
+        if user == agent_user(r):
+            read = [robot_key(r, "q"), end]
+            serve = [robot_key(r, "pid"), robot_key(r, "rejects")]  # coop.hello, coop.faults
+            return [_rule(f"{user}:read-in", "ingress", ["declare_subscriber"], read),
+                    _rule(f"{user}:read-out", "egress", ["put"], read),
+                    _rule(f"{user}:write", "ingress", ["put"],
+                          [robot_key(r, "tau"), robot_key(r, "diag")]),
+                    # A declared publisher sends only once it knows of a subscriber.
+                    _rule(f"{user}:write-match", "egress", ["declare_subscriber"],
+                          [robot_key(r, "tau"), robot_key(r, "diag")]),
+                    _rule(f"{user}:serve-in", "ingress", ["declare_queryable", "reply"], serve),
+                    _rule(f"{user}:serve-out", "egress", ["query"], serve),
+                    _rule(f"{user}:token", "ingress", ["liveliness_token"],
+                          [f"{base}/{keys.ALIVE}/agent/{r}"]), *watch_plant]
+    raise ConfigError("user", user, f"use one of {users(robots)}")
+
+
+def access_control(run: str, robots) -> dict:
+    """The ``access_control`` section of the router's config: one subject per user, deny
+    by default."""
+    rules, subjects, policies = [], [], []
+    for user in users(robots):
+        own = user_rules(run, robots, user)
+        rules += own
+        subjects.append({"id": f"user:{user}", "usernames": [user]})
+        policies.append({"id": f"policy:{user}", "rules": [r["id"] for r in own],
+                         "subjects": [f"user:{user}"]})
+    return {"enabled": True, "default_permission": "deny", "rules": rules,
+            "subjects": subjects, "policies": policies}
+
+
+def _common(mode: str) -> dict:
+    # Multicast and gossip off: a peer that finds another one directly bypasses the router,
+    # and so its filtering (api-facts: "peers connected directly are not filtered").
+    return {"mode": mode, "scouting": {"multicast": {"enabled": False},
+                                      "gossip": {"enabled": False}}}
+
+
+def router_config(run: str, robots, dictionary_file: Path, password: str) -> dict:
+    """The plant's (router's) config: its own credentials, the dictionary, access control."""
+    conf = _common("router")
+    conf["transport"] = {"auth": {"usrpwd": {"user": PLANT_USER, "password": password,
+                                             "dictionary_file": str(dictionary_file)}}}
+    conf["access_control"] = access_control(run, robots)
+    return conf
+
+
+def client_config(user: str, password: str) -> dict:
+    """A client role's config: mode client and its credentials."""
+    conf = _common("client")
+    conf["transport"] = {"auth": {"usrpwd": {"user": user, "password": password}}}
+    return conf
+
+
+@dataclass(frozen=True)
+class AccessFiles:
+    """Paths written by :func:`write_access_files`; ``configs`` maps user -> json5 file."""
+
+    directory: Path
+    credentials: Path
+    configs: dict
+
+    def config_of(self, user: str) -> Path:
+        return self.configs[user]
+
+
+def _write_private(path: Path, text: str) -> None:
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.chmod(path, 0o600)  # an existing file keeps its mode through O_CREAT
+
+
+def write_access_files(scenario, out_dir, run: str = "*") -> AccessFiles:
+    """Write the credentials dictionary and every role's Zenoh config into ``out_dir``.
+
+    Args:
+        scenario: the scenario (its robot names make the users and the keys).
+        out_dir: directory to write into (created, mode 0700).
+        run: run id the rules are written for, or ``"*"`` for any run id.
+
+    Returns:
+        The paths (:class:`AccessFiles`).
+    """
+    robots = tuple(scenario.robot_names)
+    out = Path(out_dir).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    os.chmod(out, 0o700)
+    passwords = {u: secrets.token_urlsafe(24) for u in users(robots)}
+    credentials = out / CREDENTIALS
+    _write_private(credentials, "".join(f"{u}:{p}\n" for u, p in passwords.items()))
+    configs = {}
+    for user, password in passwords.items():
+        conf = (router_config(run, robots, credentials, password) if user == PLANT_USER
+                else client_config(user, password))
+        configs[user] = out / f"{user}.json5"
+        _write_private(configs[user], json.dumps(conf, indent=2) + "\n")
+    return AccessFiles(out, credentials, configs)
+
+
+def role_user(role: str) -> str:
+    """User of a launcher role name ("plant", "agent <robot>", "dashboard")."""
+    if role.startswith("agent "):
+        return agent_user(role.split(" ", 1)[1])
+    return role
+
+
+def add_access_arguments(p: argparse.ArgumentParser) -> None:
+    """Flags of ``coop access``."""
+    p.add_argument("--scenario", default="paper",
+                   help="scenario name in scenarios/ or path to a TOML file (default: paper)")
+    p.add_argument("--out", required=True, metavar="DIR", help="directory to write the files into")
+    p.add_argument("--run", default="*", metavar="RUN_ID",
+                   help="run id the rules allow (default '*': any run id)")
+
+
+def cmd_access(args) -> int:
+    """Entry point of ``coop access``: write the files and say how to use them."""
+    from coop.cli import load_with_overrides
+
+    scenario = load_with_overrides(args)
+    files = write_access_files(scenario, args.out, args.run)
+    print(f"credentials and configs for run {args.run} of {scenario.name!r} in {files.directory}:")
+    for user, path in files.configs.items():
+        print(f"  {user:<16} --zenoh-config {path}")
+    print(f"  (the router's dictionary: {files.credentials}; keep these files private)")
+    return 0
+
+
+def main_parser(sub) -> None:
+    """Register ``coop access`` on the subparsers of the ``coop`` command."""
+    p = sub.add_parser("access", help="write Zenoh credentials and access-control configs")
+    add_access_arguments(p)
+    p.set_defaults(func=cmd_access)
+
+
+def add_security_parsers(sub) -> None:
+    """Register ``coop access``, ``coop run --access-control``, and the network-fault flags
+    (:mod:`coop.netfault`) of ``coop run``, ``coop plant`` and ``coop agent``."""
+    from coop.netfault import add_net_arguments
+
+    main_parser(sub)
+    run = sub.choices["run"]
+    run.add_argument("--access-control", action="store_true",
+                     help="zenoh: per-role credentials and access-control rules (coop/access.py), "
+                          "generated in a private temporary directory for this run")
+    for name in ("run", "plant", "agent"):
+        add_net_arguments(sub.choices[name])
+
+
+@dataclass
+class RunAccess:
+    """The access files of one ``coop run --access-control``, in a temporary directory."""
+
+    files: AccessFiles
+
+    @property
+    def launcher_config(self) -> str:
+        """The launcher only reads the truth (progress bar): it uses the dashboard's user."""
+        return str(self.files.config_of(DASHBOARD_USER))
+
+    def remove(self) -> None:
+        import shutil
+
+        shutil.rmtree(self.files.directory, ignore_errors=True)
+
+
+def secure_role_commands(cmds: dict, scenario, run: str, args) -> tuple[dict, RunAccess | None]:
+    """Add ``--zenoh-config`` (``--access-control``) and the ``--net-*`` flags to the
+    launcher's role commands (``{"plant": argv, "agent <R>": argv, "dashboard": argv}``).
+
+    Returns the new commands and the :class:`RunAccess` (None without --access-control);
+    the caller removes its directory once the children have exited.
+    """
+    import tempfile
+
+    from coop.netfault import net_argv
+
+    net = net_argv(args)  # ConfigError before anything starts
+    out = {name: list(cmd) + (net if name == "plant" or name.startswith("agent ") else [])
+           for name, cmd in cmds.items()}
+    if not getattr(args, "access_control", False):
+        return out, None
+    access = RunAccess(write_access_files(scenario, tempfile.mkdtemp(prefix="coop-access-"), run))
+    for name in out:
+        out[name] += ["--zenoh-config", str(access.files.config_of(role_user(name)))]
+    return out, access

@@ -1,0 +1,195 @@
+"""The live side of the dashboard: cheap bus callbacks, and a worker thread that logs to Rerun.
+
+The Zenoh callbacks only append ``(kind, robot, payload bytes)`` to a bounded queue, so they
+never hold Zenoh's threads, and so never the control loop. A worker thread decodes (every
+payload is untrusted: a BusSchemaError is counted and the payload dropped), pairs each
+TruthMsg with the DiagMsg of the same seq from every robot (for the observation error), and
+sends the samples to Rerun in columns every FLUSH_S of wall time.
+
+If the worker falls behind and the queue is full, new payloads are dropped and counted
+(``dropped``); a truth sample whose DiagMsg never arrives is logged with a NaN observation
+error and counted (``unpaired``). :meth:`LiveDashboard.stats` is what goes into
+``DIR/dashboard.json``.
+
+Decimation: agents publish a DiagMsg every step, the plant a TruthMsg every few steps. The
+worker reads only the seq of a DiagMsg (a msgpack unpack, itself checked) and fully decodes
+and validates it only if a TruthMsg of that seq is waiting, or may still come (same stride as
+the last two truths); the others are counted in ``received`` and ``skipped``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+
+import numpy as np
+
+from bus_schema import SCHEMA_VERSION, BusSchemaError, DiagMsg, RejectCounter, TruthMsg, keys
+from bus_schema.codec import read_seq, unpack_map
+from dashboards.series import Sample
+
+#: Most payloads waiting for the worker; beyond this they are dropped (and counted).
+QUEUE_MAX = 100_000
+#: Wall time between two batches sent to Rerun [s].
+FLUSH_S = 1.0
+#: Before the first TruthMsg, DiagMsgs of seq up to this are kept for pairing [steps].
+DIAG_BEFORE_TRUTH = 1000
+#: A truth sample waits at most this long [s] for its DiagMsgs before being sent without them.
+PAIR_WAIT_S = 1.0
+
+
+class LiveDashboard:
+    """Decodes, pairs and logs what arrives; see the module docstring.
+
+    Args:
+        scenario: the run's scenario (robot names).
+        run: the run id (key names in error messages).
+        logger: a :class:`dashboards.series.SeriesLogger` (its ``send`` takes a batch), or
+            None until :meth:`attach`: the subscriptions can start before the recording
+            (a viewer may take seconds to start), the samples wait in ``pending``.
+    """
+
+    def __init__(self, scenario, run: str, logger=None):
+        self.run, self.logger = run, logger
+        self.robots = tuple(scenario.robot_names)
+        self.truth_key = keys.truth(run)
+        self.diag_keys = {r: keys.diag(run, r) for r in self.robots}
+        self.queue: deque = deque()
+        self.dropped = 0
+        self.unpaired = 0
+        self.rejects = RejectCounter()
+        self.counts = {"truth": 0, **{f"{r}.diag": 0 for r in self.robots}}
+        self.pending: dict[int, tuple[float, Sample]] = {}  # seq -> (arrival wall time, sample)
+        self.diag: dict[str, dict[int, np.ndarray]] = {r: {} for r in self.robots}
+        self.last_sent_seq = -1
+        self.newest_truth = -1
+        self.stride = 1  # gap between the last two truth seqs [steps]
+        self.skipped = 0
+        self.logged = 0
+        self.busy_s = 0.0  # worker time spent decoding and logging [s]
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._work, name="dashboard-worker", daemon=True)
+        self.thread.start()
+
+    # --- Zenoh callbacks: O(1), no decoding -------------------------------------------------
+    def _push(self, item) -> None:
+        if len(self.queue) >= QUEUE_MAX:
+            self.dropped += 1
+        else:
+            self.queue.append(item)
+
+    def on_truth(self, sample) -> None:
+        self._push((None, sample.payload.to_bytes()))
+
+    def diag_callback(self, robot: str):
+        def on_diag(sample) -> None:
+            self._push((robot, sample.payload.to_bytes()))
+
+        return on_diag
+
+    # --- worker ------------------------------------------------------------------------------
+    def _decode(self, robot, payload: bytes) -> None:
+        try:
+            if robot is None:
+                msg = TruthMsg.decode(payload, key=self.truth_key, robots=self.robots)
+            else:
+                key = self.diag_keys[robot]
+                seq = read_seq(unpack_map(payload, key, SCHEMA_VERSION), key)
+                if not self._wanted(seq):
+                    self.counts[f"{robot}.diag"] += 1
+                    self.skipped += 1
+                    return
+                msg = DiagMsg.decode(payload, key=key)
+        except BusSchemaError as error:
+            self.rejects.add(error)
+            return
+        if robot is not None:
+            self.counts[f"{robot}.diag"] += 1
+            self.diag[robot][msg.seq] = msg.qdot_hat
+            return
+        self.counts["truth"] += 1
+        if msg.seq > self.newest_truth:
+            if self.newest_truth >= 0:
+                self.stride = msg.seq - self.newest_truth
+            self.newest_truth = msg.seq
+        if msg.seq <= self.last_sent_seq or msg.seq in self.pending:
+            return  # late or repeated: the timeline already went past it
+        rt = msg.robots
+        s = Sample(seq=msg.seq, t=msg.sim_time_s, phase=msg.phase,
+                   q={r: rt[r].q for r in self.robots}, qdot={r: rt[r].qdot for r in self.robots},
+                   tau={r: rt[r].tau for r in self.robots},
+                   force_world={r: rt[r].force_world for r in self.robots},
+                   tip_pos={r: rt[r].tip_pos for r in self.robots},
+                   object_pos=msg.object_pos, object_quat=msg.object_quat, qdot_hat={})
+        self.pending[msg.seq] = (time.monotonic(), s)
+
+    def _wanted(self, seq: int) -> bool:
+        """Whether the DiagMsg of step ``seq`` can pair with a TruthMsg (waiting or to come)."""
+        if seq in self.pending:
+            return True
+        if self.newest_truth < 0 and seq > DIAG_BEFORE_TRUTH:
+            return False  # no truth yet (maybe never: --truth-every 0): don't hoard diagnostics
+        return seq > self.newest_truth and (seq - max(self.newest_truth, 0)) % self.stride == 0
+
+    def _ready(self, final: bool) -> list[Sample]:
+        """Pending samples that can be sent now, in seq order, paired where possible."""
+        now, out = time.monotonic(), []
+        for seq in sorted(self.pending):
+            arrived, s = self.pending[seq]
+            for r in self.robots:
+                if r not in s.qdot_hat and seq in self.diag[r]:
+                    s.qdot_hat[r] = self.diag[r][seq]
+            if len(s.qdot_hat) < len(self.robots) and not final and now - arrived < PAIR_WAIT_S:
+                break  # keep the order: wait for this one's diagnostics
+            if len(s.qdot_hat) < len(self.robots):
+                self.unpaired += 1
+            out.append(s)
+            del self.pending[seq]
+            self.last_sent_seq = seq
+        for r in self.robots:  # forget the diagnostics nobody will ask for
+            d = self.diag[r]
+            for seq in [k for k in d if k <= self.last_sent_seq]:
+                del d[seq]
+        return out
+
+    def attach(self, logger) -> None:
+        """Start sending to ``logger`` (what arrived before is sent at the next flush)."""
+        self.logger = logger
+
+    def _flush(self, final: bool = False) -> None:
+        if self.logger is None:
+            return
+        batch = self._ready(final)
+        if batch:
+            self.logger.send(batch)
+            self.logged += len(batch)
+
+    def _work(self) -> None:
+        next_flush = time.monotonic() + FLUSH_S
+        while True:
+            stopping = self._stop.is_set()
+            start = time.perf_counter()
+            n = len(self.queue)
+            for _ in range(n):
+                self._decode(*self.queue.popleft())
+            if time.monotonic() >= next_flush or stopping:
+                self._flush(final=stopping)
+                next_flush = time.monotonic() + FLUSH_S
+            self.busy_s += time.perf_counter() - start
+            if stopping and not self.queue:
+                return
+            if not n:
+                time.sleep(0.01)
+
+    def close(self, timeout_s: float = 30.0) -> None:
+        """Drain the queue, send what is left, and stop the worker."""
+        self._stop.set()
+        self.thread.join(timeout_s)
+
+    def stats(self) -> dict:
+        """Counters for ``DIR/dashboard.json``."""
+        return {"dropped": self.dropped, "unpaired": self.unpaired, "logged_samples": self.logged,
+                "skipped_diag": self.skipped,
+                "rejected": self.rejects.total, "received": dict(self.counts),
+                "worker_busy_s": round(self.busy_s, 3)}

@@ -1,0 +1,129 @@
+"""The 3D scene of a run for Rerun, drawn from MuJoCo's compiled model (Rerun has no MJCF importer).
+
+Entities (world frame = the scenario's palm frame, z up, metres):
+
+    world/geoms/<geom>       one shape per geom (static), moved by a Transform3D per sample;
+                             geom names keep MuJoCo's ``"<robot>/"`` prefix, e.g. ``a465/forearm_geom``
+    world/path/<robot>       the desired fingertip-centre path over the whole scenario (static)
+
+Each geom's shape is logged once, in the geom's own frame; its pose (MuJoCo's geom_xpos,
+geom_xmat) is sent per sample with :meth:`SceneGeometry.pose_columns`. MuJoCo conventions:
+a capsule or cylinder is centred on its frame with its axis along z, ``size[1]`` its half
+length; a box's ``size`` is its half sizes; a sphere's ``size[0]`` its radius.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+#: Half size of the floor drawn as a thin box [m] (MuJoCo's plane is infinite).
+FLOOR_HALF_M = (0.6, 0.5, 0.001)
+
+
+def _rgba(rgba) -> list[int]:
+    return [int(round(255 * float(c))) for c in rgba]
+
+
+class SceneGeometry:
+    """The compiled MuJoCo world of ``scenario`` and forward kinematics of its geoms.
+
+    Attributes:
+        model, data: the compiled MjModel and a scratch MjData.
+        geoms: (geom id, entity path) of every drawn geom.
+        robot_qpos: robot name -> qpos addresses of its joints.
+    """
+
+    def __init__(self, scenario):
+        from plant.scene import build_spec, index
+
+        self.scenario = scenario
+        self.model = build_spec(scenario).compile()
+        self.data = mujoco.MjData(self.model)
+        idx = index(self.model, list(scenario.robot_names))
+        self.robot_qpos = idx.robot_qpos
+        self.object_qpos = idx.object_qpos
+        self.geoms: list[tuple[int, str]] = []
+        self.static_geoms: list[tuple[int, str]] = []  # attached to the world body: never move
+        for g in range(self.model.ngeom):
+            name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
+            path = f"world/geoms/{name}"
+            (self.static_geoms if self.model.geom_bodyid[g] == 0 else self.geoms).append((g, path))
+        mujoco.mj_kinematics(self.model, self.data)  # initial pose, for the static geoms
+
+    def shape(self, g: int):
+        """The Rerun archetype of geom ``g`` in its own frame."""
+        m = self.model
+        size, color = m.geom_size[g], _rgba(m.geom_rgba[g])
+        kind = m.geom_type[g]
+        if kind == mujoco.mjtGeom.mjGEOM_BOX:
+            return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
+        if kind == mujoco.mjtGeom.mjGEOM_PLANE:
+            return rr.Boxes3D(half_sizes=[FLOOR_HALF_M], centers=[[0.3, 0.0, -FLOOR_HALF_M[2]]],
+                              colors=[color], fill_mode="solid")
+        if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
+            return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
+        if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # Rerun's capsule runs from z = 0 to z = length
+            return rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]],
+                                 translations=[[0.0, 0.0, -size[1]]], colors=[color])
+        if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:  # centred, along z, as in MuJoCo
+            return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color],
+                                  fill_mode="solid")
+        return rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.01], colors=[color])  # mesh etc.: a dot
+
+    def log_static(self, rec, path_step_s: float = 0.01) -> None:
+        """Shapes of every geom, the fixed geoms' poses, and each robot's desired path."""
+        from coop import models
+        from coop.task_path import TaskPath
+
+        rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for g, path in self.static_geoms + self.geoms:
+            rec.log(path, self.shape(g), static=True)
+        for g, path in self.static_geoms:
+            rec.log(path, rr.Transform3D(translation=self.data.geom_xpos[g],
+                                         mat3x3=self.data.geom_xmat[g].reshape(3, 3)), static=True)
+        t = np.arange(0.0, self.scenario.duration_s + path_step_s / 2, path_step_s)
+        for spec in self.scenario.robots:
+            tp = TaskPath(self.scenario, spec.name, models.fingertip_radius_m(spec.model))
+            rec.log(f"world/path/{spec.name}",
+                    rr.LineStrips3D([tp.sample(t)[0]], radii=[0.0008], colors=[[40, 200, 90]]),
+                    static=True)
+
+    def poses(self, q: dict[str, np.ndarray], object_pos: np.ndarray,
+              object_quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World poses of the moving geoms for N samples.
+
+        Args:
+            q: robot name -> joint positions, (N, n) [rad].
+            object_pos: (N, 3) [m]; object_quat: (N, 4), (w, x, y, z), object -> world.
+
+        Returns:
+            positions (G, N, 3) [m] and rotation matrices (G, N, 3, 3), geom frame -> world,
+            in the order of :attr:`geoms`.
+        """
+        N = len(object_pos)
+        G = len(self.geoms)
+        ids = [g for g, _ in self.geoms]
+        pos, rot = np.empty((G, N, 3)), np.empty((G, N, 3, 3))
+        m, d, a = self.model, self.data, self.object_qpos
+        for k in range(N):
+            for r, adr in self.robot_qpos.items():
+                d.qpos[adr] = q[r][k]
+            d.qpos[a:a + 3] = object_pos[k]
+            d.qpos[a + 3:a + 7] = object_quat[k]
+            mujoco.mj_kinematics(m, d)
+            pos[:, k] = d.geom_xpos[ids]
+            rot[:, k] = d.geom_xmat[ids].reshape(G, 3, 3)
+        return pos, rot
+
+    def send_poses(self, rec, t: np.ndarray, q: dict, object_pos: np.ndarray,
+                   object_quat: np.ndarray) -> None:
+        """Send the moving geoms' poses at sim times ``t`` [s] as one column per geom."""
+        if len(t) == 0:
+            return
+        pos, rot = self.poses(q, object_pos, object_quat)
+        index = [rr.TimeColumn("sim_time", duration=t)]
+        for i, (_, path) in enumerate(self.geoms):
+            rec.send_columns(path, indexes=index,
+                             columns=rr.Transform3D.columns(translation=pos[i], mat3x3=rot[i]))

@@ -1,0 +1,90 @@
+"""Where the dashboard's recording goes: always ``DIR/recording.rrd``, plus the chosen viewer.
+
+    spawn   the native viewer (``rerun`` executable), fed over gRPC; needs a display
+    web     a gRPC server and the web viewer, both on free ports of 127.0.0.1; the URL is printed
+    none    the file only
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+from urllib.parse import quote
+
+import rerun as rr
+
+from coop.errors import ConfigError
+
+VIEWERS = ("spawn", "web", "none")
+RRD_NAME = "recording.rrd"
+#: Memory the web viewer's gRPC server may buffer for late viewers (the file has everything).
+SERVER_MEMORY_LIMIT = "512MiB"
+
+
+def default_viewer() -> str:
+    """``spawn`` where a display exists (DISPLAY or WAYLAND_DISPLAY set), else ``none``."""
+    return "spawn" if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") else "none"
+
+
+def check_viewer(viewer: str | None) -> str:
+    """The viewer to use; ConfigError for a name not in VIEWERS or spawn without a display."""
+    viewer = viewer or default_viewer()
+    if viewer not in VIEWERS:
+        raise ConfigError("--viewer", viewer, f"use one of {', '.join(VIEWERS)}")
+    if viewer == "spawn" and default_viewer() != "spawn":
+        raise ConfigError("--viewer", viewer, "there is no display (DISPLAY is unset): "
+                                              "use --viewer web or --viewer none")
+    return viewer
+
+
+def _listening(port: int, wait_s: float = 3.0) -> bool:
+    """Whether something accepts TCP connections on 127.0.0.1:port within ``wait_s`` [s]."""
+    import socket
+    import time
+
+    deadline = time.monotonic() + wait_s
+    while True:
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                return True
+        except OSError:
+            if time.monotonic() > deadline:
+                return False
+            time.sleep(0.1)
+
+
+def open_recording(run: str, out_dir: Path, viewer: str, blueprint, web_port: int | None = None,
+                   grpc_port: int | None = None):
+    """A RecordingStream writing ``out_dir/recording.rrd`` and feeding ``viewer``.
+
+    Returns ``(rec, url)``: url is the web viewer's address (``web``), else None.
+    """
+    from coop.zenoh_session import free_port
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rec = rr.RecordingStream("coop", recording_id=run)
+    sinks = [rr.FileSink(str(out_dir / RRD_NAME))]
+    url = None
+    if viewer == "spawn":
+        port = grpc_port or free_port()
+        # the venv's own viewer, found even when the venv is not on PATH
+        exe = Path(sys.executable).with_name("rerun")
+        rr.spawn(port=port, connect=False, recording=rec,
+                 executable_path=str(exe) if exe.is_file() else None)
+        if _listening(port):
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))
+        else:
+            print("coop dashboard: warning: the native viewer did not start (no usable display?); "
+                  f"recording to {out_dir / RRD_NAME} only", file=sys.stderr)
+    elif viewer == "web":
+        server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=grpc_port or free_port(),
+                                   server_memory_limit=SERVER_MEMORY_LIMIT)
+        sinks.append(server)
+        web_port = web_port or free_port()
+        rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=server.uri)
+        url = f"http://127.0.0.1:{web_port}/?url={quote(server.uri, safe='')}"
+    rec.set_sinks(*sinks, default_blueprint=blueprint)
+    rec.send_blueprint(blueprint, make_active=True, make_default=True)
+    return rec, url

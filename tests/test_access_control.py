@@ -1,0 +1,228 @@
+"""Zenoh authentication and access control (coop/access.py), with real sessions.
+
+The router is a session opened with the plant's generated config (as ``coop plant`` does);
+the others are clients with the generated configs, or intruders. Each test has its own run
+id and free port. Denials are silent, so each "0 received" comes with a control that shows
+the same path carrying messages for the user that is allowed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import stat
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bus_schema import StateMsg, TorqueMsg, keys
+from coop import rundir
+from coop.access import (DASHBOARD_USER, PLANT_USER, agent_user, client_config, users,
+                         write_access_files)
+from coop.cli import resolve_scenario_path
+from coop.errors import ConfigError
+from coop.scenario import load_scenario
+from coop.zenoh_session import free_port, local_endpoint, make_config
+
+REPO = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+N = 200  # messages per attempt
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario(resolve_scenario_path("short"))
+
+
+class Counter:
+    def __init__(self):
+        self.n, self.lock = 0, threading.Lock()
+
+    def __call__(self, sample) -> None:
+        with self.lock:
+            self.n += 1
+
+
+@pytest.fixture
+def bus(tmp_path, scenario):
+    """(run, files, endpoint, router session opened with the plant's config)."""
+    import zenoh
+
+    run, ep = keys.new_run_id(), local_endpoint(free_port())
+    files = write_access_files(scenario, tmp_path / "access", run)
+    router = zenoh.open(make_config(str(files.config_of(PLANT_USER)), listen=[ep]))
+    yield run, files, ep, router
+    router.close()
+
+
+def open_client(conf_file, ep: str):
+    """A client session, or None if the router refused it (wrong or missing credentials)."""
+    import zenoh
+
+    try:
+        return zenoh.open(make_config(str(conf_file) if conf_file else None, connect=[ep],
+                                      connect_timeout_s=1.5))
+    except Exception:  # zenoh.ZError: "Unable to connect ... Timeout"
+        return None
+
+
+def wrong_password_file(tmp_path: Path, user: str) -> Path:
+    path = tmp_path / f"wrong-{user}.json5"
+    path.write_text(json.dumps(client_config(user, "not-the-password")))
+    return path
+
+
+def test_files_are_private_and_one_user_per_role(tmp_path, scenario):
+    files = write_access_files(scenario, tmp_path / "acc", keys.new_run_id())
+    assert set(files.configs) == {"plant", "agent-a465", "agent-a255", "dashboard"}
+    assert stat.S_IMODE(files.directory.stat().st_mode) == 0o700
+    for path in [files.credentials, *files.configs.values()]:
+        assert stat.S_IMODE(path.stat().st_mode) == 0o600, path
+    lines = files.credentials.read_text().split()
+    assert [ln.split(":")[0] for ln in lines] == users(("a465", "a255"))
+    assert len({ln.split(":")[1] for ln in lines}) == len(lines)  # distinct passwords
+    router = json.loads(files.config_of(PLANT_USER).read_text())
+    acl = router["access_control"]
+    assert router["mode"] == "router" and acl["enabled"] and acl["default_permission"] == "deny"
+    # Every subject is one user: an interface or catch-all subject would be OR-ed in.
+    assert all(set(s) == {"id", "usernames"} and len(s["usernames"]) == 1 for s in acl["subjects"])
+    for robot, other in (("a465", "a255"), ("a255", "a465")):
+        client = json.loads(files.config_of(agent_user(robot)).read_text())
+        assert client["mode"] == "client" and "access_control" not in client
+        own = [r for r in acl["rules"] if r["id"].startswith(agent_user(robot) + ":")]
+        assert own and not any(other in k for r in own for k in r["key_exprs"])
+        assert not any("*" in k for r in own for k in r["key_exprs"])
+    dash = [r for r in acl["rules"] if r["id"].startswith(DASHBOARD_USER + ":")]
+    assert not any(r["flows"] == ["ingress"] and "put" in r["messages"] for r in dash)
+
+
+def test_intruder_torques_never_reach_the_plant(bus, tmp_path):
+    run, files, ep, router = bus
+    key = keys.torque(run, "a465")
+    at_plant = Counter()
+    sub = router.declare_subscriber(key, at_plant)  # in the plant's (router's) own session
+    payload = TorqueMsg(seq=0, tau=np.full(3, 1e6), compute_s=0.0).encode()
+    attempts = {
+        "no credentials": None,
+        "wrong password": wrong_password_file(tmp_path, agent_user("a465")),
+        "dashboard's credentials": files.config_of(DASHBOARD_USER),
+        "agent a255's credentials": files.config_of(agent_user("a255")),
+    }
+    refused = []
+    for name, conf in attempts.items():
+        s = open_client(conf, ep)
+        if s is None:
+            refused.append(name)
+            continue
+        pub = s.declare_publisher(key)
+        time.sleep(0.2)
+        for _ in range(N):
+            pub.put(payload)
+            s.put(key, payload)
+        time.sleep(0.3)
+        s.close()
+    assert at_plant.n == 0, f"{at_plant.n} of {2 * N} intruder torques reached the plant"
+    assert {"no credentials", "wrong password"} <= set(refused), refused
+    # Control: the same puts with a465's own credentials do arrive, all of them.
+    s = open_client(files.config_of(agent_user("a465")), ep)
+    assert s is not None
+    pub = s.declare_publisher(key)
+    time.sleep(0.2)
+    for _ in range(N):
+        pub.put(payload)
+    deadline = time.monotonic() + 3
+    while at_plant.n < N and time.monotonic() < deadline:
+        time.sleep(0.05)
+    s.close()
+    del sub
+    assert at_plant.n == N
+
+
+def test_an_agent_cannot_read_the_other_robots_state(bus):
+    run, files, ep, router = bus
+    a465 = open_client(files.config_of(agent_user("a465")), ep)
+    a255 = open_client(files.config_of(agent_user("a255")), ep)
+    assert a465 is not None and a255 is not None
+    spy, spy_wild, spy_truth, genuine = Counter(), Counter(), Counter(), Counter()
+    subs = [a465.declare_subscriber(keys.state(run, "a255"), spy),
+            a465.declare_subscriber(f"coop/{run}/**", spy_wild),
+            a465.declare_subscriber(keys.truth(run), spy_truth),
+            a255.declare_subscriber(keys.state(run, "a255"), genuine)]
+    time.sleep(0.3)
+    msg = StateMsg(seq=0, sim_time_s=0.0, q=np.zeros(3)).encode()
+    for _ in range(N):
+        router.put(keys.state(run, "a255"), msg)
+        router.put(keys.truth(run), b"t")
+    deadline = time.monotonic() + 3
+    while genuine.n < N and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.2)
+    assert genuine.n == N  # a255's agent receives its state
+    assert (spy.n, spy_wild.n, spy_truth.n) == (0, 0, 0)
+    del subs
+    a465.close()
+    a255.close()
+
+
+def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
+    """`coop run --access-control` (short, lockstep): every role authenticated, every
+    message allowed that the run needs, and truth.npz bit-identical to the run without
+    access control (the in-process run, which tests/test_distributed.py shows equal to the
+    Zenoh run without it)."""
+    from coop.experiment import run_inproc
+
+    out = tmp_path / "secure"
+    p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short",
+                        "--access-control", "--out", str(out), "--no-progress"], env=ENV,
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr
+    m = rundir.read_metrics(out)
+    assert m["steps"] == 6000 and m["object_held"] is True
+    # The plant's queries (pid, rejects) went through the agents' rules too.
+    assert all(m["robots"][r]["agent_bus_rejects"] is not None for r in ("a465", "a255"))
+    assert all(m["robots"][r]["pid"] > 0 for r in ("a465", "a255"))
+    run_inproc(load_scenario(out / rundir.SCENARIO), tmp_path / "inproc")
+    a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(out)
+    assert a.keys() == b.keys()
+    assert [k for k in a if not np.array_equal(a[k], b[k])] == []
+    assert not any(out.glob("*.json5")) and not (out / "credentials.txt").exists()
+
+
+def test_coop_access_command(tmp_path):
+    ok = subprocess.run([sys.executable, "-m", "coop.cli", "access", "--scenario", "short",
+                         "--out", str(tmp_path / "a")], env=ENV, capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    assert (tmp_path / "a" / "agent-a465.json5").is_file()
+    bad = subprocess.run([sys.executable, "-m", "coop.cli", "access", "--scenario", "short",
+                          "--out", str(tmp_path / "b"), "--run", "a/b"], env=ENV,
+                         capture_output=True, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr and "run" in bad.stderr
+
+
+def test_unknown_user_is_a_config_error():
+    from coop.access import user_rules
+
+    with pytest.raises(ConfigError):
+        user_rules("r1", ("a465",), "agent-a999")
+
+
+def test_agent_rules_name_exactly_the_keys_the_code_uses():
+    """A key renamed in bus_schema.keys or coop.faults must show up here, not as a silent
+    denial in a secure run."""
+    from coop.access import user_rules
+    from coop.agent_role import agent_keys
+    from coop.faults import rejects_key
+
+    run = keys.new_run_id()
+    for robot in ("a465", "a255"):
+        allowed = {k for r in user_rules(run, ("a465", "a255"), agent_user(robot))
+                   for k in r["key_exprs"]}
+        used = {k for ks in agent_keys(run, robot).values() for k in ks}
+        used |= {keys.torque(run, robot), keys.diag(run, robot), keys.pid(run, robot),
+                 rejects_key(run, robot), keys.alive(run, keys.agent_role(robot))}
+        assert allowed == used

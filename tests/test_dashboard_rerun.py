@@ -1,0 +1,194 @@
+"""The Rerun dashboard: the .rrd of a real short run over Zenoh, and the worker's bookkeeping.
+
+The .rrd is read back with ``rerun.chunk.RrdReader`` (Rerun 0.41): it must hold the
+expected entities, one sample per TruthMsg the dashboard kept, and the same values as the
+plant's truth.npz at those steps.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bus_schema import DiagMsg, RobotTruth, TruthMsg
+from coop import rundir
+from coop.scenario import load_scenario
+from dashboards import live as live_mod
+from dashboards.live import LiveDashboard
+
+REPO = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+ROBOTS = ("a465", "a255")
+TRUTH_EVERY = 10
+
+
+def read_rrd(path: Path) -> dict[str, dict]:
+    """entity path -> {"rows": temporal rows, "static": static rows, "t": sim times [s], "values": list}."""
+    from rerun.chunk import RrdReader
+
+    out: dict[str, dict] = defaultdict(lambda: {"rows": 0, "static": 0, "t": [], "values": []})
+    for chunk in RrdReader(str(path)).stream().collect().stream():
+        e = out[str(chunk.entity_path)]
+        if chunk.is_static:
+            e["static"] += chunk.num_rows
+            continue
+        e["rows"] += chunk.num_rows
+        rb = chunk.to_record_batch()
+        if "sim_time" in rb.schema.names:
+            e["t"] += [v.value / 1e9 for v in rb.column("sim_time")]
+        if "Scalars:scalars" in rb.schema.names:
+            e["values"] += rb.column("Scalars:scalars").to_pylist()
+    return dict(out)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("dash-short")
+    p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--out", str(out),
+                        "--no-progress", "--viewer", "none"], env=ENV, capture_output=True, text=True,
+                       timeout=180)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out, read_rrd(out / "recording.rrd")
+
+
+def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):
+    out, rrd = short_run
+    stats = json.loads((out / "dashboard.json").read_text())
+    n = stats["logged_samples"]
+    steps = rundir.read_metrics(out)["steps"]
+    assert stats["dropped"] == 0 and stats["rejected"] == 0
+    assert n >= 0.95 * steps / TRUTH_EVERY, stats  # Zenoh is reliable on localhost: ~all of them
+    for r in ROBOTS:
+        for a in "xyz":
+            assert rrd[f"/forces/{r}/f{a}/measured"]["rows"] == n
+            assert rrd[f"/forces/{r}/f{a}/measured"]["static"] == 1  # the series style
+            assert rrd[f"/forces/{r}/f{a}/desired"]["rows"] == -(-n // 4)  # every 4th: dotted
+        has_k0 = rrd[f"/forces/{r}/fx/measured"]["t"][0] == 0.0  # the dashboard may join late
+        assert rrd[f"/torques/{r}"]["rows"] == n - has_k0  # not at k = 0 (no torque yet)
+        for e in (f"/errors/{r}/tracking_mm", f"/errors/{r}/velocity",
+                  f"/world/forces/{r}/measured", f"/world/forces/{r}/desired",
+                  f"/world/geoms/{r}/forearm_geom", f"/world/geoms/{r}/fingertip"):
+            assert rrd[e]["rows"] == n, e
+        assert rrd[f"/world/path/{r}"]["static"] == 1
+        assert len(rrd[f"/errors/{r}/velocity"]["values"][0]) == 3  # one series per joint
+    assert rrd["/world/geoms/object"]["rows"] == n
+    assert rrd["/world/geoms/stand"]["static"] >= 1 and rrd["/world/geoms/stand"]["rows"] == 0
+    assert rrd["/phase"]["rows"] == 5  # approach, lift, circles, put_down, return
+    metrics = rundir.read_metrics(out)
+    assert metrics["dashboard_dropped"] == 0 and metrics["dashboard_unpaired"] == stats["unpaired"]
+
+
+def test_rrd_values_are_the_truth_at_those_steps(short_run):
+    out, rrd = short_run
+    truth = rundir.read_truth(out)
+    e = rrd["/forces/a465/fx/measured"]
+    t = np.array(e["t"])
+    k = np.rint(t / 0.001).astype(int)
+    assert np.all(k % TRUTH_EVERY == 0) and np.all(np.diff(t) > 0)
+    np.testing.assert_allclose(np.array(e["values"])[:, 0], truth["a465.force_world"][k, 0], atol=1e-9)
+    assert np.max(np.abs(truth["a465.force_world"][k, 0])) > 5  # the run did push
+    # torques: the TruthMsg of step k carries torque k-1, logged at t_k - T (see dashboards.series)
+    tau, t_tau = np.array(rrd["/torques/a255"]["values"]), np.array(rrd["/torques/a255"]["t"])
+    k_tau = np.rint(t_tau / 0.001).astype(int)
+    np.testing.assert_array_equal(k_tau, k[k > 0] - 1)
+    np.testing.assert_allclose(tau, truth["a255.tau"][k_tau], atol=1e-9)
+    # observation error: qdot_hat (DiagMsg) - qdot (TruthMsg) of the same seq = truth.npz's
+    v = np.array(rrd["/errors/a465/velocity"]["values"])
+    np.testing.assert_allclose(v, (truth["a465.qdot_est"] - truth["a465.qdot"])[k], atol=1e-9)
+    track = np.array(rrd["/errors/a255/tracking_mm"]["values"])[:, 0]
+    ref = 1e3 * np.linalg.norm(truth["a255.tip_pos"] - truth["a255.tip_pos_desired"], axis=1)[k]
+    np.testing.assert_allclose(track, ref, atol=1e-6)
+
+
+# --- the worker alone, with a fake logger: no Zenoh, no Rerun -----------------------------
+class _Sample:
+    def __init__(self, payload: bytes):
+        self.payload = self
+        self._b = payload
+
+    def to_bytes(self) -> bytes:
+        return self._b
+
+
+class _Logger:
+    def __init__(self):
+        self.batches = []
+
+    def send(self, batch):
+        self.batches.append(batch)
+
+
+def _truth(k: int) -> bytes:
+    z = np.zeros(3)
+    rob = {r: RobotTruth(q=z + k, qdot=z + 1, tau=z, force_world=z, tip_pos=z) for r in ROBOTS}
+    return TruthMsg(seq=k, sim_time_s=k * 1e-3, phase="lift", robots=rob, object_pos=z,
+                    object_quat=np.array([1.0, 0, 0, 0])).encode()
+
+
+def _diag(k: int, v: float) -> bytes:
+    z = np.zeros(3)
+    return DiagMsg(seq=k, sim_time_s=k * 1e-3, q_hat=z, qdot_hat=z + v, z=z, s=z, r=z, q_d=z,
+                   lambda_d=np.zeros(1), compute_s=0.0).encode()
+
+
+def _live():
+    scenario = load_scenario(REPO / "scenarios" / "short.toml")
+    logger = _Logger()
+    return LiveDashboard(scenario, "testrun", logger), logger
+
+
+def test_worker_pairs_diag_of_same_seq_and_counts_hostile_payloads():
+    live, logger = _live()
+    cb = {r: live.diag_callback(r) for r in ROBOTS}
+    for k in range(0, 50):
+        for r in ROBOTS:
+            cb[r](_Sample(_diag(k, 0.5 + k)))
+        if k % 10 == 0:
+            live.on_truth(_Sample(_truth(k)))
+    live.on_truth(_Sample(b"\xc1 not msgpack"))
+    cb["a465"](_Sample(_truth(50)))  # a TruthMsg on a diag key, of a seq still to come: decoded, rejected
+    cb["a465"](_Sample(_truth(51)))  # ... of a seq no truth will have: only its seq is read
+    live.close()
+    samples = [s for b in logger.batches for s in b]
+    assert [s.seq for s in samples] == [0, 10, 20, 30, 40]
+    for s in samples:
+        for r in ROBOTS:
+            assert s.qdot_hat[r][0] == 0.5 + s.seq  # the estimate of that very step
+    assert live.rejects.total == 2 and live.dropped == 0 and live.unpaired == 0
+    # diag 0-10 are kept before the truth stride is known; then only every 10th is decoded
+    assert live.skipped == 2 * (49 - 10 - 3) + 1
+
+
+def test_worker_drops_and_counts_when_the_queue_is_full(monkeypatch):
+    monkeypatch.setattr(live_mod, "QUEUE_MAX", 5)
+    live, logger = _live()
+    live._stop.set()  # stop the worker, so that the queue fills up
+    live.thread.join(5)
+    for k in range(0, 100, 10):
+        live.on_truth(_Sample(_truth(k)))
+    assert live.dropped == 5 and len(live.queue) == 5
+    live._stop.clear()
+    live.thread = __import__("threading").Thread(target=live._work, daemon=True)
+    live.thread.start()
+    time.sleep(0.05)
+    live.close()
+    assert [s.seq for b in logger.batches for s in b] == [0, 10, 20, 30, 40]
+    assert live.unpaired == 5  # no DiagMsg at all: sent with NaN observation error, counted
+    assert live.stats()["dropped"] == 5
+
+
+def test_wrong_viewer_is_one_sentence(tmp_path):
+    env = {k: v for k, v in ENV.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    for viewer, words in (("bogus", "use one of spawn, web, none"), ("spawn", "no display")):
+        p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--viewer", viewer,
+                            "--out", str(tmp_path / viewer)], env=env, capture_output=True, text=True, timeout=60)
+        assert p.returncode == 2 and words in p.stderr and "Traceback" not in p.stderr, p.stderr
+        assert len(p.stderr.strip().splitlines()) == 1

@@ -1,0 +1,162 @@
+"""A process dies (issue 5, section 2): safe stop, fault records, exits; torque limits.
+
+Real processes over Zenoh on localhost, the short scenario, each test with its own run id
+and port. Measured figures are printed (run with ``-s`` to see them).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from bus_schema import StateMsg, TorqueMsg, keys
+from coop import rundir
+from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
+from tests.test_distributed import ROBOTS, coop, finish, role_args
+
+
+#: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up
+#: (BENCHMARKS.md: 99 % of deadlines missed and the object lost), and a run that has already
+#: diverged would fault on its own before the kill under test.
+REALTIME_PERIOD_S = 0.004
+
+
+def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False):
+    run, port = keys.new_run_id(), free_port()
+    m = ["--mode", mode]
+    if mode == "realtime":
+        m += ["--control-period", str(REALTIME_PERIOD_S)]
+    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *plant_extra))
+    agents = {r: coop(*role_args(run, port, "agent", "--robot", r, *m)) for r in ROBOTS}
+    dash = coop(*role_args(run, port, "dashboard")) if dashboard else None
+    return run, port, plant, agents, dash
+
+
+def _wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
+    """Block until the plant published state k of a465 (the run is under way)."""
+    seen = threading.Event()
+    with open_session(make_config(connect=[local_endpoint(port)])) as s:
+        def on_state(sample):
+            if StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465")).seq >= k:
+                seen.set()
+        sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
+        assert seen.wait(timeout), "the run did not start"
+        del sub
+
+
+@pytest.mark.parametrize("mode", ["lockstep", "realtime"])
+def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
+    run, port, plant, agents, _ = _start(tmp_path, mode=mode)
+    period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
+    _wait_for_steps(port, run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
+    killed_at = time.time()
+    agents["a465"].send_signal(signal.SIGKILL)
+    code, log = finish(plant, 30)
+    other_code, other_log = finish(agents["a255"], 10)
+    finish(agents["a465"])
+    assert code == 1, log
+    assert other_code == 1 and "the plant ended the run (fault" in other_log, other_log
+    m = rundir.read_metrics(tmp_path)  # the run directory is kept, with the fault in it
+    (fault,) = m["faults"]
+    assert fault["role"] == "agent/a465" and fault["kind"] == "agent_gone", fault
+    latency_ms = (fault["detected_unix_s"] - killed_at) * 1e3
+    print(f"\n{mode}: SIGKILL -> plant detection {latency_ms:.1f} ms; safe stop {m['safe_stop']}")
+    assert 0 <= latency_ms < 20 if mode == "realtime" else latency_ms < 100
+    stop = m["safe_stop"]
+    assert stop["hold_s"] == pytest.approx(1.0) and m["end_reason"] == "fault"
+    if mode == "realtime":
+        return  # on 2 shared cores real time may not hold the object at all (README)
+    # Held, not dropped nor flung: it moved less than 5 mm during the braked second.
+    assert stop["object_displacement_mm"] < 5.0 and stop["object_drop_mm"] < 5.0, stop
+    truth = rundir.read_truth(tmp_path)
+    rows = round(fault["time_s"] / m["control_period_s"])
+    assert truth["t"].shape[0] == rows + stop["steps"]
+    end = {r: truth[f"{r}.force_normal"][-50:] for r in ROBOTS}
+    assert all(np.all(f > 1.0) for f in end.values()), "the object is no longer squeezed"
+    assert all(np.abs(truth[f"{r}.qdot"][-1]).max() < 0.05 for r in ROBOTS)  # braked to rest
+
+
+def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_path):
+    out = tmp_path / "run"
+    launcher = coop("run", "--scenario", "short", "--out", str(out), "--no-progress", "--no-dashboard")
+    agent_pid = None
+    deadline = time.monotonic() + 30
+    while agent_pid is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+        try:
+            children = open(f"/proc/{launcher.pid}/task/{launcher.pid}/children").read().split()
+        except OSError:
+            continue
+        for pid in children:
+            try:
+                cmd = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")
+            except OSError:
+                continue
+            if b"agent" in cmd and b"a465" in cmd:
+                agent_pid = int(pid)
+    assert agent_pid, "no agent process found"
+    time.sleep(4.0)  # the plant is stepping (it starts about 2 s after the launch)
+    os.kill(agent_pid, signal.SIGKILL)
+    code, log = finish(launcher, 60)
+    assert code == 1, log
+    last = log.strip().splitlines()[-1]
+    assert last.startswith("coop: error: the run stopped on a fault of agent/a465 (agent_gone)"), log
+    assert "braked" in last and str(out) in last
+    assert (out / rundir.TRUTH).is_file() and rundir.read_metrics(out)["faults"]
+
+
+def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
+    run, port, plant, agents, dash = _start(tmp_path, dashboard=True)
+    _wait_for_steps(port, run, 1000)
+    plant.kill()
+    killed = time.monotonic()
+    exits = {}
+    while len(exits) < 3 and time.monotonic() - killed < 5:
+        for name, p in [*agents.items(), ("dashboard", dash)]:
+            if name not in exits and p.poll() is not None:
+                exits[name] = time.monotonic() - killed
+        time.sleep(0.005)
+    print(f"\nplant SIGKILL -> exit after {', '.join(f'{n} {t * 1e3:.0f} ms' for n, t in exits.items())}")
+    for name, p in [*agents.items(), ("dashboard", dash)]:
+        code, log = finish(p, 5)
+        assert code == 1 and "plant went away" in log, log
+    assert len(exits) == 3 and max(exits.values()) < 1.0, exits
+    finish(plant)
+
+
+def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
+    """An intruder (no access control) answers every a465 state first with a huge torque,
+    or with a NaN one: the plant clips the first, rejects the second, applies no NaN."""
+    run, port, plant, agents, _ = _start(tmp_path, "--duration", "0.5")
+    sent = {"huge": 0, "nan": 0}
+    with open_session(make_config(connect=[local_endpoint(port)])) as s:
+        pub = s.declare_publisher(keys.torque(run, "a465"))
+
+        def on_state(sample):
+            msg = StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465"))
+            kind = "nan" if msg.seq % 2 else "huge"
+            tau = np.full(3, np.nan) if kind == "nan" else np.array([1e6, -1e6, 1e9])
+            pub.put(TorqueMsg(seq=msg.seq, tau=tau, compute_s=0.0).encode())
+            sent[kind] += 1
+
+        sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
+        code, log = finish(plant, 60)
+        results = [finish(a, 10) for a in agents.values()]
+        del sub
+    m = rundir.read_metrics(tmp_path)
+    truth = rundir.read_truth(tmp_path)
+    tau = truth["a465.tau"]
+    print(f"\nforged: sent {sent}; plant exit {code}; clipped {m['robots']['a465']['torque_clipped']}, "
+          f"rejected non-finite {m['bus_rejects']['non_finite']}, duplicates {m['bus_rejects']['duplicate_seq']}")
+    assert sent["huge"] > 50 and sent["nan"] > 50
+    assert np.all(np.isfinite(tau))
+    assert np.all(np.abs(tau) <= np.array([200, 200, 100]) + 1e-12)
+    assert m["bus_rejects"]["non_finite"] > 0  # the NaN ones never got past the decoder
+    assert m["robots"]["a465"]["torque_clipped"] > 0  # the huge ones that won the race
+    assert m["robots"]["a255"]["torque_clipped"] == 0
+    assert all(isinstance(c, int) for c, _ in results)

@@ -1,0 +1,133 @@
+"""Network faults injected in the bus layer (coop/netfault.py): seeded loss, delay, jitter."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coop import rundir
+from coop.errors import ConfigError
+from coop.netfault import NetFaults
+
+REPO = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+
+
+class FakePublisher:
+    def __init__(self):
+        self.got, self.at, self.lock = [], [], threading.Lock()
+
+    def put(self, payload) -> None:
+        with self.lock:
+            self.got.append(payload)
+            self.at.append(time.perf_counter())
+
+
+def test_loss_is_seeded_and_near_its_probability():
+    n = 20000
+    runs = []
+    for seed in (0, 0, 1):
+        pub = FakePublisher()
+        wrapped = NetFaults(loss=0.01, kinds=("torque",), seed=seed).wrap(pub, "torque", "a465")
+        for i in range(n):
+            wrapped.put(i)
+        runs.append(pub.got)
+    assert runs[0] == runs[1]  # same seed, same drops
+    assert runs[0] != runs[2]
+    lost = n - len(runs[0])
+    assert 0.01 * n - 4 * np.sqrt(0.01 * n) < lost < 0.01 * n + 4 * np.sqrt(0.01 * n), lost
+
+
+def test_unchosen_kinds_are_untouched():
+    pub = FakePublisher()
+    f = NetFaults(loss=0.5, kinds=("torque",))
+    assert f.wrap(pub, "state", "a465") is pub and f.wrap(pub, "diag", "a465") is pub
+
+
+def test_delay_and_jitter_are_within_bounds():
+    pub = FakePublisher()
+    wrapped = NetFaults(delay_s=0.002, jitter_s=0.001, kinds=("state",)).wrap(pub, "state", "a")
+    sent = []
+    for i in range(200):
+        sent.append(time.perf_counter())
+        wrapped.put(i)
+        time.sleep(0.0005)
+    time.sleep(0.05)
+    assert sorted(pub.got) == list(range(200))
+    delays = np.array([pub.at[pub.got.index(i)] - sent[i] for i in range(200)])
+    assert delays.min() >= 0.001 - 1e-4  # never earlier than delay - jitter
+    assert 0.0015 < np.median(delays) < 0.004  # about 2 ms; the thread adds its wake-up time
+    assert np.ptp(delays) > 0.0008  # the jitter is there
+
+
+@pytest.mark.parametrize("kw", [dict(loss=1.0), dict(loss=-0.1), dict(delay_s=-1e-3),
+                                dict(delay_s=1e-3, jitter_s=2e-3), dict(kinds=("bogus",))])
+def test_bad_settings_are_config_errors(kw):
+    with pytest.raises(ConfigError):
+        NetFaults(**{"kinds": ("state",), **kw})
+
+
+def coop_run(*argv, timeout=120):
+    return subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short",
+                           "--no-progress", "--no-dashboard", *argv], env=ENV,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_loss_in_lockstep_and_kinds_missing_are_refused(tmp_path):
+    for argv in (["--net-loss", "0.01", "--net-keys", "torque"], ["--net-delay-ms", "2"],
+                 ["--mode", "realtime", "--net-loss", "0.01", "--net-keys", "tau"]):
+        p = coop_run("--out", str(tmp_path / "x"), *argv)
+        assert p.returncode == 2 and "Traceback" not in p.stderr and "--net-" in p.stderr, p.stderr
+
+
+def test_delay_in_lockstep_does_not_change_the_numbers(tmp_path):
+    """Lockstep waits for every message: a delayed one changes the wall time only."""
+    from coop.experiment import run_inproc
+    from coop.scenario import load_scenario
+
+    out = tmp_path / "delayed"
+    p = coop_run("--out", str(out), "--duration", "0.5", "--net-delay-ms", "2",
+                 "--net-jitter-ms", "1", "--net-keys", "state,torque,diag,truth")
+    assert p.returncode == 0, p.stderr
+    m = rundir.read_metrics(out)
+    assert m["net_faults"]["counts"]["state"]["delayed"] == 2 * 500  # both robots, every step
+    assert m["latency_us"]["p50"] > 3000  # 2 ms each way on state and torque
+    run_inproc(load_scenario(out / rundir.SCENARIO), tmp_path / "inproc", stop_after_s=0.5)
+    a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(out)
+    assert [k for k in a if not np.array_equal(a[k], b[k])] == []
+
+
+def test_realtime_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
+    """Short scenario in real time at T = 4 ms, 1 % loss and 2 +- 1 ms delay on the torques
+    (agent -> plant), torque due 3.9 ms into the step: the run completes, the object is held.
+    (At T = 1 ms this machine cannot keep up in real time even without faults; with the same
+    delay on the states as well, i.e. 4 ms more round trip, the object is lost; see SAFETY.md.)
+
+    A real-time run measures the machine too: on 2 cores that another job loads (load
+    average 5), one run in three lost the object. So the run gets a second attempt, and
+    the test fails only if both fail; the first failure is reported in the assertion of
+    the second.
+    """
+    failures = []
+    for attempt in range(2):
+        out = tmp_path / f"rt{attempt}"
+        p = coop_run("--out", str(out), "--mode", "realtime", "--control-period", "0.004",
+                     "--deadline", "0.0039", "--net-loss", "0.01", "--net-delay-ms", "2",
+                     "--net-jitter-ms", "1", "--net-keys", "torque", "--net-seed", "0")
+        m = rundir.read_metrics(out) if (out / rundir.METRICS).is_file() else {}
+        if p.returncode == 0 and m.get("object_held") is True:
+            break
+        failures.append((p.returncode, m.get("robots"), p.stderr[-1500:]))
+    else:
+        pytest.fail(f"both real-time runs failed: {failures}")
+    assert m["mode"] == "realtime" and m["steps"] == 1500
+    assert m["latency_us"]["p50"] > 2000  # the delay was applied (clean: about 1 ms)
+    assert m["net_faults"]["kinds"] == ["torque"]
+    assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()

@@ -1,0 +1,139 @@
+"""A real browser opens the web viewer served by ``coop run --viewer web`` and shows the recording.
+
+Headless Debian Chromium, driven by chromedriver through the W3C WebDriver HTTP protocol
+(a few urllib calls, no selenium). The viewer renders with Chromium's software rasterizer
+(WebGL through SwiftShader; it says "Software rasterizer" in its top bar). Skipped, with the
+reason, when chromium or chromedriver is not installed (``.ci/run`` installs both).
+
+The screenshot shows the recording was loaded when the a465's measured-force series, drawn
+in its own colour (dashboards.series.MEASURED_COLOR[0]), appears in the plot half of the
+window: the blueprint and static scene alone have no pixel of that colour there.
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from coop.zenoh_session import free_port
+from dashboards.series import MEASURED_COLOR
+
+REPO = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+CHROMEDRIVER = shutil.which("chromedriver")
+WINDOW = (1600, 1000)
+#: Where the last screenshot is kept for a person to look at (inside pytest's tmp dir).
+SHOT = "web_viewer.png"
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None or CHROMEDRIVER is None,
+                                reason="needs Debian's chromium and chromium-driver "
+                                       "(apt-get install -y chromium chromium-driver, as .ci/run does)")
+
+
+class WebDriver:
+    """The few W3C WebDriver calls needed: a session, navigation, screenshots."""
+
+    def __init__(self, profile: str):
+        self.port = free_port()
+        self.proc = subprocess.Popen([CHROMEDRIVER, f"--port={self.port}"],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.base = f"http://127.0.0.1:{self.port}"
+        for _ in range(100):
+            try:
+                self.call("GET", "/status")
+                break
+            except OSError:
+                time.sleep(0.1)
+        args = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                "--disable-component-update", "--disable-sync", "--no-first-run",
+                f"--user-data-dir={profile}", f"--window-size={WINDOW[0]},{WINDOW[1]}"]
+        caps = {"capabilities": {"alwaysMatch": {
+            "browserName": "chrome", "goog:chromeOptions": {"binary": CHROMIUM, "args": args}}}}
+        self.session = self.call("POST", "/session", caps)["sessionId"]
+
+    def call(self, method: str, path: str, body=None):
+        data = None if body is None else json.dumps(body).encode()
+        req = urllib.request.Request(self.base + path, data=data, method=method,
+                                     headers={"Content-Type": "application/json"})
+        with urllib.request.urlopen(req, timeout=120) as reply:
+            return json.loads(reply.read())["value"]
+
+    def open(self, url: str) -> None:
+        self.call("POST", f"/session/{self.session}/url", {"url": url})
+
+    def screenshot(self) -> bytes:
+        return base64.b64decode(self.call("GET", f"/session/{self.session}/screenshot"))
+
+    def close(self) -> None:
+        try:
+            self.call("DELETE", f"/session/{self.session}")
+        finally:
+            self.proc.terminate()  # our own chromedriver, by its Popen object
+            self.proc.wait(10)
+
+
+def _rgb(png: bytes) -> np.ndarray:
+    import matplotlib.image as mpimg
+
+    return (mpimg.imread(io.BytesIO(png), format="png")[..., :3] * 255).astype(int)
+
+
+def _series_pixels(rgb: np.ndarray) -> int:
+    """Pixels of the a465 measured-force colour in the right (plot) half of the window."""
+    right = rgb[:, rgb.shape[1] // 2:]
+    return int((np.abs(right - np.array(MEASURED_COLOR[0])).max(axis=-1) < 40).sum())
+
+
+def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path):
+    run = subprocess.Popen([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--viewer", "web",
+                            "--out", str(tmp_path / "run"), "--no-progress"], env=ENV,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    reader = threading.Thread(target=lambda: lines.extend(iter(run.stdout.readline, "")), daemon=True)
+    reader.start()
+    deadline = time.monotonic() + 60
+    url = None
+    while url is None and time.monotonic() < deadline and run.poll() is None:
+        url = next((ln.split(" at ", 1)[1].strip() for ln in list(lines) if "web viewer at" in ln), None)
+        time.sleep(0.1)
+    assert url and url.startswith("http://127.0.0.1:"), "".join(lines)[-3000:]
+    driver = WebDriver(tempfile.mkdtemp(dir=tmp_path, prefix="chromium-"))
+    best, best_png = -1, b""
+    try:
+        driver.open(url)
+        end = time.monotonic() + 90
+        while time.monotonic() < end:  # while the run goes on, and once after it ended
+            done = run.poll() is not None
+            png = driver.screenshot()
+            n = _series_pixels(_rgb(png))
+            if n >= best:
+                best, best_png = n, png
+            if done:
+                break
+            time.sleep(2.0)
+    finally:
+        driver.close()
+        if run.poll() is None:
+            run.terminate()
+        run.wait(30)
+    (tmp_path / SHOT).write_bytes(best_png)
+    rgb = _rgb(best_png)
+    assert run.returncode == 0, "".join(lines)[-3000:]
+    assert rgb.shape[1] == WINDOW[0] and rgb.shape[0] > WINDOW[1] // 2
+    assert rgb.std() > 15, "the screenshot is (nearly) uniform: the viewer did not render"
+    assert best > 100, (f"no a465 force series in the plots ({best} pixels): the viewer did not load "
+                        f"the recording; screenshot in {tmp_path / SHOT}")
