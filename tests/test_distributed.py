@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -46,6 +47,9 @@ def finish(p: subprocess.Popen, timeout: float = 60) -> tuple[int, str]:
 def role_args(run: str, port: int, role: str, *extra: str) -> list[str]:
     ep = local_endpoint(port)
     flag = ["--listen", ep] if role == "plant" else ["--connect", ep]
+    if role == "dashboard" and "--out" not in extra:
+        # its recording.rrd goes to a temporary folder, not into the checkout's runs/
+        flag += ["--out", tempfile.mkdtemp(prefix="coop-dashboard-")]
     return [role, "--run", run, "--scenario", "short", *flag, "--startup-timeout", "20", *extra]
 
 
