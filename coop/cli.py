@@ -229,6 +229,10 @@ def add_role_parsers(sub) -> None:
     report.add_argument("dir", metavar="DIR", help="run directory (with truth.npz and metrics.json)")
     report.set_defaults(func=_role("coop.report", "cmd_report"))
 
+    from coop.study import add_parser as add_study_parser
+
+    add_study_parser(sub)
+
 
 def _role(module: str, name: str):
     # Imported on use: `coop run --transport inproc` must not need zenoh at all.

@@ -11,6 +11,9 @@ Definitions, per robot R:
 - tracking error = || R.tip_pos - R.tip_pos_desired || [mm] (3-D, so the fingertip's pressing
   into the rubber-like contact counts); RMS and max;
 - velocity error = R.qdot_est - R.qdot [rad/s]: sqrt(mean over samples of its squared norm);
+- torque_chatter_Nm_s: the torque's rate of change, the backward difference
+  (R.tau[k] - R.tau[k-1]) / control_period_s [N m/s], sqrt(mean over samples of its squared
+  norm), over the velocity window (t >= 1 s, both samples of a difference in it);
 - object_slip_mm: the creep of the object in the grasp: its position relative to the mean of
   the fingertip centres, sampled once per circle at the same phase (t_i + k 2 pi / omega), and
   the largest displacement of those samples from the first. Sampling at one phase removes the
@@ -50,6 +53,7 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
     track = _window(t, scenario.path.circle_start_s, scenario.path.circle_end_s)
     e_mm = 1000 * np.linalg.norm(truth[f"{name}.tip_pos"] - truth[f"{name}.tip_pos_desired"], axis=1)[track]
     v_err = (truth[f"{name}.qdot_est"] - truth[f"{name}.qdot"])[t >= 1.0]
+    tau_rate = (np.diff(truth[f"{name}.tau"], axis=0) / scenario.control_period_s)[t[:-1] >= 1.0]
 
     def rms(x):
         return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
@@ -64,6 +68,7 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
         "track_max_mm": peak(e_mm),
         "velocity_rms_err_rad_s": float(np.sqrt(np.mean(np.sum(v_err**2, axis=1)))) if v_err.size else float("nan"),
         "torque_max_Nm": peak(truth[f"{name}.tau"]),
+        "torque_chatter_Nm_s": float(np.sqrt(np.mean(np.sum(tau_rate**2, axis=1)))) if tau_rate.size else float("nan"),
     }
 
 

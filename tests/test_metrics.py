@@ -141,3 +141,28 @@ def test_force_window_without_a_sine_is_the_non_zero_desired_force():
     np.testing.assert_array_equal(force_window(sc, t, fd), fd != 0)
     sine_window = force_window(SHORT, t, fd)
     np.testing.assert_array_equal(sine_window, _in(t, 3.0, 4.0))
+
+
+def test_torque_chatter_of_a_ramp_is_its_slope():
+    """tau = a t: every backward difference over T is exactly a, so the RMS of d tau/dt is ||a||
+    [N m/s] (up to the rounding of t = k T)."""
+    truth = synthetic_truth()
+    a = np.array([3.0, -4.0, 12.0])  # ||a|| = 13 N m/s
+    for R in SHORT.robot_names:
+        truth[f"{R}.tau"] = truth["t"][:, None] * a
+        assert robot_metrics(SHORT, truth, R)["torque_chatter_Nm_s"] == pytest.approx(13.0, rel=1e-9)
+
+
+def test_torque_chatter_of_a_sine_and_its_window():
+    """tau = b sin(w t) on one joint: the backward difference is (2 b / T) sin(w T / 2)
+    cos(w (t - T/2)), whose RMS over whole periods is sqrt(2) (b / T) sin(w T / 2) [N m/s]; the
+    window t >= 1 s covers 5 periods of w = 2 pi less one sample (1e-3 relative). A huge
+    step before 1 s must not count."""
+    truth = synthetic_truth()
+    t, T, b, w = truth["t"], SHORT.control_period_s, 7.0, 2 * np.pi
+    tau = np.zeros((len(t), 3))
+    tau[:, 1] = b * np.sin(w * t)
+    tau[t < 0.5, 0] = 1e6  # a step at 0.5 s, outside the window
+    truth["a465.tau"] = tau
+    expected = np.sqrt(2) * b / T * np.sin(w * T / 2)
+    assert robot_metrics(SHORT, truth, "a465")["torque_chatter_Nm_s"] == pytest.approx(expected, rel=1e-3)

@@ -1,0 +1,259 @@
+"""``coop study NAME``: a named grid of scenario variants, run in process in parallel, tabulated.
+
+    coop study velocity [--scenario paper] [--jobs 2] [--out studies]
+    coop study gains    [--scenario paper] [--out studies]
+
+A simulation study is a list of :class:`Variant` (a label, the table's parameter columns and the
+:func:`coop.scenario.with_overrides` changes). Each variant runs with :func:`coop.experiment.
+run_inproc` (lockstep, bit-identical to a Zenoh run) in a pool of ``jobs`` processes, into
+``OUT/NAME/runs/LABEL/`` (metrics.json and scenario.toml; truth.npz is deleted once measured
+unless ``keep_truth``). Every figure of the table is one of metrics.json, computed from the
+recorded truth by :mod:`coop.metrics`. The study writes ``OUT/NAME/table.md``, ``table.csv``,
+``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table.
+
+The ``gains`` study is numeric (no simulation): see :mod:`coop.gains_study`.
+"""
+
+from __future__ import annotations
+
+import csv
+import multiprocessing
+import re
+import shutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from coop.errors import ConfigError
+
+#: Metric columns per robot: (metrics.json key, column header with its unit, format).
+ROBOT_COLUMNS = (
+    ("force_rms_err_N", "force RMS err [N]", "{:.3f}"),
+    ("track_rms_mm", "track RMS [mm]", "{:.3f}"),
+    ("velocity_rms_err_rad_s", "vel. est. RMS err [rad/s]", "{:.4f}"),
+    ("torque_chatter_Nm_s", "torque chatter RMS dtau/dt [N m/s]", "{:.1f}"),
+)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One run of a study: ``label`` (a directory name), ``params`` (the table's parameter
+    columns, in order) and ``overrides`` (keyword arguments of with_overrides)."""
+
+    label: str
+    params: dict
+    overrides: dict = field(default_factory=dict)
+
+
+def velocity_variants(scenario) -> list[Variant]:
+    """Observer, difference (no filter; 20, 50, 100 Hz first-order filter) and oracle, each with
+    ideal sensing, 200 counts/deg, and 200 counts/deg plus 1e-4 rad noise (seed 0)."""
+    estimators = [("observer", {"velocity": "observer"}),
+                  ("difference", {"velocity": "difference", "difference__filter_cutoff_hz": 0.0})]
+    estimators += [(f"difference {hz:g} Hz", {"velocity": "difference", "difference__filter_cutoff_hz": hz})
+                   for hz in (20.0, 50.0, 100.0)]
+    estimators.append(("oracle", {"velocity": "oracle"}))
+    sensings = [("ideal", {"sensing__encoder_counts_per_deg": 0.0, "sensing__noise_std_rad": 0.0}),
+                ("200 counts/deg", {"sensing__encoder_counts_per_deg": 200.0, "sensing__noise_std_rad": 0.0}),
+                ("200 counts/deg + 1e-4 rad noise", {"sensing__encoder_counts_per_deg": 200.0,
+                                                      "sensing__noise_std_rad": 1e-4})]
+    out = []
+    for sname, s in sensings:
+        for ename, e in estimators:
+            label = re.sub(r"[^A-Za-z0-9]+", "-", f"{ename}-{sname}").strip("-").lower()
+            out.append(Variant(label, {"velocity": ename, "sensing": sname},
+                               {**e, **s, "sensing__seed": 0}))
+    return out
+
+
+def sweep_variants(scenario) -> list[Variant]:
+    """k_d in {6, 12, 24} [1/s] x Lambda in {10, 20, 40} [1/s], the same for every robot."""
+    out = []
+    for kd in (6.0, 12.0, 24.0):
+        for lam in (10.0, 20.0, 40.0):
+            ov = {}
+            for i in range(len(scenario.robots)):
+                ov[f"robots[{i}].gains.k_d"] = kd
+                ov[f"robots[{i}].gains.Lambda"] = lam
+            out.append(Variant(f"kd{kd:g}-lambda{lam:g}", {"k_d [1/s]": kd, "Lambda [1/s]": lam}, ov))
+    return out
+
+
+#: Simulation studies: name -> function(scenario) -> variants.
+STUDIES = {"velocity": velocity_variants, "gains-sweep": sweep_variants}
+NUMERIC_STUDIES = ("gains",)
+
+
+def _run_one(job):
+    """Worker: run one variant in process; returns (label, metrics dict)."""
+    scenario, variant, out_dir, keep_truth = job
+    from coop.experiment import run_inproc
+    from coop.scenario import with_overrides
+
+    sc = with_overrides(scenario, **variant.overrides) if variant.overrides else scenario
+    metrics = run_inproc(sc, out_dir)
+    if not keep_truth:
+        (Path(out_dir) / "truth.npz").unlink(missing_ok=True)
+    return variant.label, metrics
+
+
+def run_variants(scenario, variants: list[Variant], out_dir: Path, jobs: int = 2,
+                 keep_truth: bool = False, progress: bool = True) -> list[dict]:
+    """Run every variant (``jobs`` processes, a tqdm bar over variants); metrics in variant order."""
+    if not isinstance(jobs, int) or jobs < 1:
+        raise ConfigError("--jobs", jobs, "give a positive whole number of processes")
+    labels = [v.label for v in variants]
+    if len(set(labels)) != len(labels):
+        raise ConfigError("variants", labels, "give every variant of a study its own label")
+    from tqdm import tqdm
+
+    work = [(scenario, v, Path(out_dir) / "runs" / v.label, keep_truth) for v in variants]
+    results = {}
+    bar = tqdm(total=len(work), unit="run", desc=Path(out_dir).name, disable=not progress)
+    if jobs == 1 or len(work) == 1:
+        for job in work:
+            label, m = _run_one(job)
+            results[label] = m
+            bar.update()
+    else:
+        with multiprocessing.get_context("spawn").Pool(min(jobs, len(work))) as pool:
+            for label, m in pool.imap_unordered(_run_one, work):
+                results[label] = m
+                bar.update()
+    bar.close()
+    return [results[v.label] for v in variants]
+
+
+def table_rows(scenario, variants: list[Variant], metrics: list[dict]) -> tuple[list[str], list[list[str]]]:
+    """Header and rows: the parameter columns, then per robot ROBOT_COLUMNS, then object_held."""
+    header = list(variants[0].params)
+    for r in scenario.robot_names:
+        header += [f"{r} {h}" for _, h, _ in ROBOT_COLUMNS]
+    header.append("object_held")
+    rows = []
+    for v, m in zip(variants, metrics):
+        row = [str(v.params[k]) for k in variants[0].params]
+        for r in scenario.robot_names:
+            row += [fmt.format(m["robots"][r][key]) for key, _, fmt in ROBOT_COLUMNS]
+        row.append(str(m["object_held"]))
+        rows.append(row)
+    return header, rows
+
+
+def markdown_table(header: list[str], rows: list[list[str]]) -> str:
+    """A GitHub Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_table(study_dir: Path, header, rows) -> str:
+    """table.md and table.csv in ``study_dir``; returns the Markdown."""
+    study_dir.mkdir(parents=True, exist_ok=True)
+    md = markdown_table(header, rows)
+    (study_dir / "table.md").write_text(md)
+    with open(study_dir / "table.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows(rows)
+    return md
+
+
+def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: list[dict]) -> None:
+    """figure.png: one panel per ROBOT_COLUMNS metric, one bar per variant and robot (log y)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    names = scenario.robot_names
+    x = np.arange(len(variants))
+    width = 0.8 / len(names)
+    fig, axes = plt.subplots(len(ROBOT_COLUMNS), 1, figsize=(max(8, 0.55 * len(variants) + 3), 11), sharex=True)
+    for ax, (key, head, _) in zip(axes, ROBOT_COLUMNS):
+        for j, r in enumerate(names):
+            vals = [m["robots"][r][key] for m in metrics]
+            ax.bar(x + (j - (len(names) - 1) / 2) * width, vals, width, label=r)
+        ax.set_ylabel(head, fontsize=8)
+        if all(m["robots"][r][key] > 0 for m in metrics for r in names):
+            ax.set_yscale("log")
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0].legend()
+    axes[-1].set_xticks(x, [" / ".join(str(p) for p in v.params.values()) for v in variants],
+                        rotation=60, ha="right", fontsize=7)
+    fig.suptitle(f"study {study_dir.name} ({scenario.name} scenario)")
+    fig.tight_layout()
+    fig.savefig(study_dir / "figure.png", dpi=110)
+    plt.close(fig)
+
+
+def update_studies_md(path: Path, name: str, body: str) -> None:
+    """Replace (or append) the section of study ``name`` in STUDIES.md, between its markers."""
+    start, end = f"<!-- study:{name} -->", f"<!-- /study:{name} -->"
+    section = f"{start}\n## {name}\n\n{body.rstrip()}\n{end}\n"
+    text = path.read_text() if path.exists() else "# Studies\n\nMade by `coop study NAME` (coop/study.py).\n\n"
+    pattern = re.compile(re.escape(start) + r".*?" + re.escape(end) + r"\n?", re.S)
+    text = pattern.sub(lambda _: section, text) if pattern.search(text) else text.rstrip("\n") + "\n\n" + section
+    path.write_text(text)
+
+
+def run_study(name: str, scenario, out: Path, jobs: int = 2, command: str | None = None,
+              variants: list[Variant] | None = None, keep_truth: bool = False,
+              progress: bool = True, studies_md: Path | None = None) -> dict:
+    """Run study ``name`` (or the given ``variants``) and write its files; returns a summary
+    {"dir", "header", "rows", "metrics"}. STUDIES.md defaults to next to ``out``."""
+    out = Path(out)
+    study_dir = out / name
+    command = command or f"coop study {name} --scenario {scenario.name} --jobs {jobs} --out {out}"
+    studies_md = studies_md or out.resolve().parent / "STUDIES.md"
+    if name in NUMERIC_STUDIES and variants is None:
+        from coop.gains_study import gains_study
+
+        md = gains_study(scenario, study_dir)
+        update_studies_md(studies_md, name, f"```bash\n{command}\n```\n\n{md}")
+        return {"dir": study_dir, "markdown": md}
+    if variants is None:
+        if name not in STUDIES:
+            raise ConfigError("study", name, f"give one of {sorted(STUDIES) + list(NUMERIC_STUDIES)}")
+        variants = STUDIES[name](scenario)
+    if not variants:
+        raise ConfigError("variants", variants, "give a study at least one variant")
+    if study_dir.exists():
+        shutil.rmtree(study_dir / "runs", ignore_errors=True)
+    metrics = run_variants(scenario, variants, study_dir, jobs=jobs, keep_truth=keep_truth, progress=progress)
+    header, rows = table_rows(scenario, variants, metrics)
+    md = write_table(study_dir, header, rows)
+    write_figure(study_dir, scenario, variants, metrics)
+    body = (f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {len(variants)} runs in process "
+            f"(lockstep), metrics from each run's truth (coop/metrics.py). Figure: "
+            f"[{name}/figure.png]({out.name}/{name}/figure.png).\n\n{md}")
+    update_studies_md(studies_md, name, body)
+    return {"dir": study_dir, "header": header, "rows": rows, "metrics": metrics}
+
+
+def cmd_study(args) -> int:
+    """The ``coop study`` subcommand."""
+    from coop.cli import resolve_scenario_path
+    from coop.scenario import load_scenario
+
+    if args.name not in STUDIES and args.name not in NUMERIC_STUDIES:
+        raise ConfigError("study", args.name, f"give one of {sorted(STUDIES) + list(NUMERIC_STUDIES)}")
+    if args.jobs < 1:
+        raise ConfigError("--jobs", args.jobs, "give a positive whole number of processes")
+    scenario = load_scenario(resolve_scenario_path(args.scenario))
+    command = f"coop study {args.name} --scenario {args.scenario} --jobs {args.jobs} --out {args.out}"
+    res = run_study(args.name, scenario, Path(args.out), jobs=args.jobs, command=command,
+                    keep_truth=args.keep_truth)
+    print(f"wrote {res['dir']}/table.md")
+    return 0
+
+
+def add_parser(sub) -> None:
+    """Register ``coop study`` on the CLI's subparsers."""
+    p = sub.add_parser("study", help="run a named grid of scenario variants; tables and figure")
+    p.add_argument("name", help=f"one of {sorted(STUDIES) + list(NUMERIC_STUDIES)}")
+    p.add_argument("--scenario", default="paper", help="scenario name or TOML file (default: paper)")
+    p.add_argument("--jobs", type=int, default=2, help="parallel processes (default: 2)")
+    p.add_argument("--out", default="studies", help="directory of the studies (default: studies)")
+    p.add_argument("--keep-truth", action="store_true", help="keep each run's truth.npz")
+    p.set_defaults(func=cmd_study)
