@@ -62,12 +62,16 @@ def plot_figure1(scenario, truth: dict, path: Path) -> dict[str, tuple[int, int,
     robots = list(scenario.robot_names)
     t = truth["t"]
     fig = plt.figure(figsize=FIG_SIZE_IN, dpi=DPI)
-    grid = fig.add_gridspec(len(robots) + 2, 2 * len(AXES), hspace=0.55, wspace=0.6)
+    # Force rows hold one panel per axis, the two error rows one panel per robot: for any number
+    # of robots, the grid's columns divide evenly both ways.
+    cols = math.lcm(len(AXES), len(robots))
+    grid = fig.add_gridspec(len(robots) + 2, cols, hspace=0.55, wspace=0.6 * len(AXES) / cols)
+    per_axis, half = cols // len(AXES), cols // len(robots)
     for i, r in enumerate(robots):
         n = np.asarray(scenario.robot(r).push_direction_in_world, float)
         f, fd = truth[f"{r}.force_world"], truth[f"{r}.force_desired"][:, None] * n
         for j, a in enumerate(AXES):
-            ax = fig.add_subplot(grid[i, 2 * j:2 * j + 2])
+            ax = fig.add_subplot(grid[i, per_axis * j:per_axis * (j + 1)])
             ax.plot(t, f[:, j], lw=0.9, color=f"C{i}", label="measured")
             ax.plot(t, fd[:, j], lw=1.1, color="k", ls="--", label="desired")
             _phase_lines(ax, scenario)
@@ -75,7 +79,6 @@ def plot_figure1(scenario, truth: dict, path: Path) -> dict[str, tuple[int, int,
             ax.set_xlabel("t [s]")
             if i == 0 and j == 0:
                 ax.legend(loc="upper left", fontsize=8)
-    half = len(AXES)
     for i, r in enumerate(robots):
         e_mm = 1e3 * np.linalg.norm(truth[f"{r}.tip_pos"] - truth[f"{r}.tip_pos_desired"], axis=1)
         ax = fig.add_subplot(grid[len(robots), i * half:(i + 1) * half])

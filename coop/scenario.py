@@ -23,10 +23,13 @@ from typing import Any, get_type_hints
 
 import numpy as np
 
+from coop import object_geometry
 from coop.errors import ConfigError
 
 VELOCITY_VARIANTS = ("observer", "difference", "oracle")
 KNOWN_MODELS = ("a465", "a255")  # one kinematic/dynamic model per name under coop/models
+#: Object shape -> the keys of [object] it needs besides mass_kg, center_on_stand_m and friction.
+OBJECT_SHAPES = {"box": ("half_size_m",), "prism": ("prism_vertices_xy_m", "half_height_m")}
 FORCE_KINDS = {"ramp": ("slope_N_per_s",), "sine": ("amplitude_N", "rate_rad_s")}
 Vec3 = tuple[float, float, float]
 
@@ -66,10 +69,16 @@ class ForceSegment:
 
 @dataclass(frozen=True)
 class ObjectSpec:
+    """The held object (see coop.object_geometry): ``shape = "box"`` with ``half_size_m``, or
+    ``shape = "prism"`` (vertical axis) with ``prism_vertices_xy_m`` and ``half_height_m``."""
+
     mass_kg: float
-    half_size_m: Vec3  # half extents along world x, y, z [m]
-    center_on_stand_m: Vec3  # box centre resting on the stand = grasp centre (world) [m]
+    center_on_stand_m: Vec3  # object centre resting on the stand = grasp centre (world) [m]
     friction: Vec3  # sliding [-], torsional [m], rolling [m] (MuJoCo convention)
+    half_size_m: Vec3 | None = None  # box: half extents along world x, y, z [m]
+    shape: str = "box"  # one of OBJECT_SHAPES
+    prism_vertices_xy_m: tuple[tuple[float, float], ...] = ()  # prism: convex polygon, counter-clockwise [m]
+    half_height_m: float = 0.0  # prism: half its height along z [m]
 
 
 @dataclass(frozen=True)
@@ -101,6 +110,19 @@ class Gains:
 
 
 @dataclass(frozen=True)
+class ModelError:
+    """What the AGENT believes of its arm, relative to the plant's true model (the plant never
+    reads this): every link's mass and rotational inertia about its centre of mass are
+    mass_scale times the true ones (centres of mass unchanged, rotor armature unchanged), and
+    the viscous friction D_i is damping_scale times the true one. Optional TOML table
+    ``[robots.model_error]``; both default to 1.0 (an exact model). mass_scale > 0,
+    damping_scale >= 0 [-]."""
+
+    mass_scale: float = 1.0
+    damping_scale: float = 1.0
+
+
+@dataclass(frozen=True)
 class RobotSpec:
     name: str
     model: str
@@ -111,6 +133,7 @@ class RobotSpec:
     initial_tip_pos_in_world_m: Vec3
     ik_seed_rad: Vec3  # starting joint guess for the inverse kinematics [rad]
     gains: Gains
+    model_error: ModelError = ModelError()  # the agent's model error; optional, default exact
 
     @property
     def R_world_base(self) -> np.ndarray:
@@ -133,6 +156,10 @@ class Scenario:
     object: ObjectSpec
     path: PathSpec
     robots: tuple[RobotSpec, ...]
+    # Optional, default 0: the torque computed from the state of step n reaches the plant at
+    # step n + torque_delay_periods (a deterministic bus delay, applied by coop.inproc); before
+    # the first one arrives the plant holds the torque of step 0. A whole number >= 0.
+    torque_delay_periods: int = 0
 
     @property
     def physics_timestep_s(self) -> float:
@@ -166,10 +193,11 @@ _LOWER = {  # field name -> (lower bound, strict): a number below (or at, if str
     "duration_s": (0, True), "control_period_s": (0, True), "physics_substeps": (1, False), "seed": (0, False),
     "encoder_counts_per_deg": (0, False), "noise_std_rad": (0, False), "filter_cutoff_hz": (0, False),
     "start_s": (0, False), "mass_kg": (0, True), "half_size_m": (0, True), "friction": (0, False),
-    "circle_radius_m": (0, False), "Lambda": (0, True), "K_R": (0, True), "k_d": (0, True), "beta": (0, True)}
-_CHOICES = {"velocity": VELOCITY_VARIANTS, "model": KNOWN_MODELS}
+    "circle_radius_m": (0, False), "half_height_m": (0, True), "Lambda": (0, True), "K_R": (0, True), "k_d": (0, True), "beta": (0, True)}
+_CHOICES = {"velocity": VELOCITY_VARIANTS, "model": KNOWN_MODELS, "shape": tuple(OBJECT_SHAPES)}
 _TOP = ("name", "duration_s", "control_period_s", "physics_substeps", "velocity", "sensing",
-        "difference", "phases", "force", "object", "path", "robots")
+        "difference", "phases", "force", "object", "path", "robots", "torque_delay_periods")
+_TOP_DEFAULTS = {"torque_delay_periods": 0}  # optional top-level keys and their values if absent
 
 
 def _table(d: Any, field: str, keys: tuple[str, ...]) -> dict:
@@ -283,10 +311,49 @@ def _path(v: Any, duration: float) -> PathSpec:
     return p
 
 
+def _object(v: Any) -> ObjectSpec:
+    if not isinstance(v, dict):
+        raise ConfigError("object", v, "write a TOML table")
+    shape = v.get("shape", "box")
+    if shape not in OBJECT_SHAPES:
+        raise ConfigError("object.shape", shape, f"use one of {', '.join(OBJECT_SHAPES)}")
+    keys = ("mass_kg", "center_on_stand_m", "friction") + OBJECT_SHAPES[shape]
+    _table(v, "object", keys + (("shape",) if "shape" in v else ()))
+    hints = get_type_hints(ObjectSpec)
+    out = {k: _value(Vec3 if k == "half_size_m" else hints[k], k, v[k], f"object.{k}")
+           for k in keys if k != "prism_vertices_xy_m"}
+    if shape == "prism":
+        field, xy = "object.prism_vertices_xy_m", v["prism_vertices_xy_m"]
+        if not isinstance(xy, list) or len(xy) < 3 or not all(isinstance(p, list) and len(p) == 2 for p in xy):
+            raise ConfigError(field, xy, "write a list of at least 3 [x, y] pairs")
+        out["prism_vertices_xy_m"] = tuple(
+            tuple(_num(c, f"{field}[{i}][{j}]") for j, c in enumerate(p)) for i, p in enumerate(xy))
+        if not object_geometry.polygon_is_convex_ccw(np.array(out["prism_vertices_xy_m"])):
+            raise ConfigError(field, xy, "list the vertices of a convex polygon, counter-clockwise seen from +z")
+    return ObjectSpec(shape=shape, **out)
+
+
+def _contacts(robots: tuple[RobotSpec, ...], obj: ObjectSpec) -> None:
+    for i, r in enumerate(robots):
+        if object_geometry.contact_face(obj, r.contact_offset_m, r.push_direction_in_world) is None:
+            raise ConfigError(f"robots[{i}].contact_offset_m", list(r.contact_offset_m),
+                              "put the contact point on a face of the object, with push_direction_in_world "
+                              f"that face's inward normal (within {object_geometry.CONTACT_TOLERANCE_M:g} m)")
+
+
 def _robots(v: Any) -> tuple[RobotSpec, ...]:
     out: list[RobotSpec] = []
     for i, r in enumerate(_array(v, "robots")):
+        if isinstance(r, dict):  # [robots.model_error] and each of its keys are optional
+            r = {**r, "model_error": {**_plain(ModelError()), **r.get("model_error", {})}
+                 if isinstance(r.get("model_error", {}), dict) else r["model_error"]}
         f, r = f"robots[{i}]", _build(RobotSpec, r, f"robots[{i}]")
+        if r.model_error.mass_scale <= 0:
+            raise ConfigError(f"{f}.model_error.mass_scale", r.model_error.mass_scale,
+                              "write a number > 0 (1.0 = the agent's link masses are the true ones)")
+        if r.model_error.damping_scale < 0:
+            raise ConfigError(f"{f}.model_error.damping_scale", r.model_error.damping_scale,
+                              "write a number >= 0 (1.0 = the true viscous friction, 0 = none)")
         if abs(math.hypot(*r.push_direction_in_world) - 1.0) > 1e-6:
             raise ConfigError(f"{f}.push_direction_in_world", list(r.push_direction_in_world),
                               "write a unit vector (norm 1 within 1e-6)")
@@ -296,17 +363,21 @@ def _robots(v: Any) -> tuple[RobotSpec, ...]:
 
 def scenario_from_dict(d: dict) -> Scenario:
     """Build and validate a Scenario from the parsed TOML (a plain dict)."""
+    d = {**_TOP_DEFAULTS, **d} if isinstance(d, dict) else d
     _table(d, "", _TOP)
     hints = get_type_hints(Scenario)
-    top = {k: _value(hints[k], k, d[k], k) for k in _TOP if k in hints and k not in ("phases", "path", "robots")}
+    top = {k: _value(hints[k], k, d[k], k) for k in _TOP
+           if k in hints and k not in ("phases", "path", "robots", "object")}
     period, duration = top["control_period_s"], top["duration_s"]
     if abs(duration / period - round(duration / period)) > 1e-6 or period > duration:
         raise ConfigError("control_period_s", period, f"duration_s = {duration:g} must be a whole number of periods")
     if top["difference"].filter_cutoff_hz >= 0.5 / period:  # a sampled filter cannot cut above Nyquist
         raise ConfigError("difference.filter_cutoff_hz", top["difference"].filter_cutoff_hz,
                           f"write 0 or a value < {0.5 / period:g} Hz (the Nyquist frequency)")
-    return Scenario(**top, phases=_phases(d["phases"], duration), force_segments=_force(d["force"], duration),
-                    path=_path(d["path"], duration), robots=_robots(d["robots"]))
+    obj, robots = _object(d["object"]), _robots(d["robots"])
+    _contacts(robots, obj)
+    return Scenario(**top, object=obj, phases=_phases(d["phases"], duration),
+                    force_segments=_force(d["force"], duration), path=_path(d["path"], duration), robots=robots)
 
 
 def _plain(x: Any) -> Any:
@@ -315,15 +386,30 @@ def _plain(x: Any) -> Any:
     return [_plain(v) for v in x] if isinstance(x, (tuple, list)) else x
 
 
-def scenario_to_dict(s: Scenario) -> dict:
-    """Plain dict in the TOML layout (tomli_w.dumps-able); scenario_from_dict inverts it."""
+def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
+    """Plain dict in the TOML layout (tomli_w.dumps-able); scenario_from_dict inverts it.
+
+    The optional fields (torque_delay_periods, robots[i].model_error) are left out where they
+    have their default value, as a hand-written file has, unless ``full``."""
     d = _plain(s)
+    if not full:
+        for k, v in _TOP_DEFAULTS.items():
+            if d[k] == v:
+                del d[k]
+        for r in d["robots"]:
+            if r["model_error"] == _plain(ModelError()):
+                del r["model_error"]
     segs = d.pop("force_segments")
     for seg in segs:  # write only the keys of the segment's kind, as a hand-written file has
         for k in {k for ks in FORCE_KINDS.values() for k in ks} - set(FORCE_KINDS[seg["kind"]]):
             del seg[k]
     d["force"] = {"segments": segs}
-    return {k: d[k] for k in _TOP}
+    obj = d["object"]  # only the keys of its shape, as a hand-written file has
+    for k in {k for ks in OBJECT_SHAPES.values() for k in ks} - set(OBJECT_SHAPES[obj["shape"]]):
+        del obj[k]
+    if obj["shape"] == "box":  # the default, which the paper's files leave out
+        del obj["shape"]
+    return {k: d[k] for k in _TOP if k in d}  # an optional field left out above is absent
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -345,7 +431,7 @@ def with_overrides(scenario: Scenario, **changes: Any) -> Scenario:
     use ``__`` or a dotted string: ``with_overrides(s, sensing__seed=3)`` or
     ``with_overrides(s, **{"robots[1].gains.k_d": 10.0})``.
     """
-    d = scenario_to_dict(scenario)
+    d = scenario_to_dict(scenario, full=True)  # every optional field there, to be overridden
     for key, value in changes.items():
         *parents, last = [int(p) if p.isdigit() else p for p in re.split(r"\.|__|\[(\d+)\]", key) if p]
         node: Any = d

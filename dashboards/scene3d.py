@@ -9,7 +9,8 @@ Entities (world frame = the scenario's palm frame, z up, metres):
 Each geom's shape is logged once, in the geom's own frame; its pose (MuJoCo's geom_xpos,
 geom_xmat) is sent per sample with :meth:`SceneGeometry.pose_columns`. MuJoCo conventions:
 a capsule or cylinder is centred on its frame with its axis along z, ``size[1]`` its half
-length; a box's ``size`` is its half sizes; a sphere's ``size[0]`` its radius.
+length; a box's ``size`` is its half sizes; a sphere's ``size[0]`` its radius; a mesh's vertices
+(``mesh_vert``) are in the geom's frame, re-centred by the compiler.
 """
 
 from __future__ import annotations
@@ -70,7 +71,13 @@ class SceneGeometry:
         if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:  # centred, along z, as in MuJoCo
             return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color],
                                   fill_mode="solid")
-        return rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.01], colors=[color])  # mesh etc.: a dot
+        if kind == mujoco.mjtGeom.mjGEOM_MESH:  # vertices in the geom frame, as MuJoCo compiled them
+            mesh = m.geom_dataid[g]
+            v0, nv = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
+            f0, nf = m.mesh_faceadr[mesh], m.mesh_facenum[mesh]
+            return rr.Mesh3D(vertex_positions=m.mesh_vert[v0:v0 + nv], triangle_indices=m.mesh_face[f0:f0 + nf],
+                             albedo_factor=color)
+        return rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.01], colors=[color])  # anything else: a dot
 
     def log_static(self, rec, path_step_s: float = 0.01) -> None:
         """Shapes of every geom, the fixed geoms' poses, and each robot's desired path."""

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from coop import models
+from coop import models, object_geometry
 
 #: Contact pair fingertip-object: solref = (time constant [s], damping ratio), and solimp.
 #: The time constant is a few physics steps: stiffer than MuJoCo's 0.02 s default, which let a
@@ -31,6 +31,7 @@ IMPRATIO = 10.0
 
 STAND_HALF_SIZE_XY_M = (0.05, 0.03)
 OBJECT_GEOM = "object"
+OBJECT_MESH = "object_mesh"
 STAND_GEOM = "stand"
 
 
@@ -82,8 +83,7 @@ def build_spec(scenario) -> mujoco.MjSpec:
 
     obj = scenario.object
     center = np.asarray(obj.center_on_stand_m, dtype=float)
-    half = np.asarray(obj.half_size_m, dtype=float)
-    stand_top_z = center[2] - half[2]
+    stand_top_z = center[2] - object_geometry.half_height_m(obj)
     world.add_geom(name=STAND_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX,
                    size=[*STAND_HALF_SIZE_XY_M, stand_top_z / 2],
                    pos=[center[0], center[1], stand_top_z / 2], rgba=[0.45, 0.35, 0.25, 1],
@@ -91,8 +91,12 @@ def build_spec(scenario) -> mujoco.MjSpec:
 
     body = world.add_body(name="object", pos=center.tolist())
     body.add_freejoint(name="object")
-    body.add_geom(name=OBJECT_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=half.tolist(),
-                  mass=obj.mass_kg, rgba=[0.2, 0.55, 0.85, 1], friction=list(obj.friction))
+    look = dict(mass=obj.mass_kg, rgba=[0.2, 0.55, 0.85, 1], friction=list(obj.friction))
+    if obj.shape == "box":
+        body.add_geom(name=OBJECT_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(obj.half_size_m), **look)
+    else:  # a convex mesh: MuJoCo collides with its convex hull, which is the prism itself
+        spec.add_mesh(name=OBJECT_MESH, uservert=object_geometry.vertices(obj).ravel().tolist())
+        body.add_geom(name=OBJECT_GEOM, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=OBJECT_MESH, **look)
 
     for robot in scenario.robots:
         child = mujoco.MjSpec.from_file(str(models.model_path(robot.model)))
