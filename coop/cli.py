@@ -57,9 +57,28 @@ def load_with_overrides(args):
     from coop.scenario import load_scenario, with_overrides
 
     scenario = load_scenario(resolve_scenario_path(args.scenario))
-    changes = {field: getattr(args, flag) for flag, field in OVERRIDES.items()
-               if getattr(args, flag, None) is not None}
+    changes = dict(parse_set(item) for item in (getattr(args, "set", None) or []))
+    changes.update({field: getattr(args, flag) for flag, field in OVERRIDES.items()
+                    if getattr(args, flag, None) is not None})
+    if getattr(args, "control_period", None) is not None and getattr(args, "physics_substeps", None) is None:
+        # A new control period keeps the physics timestep: the contact model is tuned for it.
+        changes["physics_substeps"] = max(1, round(args.control_period / scenario.physics_timestep_s))
     return with_overrides(scenario, **changes) if changes else scenario
+
+
+def parse_set(item: str) -> tuple[str, object]:
+    """``FIELD=VALUE`` of ``--set``: VALUE is a TOML value (``3``, ``0.5``, ``[40.0, 20.0, 40.0]``,
+    ``"difference"``; a bare word is taken as a string)."""
+    import tomllib
+
+    field, eq, text = item.partition("=")
+    if not eq or not field.strip():
+        raise ConfigError("--set", item, "write FIELD=VALUE, e.g. --set robots[0].gains.k_d=10")
+    try:
+        value = tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()
+    return field.strip(), value
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
@@ -70,7 +89,11 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--control-period", type=float, metavar="S",
                    help="control period [s] (default: the scenario's, 0.001)")
     p.add_argument("--physics-substeps", type=int, metavar="N",
-                   help="physics steps per control period (default: the scenario's)")
+                   help="physics steps per control period (default: the scenario's; with "
+                        "--control-period, as many as keep the scenario's physics timestep)")
+    p.add_argument("--set", action="append", metavar="FIELD=VALUE",
+                   help="change any scenario value, by its TOML field, e.g. "
+                        "--set 'robots[0].gains.K_R=[40, 40, 40]' (repeatable)")
     p.add_argument("--duration", type=float, metavar="S",
                    help="stop after S seconds of sim time (the scenario itself is unchanged)")
     p.add_argument("--quantize", type=float, metavar="COUNTS_PER_DEG",

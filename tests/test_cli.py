@@ -1,0 +1,51 @@
+"""coop/cli.py: scenario overrides from the command line (no simulation)."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from coop.cli import add_scenario_arguments, load_with_overrides, parse_set
+from coop.errors import ConfigError
+
+
+def args(*argv: str) -> argparse.Namespace:
+    p = argparse.ArgumentParser()
+    add_scenario_arguments(p)
+    return p.parse_args(list(argv))
+
+
+@pytest.mark.parametrize("item, expected", [
+    ("robots[0].gains.k_d=10", ("robots[0].gains.k_d", 10)),
+    ("robots[1].gains.K_R = [40, 20.5, 40]", ("robots[1].gains.K_R", [40, 20.5, 40])),
+    ("velocity=difference", ("velocity", "difference")),  # a bare word is a string
+    ('velocity="oracle"', ("velocity", "oracle")),
+    ("sensing.noise_std_rad=1e-4", ("sensing.noise_std_rad", 1e-4)),
+])
+def test_set_values_are_toml(item, expected):
+    assert parse_set(item) == expected
+
+
+@pytest.mark.parametrize("item", ["no-equals-sign", "=3", "  =x"])
+def test_set_without_a_field_is_a_config_error(item):
+    with pytest.raises(ConfigError) as err:
+        parse_set(item)
+    assert err.value.field == "--set"
+
+
+def test_set_reaches_the_scenario_and_is_validated():
+    s = load_with_overrides(args("--scenario", "short", "--set", "robots[1].gains.K_R=[20, 10, 20]"))
+    assert s.robots[1].gains.K_R == (20.0, 10.0, 20.0)
+    with pytest.raises(ConfigError) as err:
+        load_with_overrides(args("--scenario", "short", "--set", "robots[1].gains.K_R=-1"))
+    assert err.value.field == "robots[1].gains.K_R"
+
+
+def test_a_new_control_period_keeps_the_physics_timestep():
+    base = load_with_overrides(args("--scenario", "short"))
+    for T in (0.002, 0.004, 0.005):
+        s = load_with_overrides(args("--scenario", "short", "--control-period", str(T)))
+        assert s.physics_timestep_s == pytest.approx(base.physics_timestep_s, rel=1e-12)
+    s = load_with_overrides(args("--scenario", "short", "--control-period", "0.004", "--physics-substeps", "2"))
+    assert s.physics_timestep_s == pytest.approx(0.002)  # an explicit --physics-substeps wins
