@@ -30,6 +30,11 @@ Files written by :func:`write_access_files` (mode 0600, in a 0700 directory):
 - ``plant.json5``: the router's config (mode, usrpwd with the dictionary, access_control);
 - ``agent-<R>.json5``, ``dashboard.json5``: each client's config (mode, user, password).
 
+With ``tls_hosts`` (``coop access --tls``, ``coop run --tls``) also a private CA and the
+router's certificate (:mod:`coop.tls`: ``ca.pem``, ``ca.key``, ``router.pem``, ``router.key``),
+and every config gets a ``transport/link`` section: TLS only, the router with its certificate
+and key, each client trusting ``ca.pem``. Endpoints are then ``tls/HOST:PORT``.
+
 None of them holds an endpoint: ``--listen``/``--connect`` on the command line add those.
 Passwords are 24 random bytes from :mod:`secrets` (urlsafe base64), new at every call.
 """
@@ -44,6 +49,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bus_schema import keys
+from coop import tls as tls_files
 from coop.errors import ConfigError
 
 PLANT_USER, DASHBOARD_USER = "plant", "dashboard"
@@ -141,29 +147,38 @@ def _common(mode: str) -> dict:
                                       "gossip": {"enabled": False}}}
 
 
-def router_config(run: str, robots, dictionary_file: Path, password: str) -> dict:
-    """The plant's (router's) config: its own credentials, the dictionary, access control."""
+def router_config(run: str, robots, dictionary_file: Path, password: str,
+                  tls: tls_files.TlsFiles | None = None) -> dict:
+    """The plant's (router's) config: its own credentials, the dictionary, access control,
+    and with ``tls`` its certificate and key (TLS links only)."""
     conf = _common("router")
     conf["transport"] = {"auth": {"usrpwd": {"user": PLANT_USER, "password": password,
                                              "dictionary_file": str(dictionary_file)}}}
+    if tls is not None:
+        conf["transport"]["link"] = tls_files.router_link(tls)
     conf["access_control"] = access_control(run, robots)
     return conf
 
 
-def client_config(user: str, password: str) -> dict:
-    """A client role's config: mode client and its credentials."""
+def client_config(user: str, password: str, ca_cert: Path | None = None) -> dict:
+    """A client role's config: mode client and its credentials, and with ``ca_cert`` TLS
+    links only, trusting that CA."""
     conf = _common("client")
     conf["transport"] = {"auth": {"usrpwd": {"user": user, "password": password}}}
+    if ca_cert is not None:
+        conf["transport"]["link"] = tls_files.client_link(ca_cert)
     return conf
 
 
 @dataclass(frozen=True)
 class AccessFiles:
-    """Paths written by :func:`write_access_files`; ``configs`` maps user -> json5 file."""
+    """Paths written by :func:`write_access_files`; ``configs`` maps user -> json5 file;
+    ``tls`` is None without TLS."""
 
     directory: Path
     credentials: Path
     configs: dict
+    tls: tls_files.TlsFiles | None = None
 
     def config_of(self, user: str) -> Path:
         return self.configs[user]
@@ -176,31 +191,36 @@ def _write_private(path: Path, text: str) -> None:
     os.chmod(path, 0o600)  # an existing file keeps its mode through O_CREAT
 
 
-def write_access_files(scenario, out_dir, run: str = "*") -> AccessFiles:
+def write_access_files(scenario, out_dir, run: str = "*", tls_hosts=None) -> AccessFiles:
     """Write the credentials dictionary and every role's Zenoh config into ``out_dir``.
 
     Args:
         scenario: the scenario (its robot names make the users and the keys).
         out_dir: directory to write into (created, mode 0700).
         run: run id the rules are written for, or ``"*"`` for any run id.
+        tls_hosts: None for plain TCP; else the router's host names and IPs: a new CA and
+            the router's certificate for them are written too (:mod:`coop.tls`), and the
+            configs use TLS links only.
 
     Returns:
         The paths (:class:`AccessFiles`).
     """
     robots = tuple(scenario.robot_names)
+    hosts = None if tls_hosts is None else tls_files.check_hosts(tls_hosts)
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
     os.chmod(out, 0o700)
+    tls = None if hosts is None else tls_files.write_tls_files(out, hosts)
     passwords = {u: secrets.token_urlsafe(24) for u in users(robots)}
     credentials = out / CREDENTIALS
     _write_private(credentials, "".join(f"{u}:{p}\n" for u, p in passwords.items()))
     configs = {}
     for user, password in passwords.items():
-        conf = (router_config(run, robots, credentials, password) if user == PLANT_USER
-                else client_config(user, password))
+        conf = (router_config(run, robots, credentials, password, tls) if user == PLANT_USER
+                else client_config(user, password, tls.ca_cert if tls else None))
         configs[user] = out / f"{user}.json5"
         _write_private(configs[user], json.dumps(conf, indent=2) + "\n")
-    return AccessFiles(out, credentials, configs)
+    return AccessFiles(out, credentials, configs, tls)
 
 
 def role_user(role: str) -> str:
@@ -217,6 +237,20 @@ def add_access_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="directory to write the files into")
     p.add_argument("--run", default="*", metavar="RUN_ID",
                    help="run id the rules allow (default '*': any run id)")
+    p.add_argument("--tls", action="store_true",
+                   help="also write a private CA (ca.pem, ca.key) and the router's certificate "
+                        "(router.pem, router.key); the configs then use tls/ links only")
+    p.add_argument("--tls-host", action="append", default=[], metavar="HOST",
+                   help="a host name or IP of the plant's host that clients connect to, added "
+                        "to the certificate's localhost and 127.0.0.1 (repeatable; implies --tls)")
+
+
+def tls_hosts_of(args) -> tuple | None:
+    """The router certificate's hosts from ``--tls``/``--tls-host``; None without TLS."""
+    extra = list(getattr(args, "tls_host", []) or [])
+    if not (getattr(args, "tls", False) or extra):
+        return None
+    return tls_files.check_hosts([*tls_files.DEFAULT_HOSTS, *extra])
 
 
 def cmd_access(args) -> int:
@@ -224,11 +258,17 @@ def cmd_access(args) -> int:
     from coop.cli import load_with_overrides
 
     scenario = load_with_overrides(args)
-    files = write_access_files(scenario, args.out, args.run)
+    files = write_access_files(scenario, args.out, args.run, tls_hosts_of(args))
     print(f"credentials and configs for run {args.run} of {scenario.name!r} in {files.directory}:")
     for user, path in files.configs.items():
         print(f"  {user:<16} --zenoh-config {path}")
     print(f"  (the router's dictionary: {files.credentials}; keep these files private)")
+    if files.tls is not None:
+        t = files.tls
+        print(f"TLS: endpoints are tls/HOST:PORT, HOST one of {', '.join(t.hosts)} "
+              f"(the router's certificate {t.router_cert.name}, key {t.router_key.name});")
+        print(f"  copy {t.ca_cert} to every client host (the configs name it by this path), "
+              f"and keep {t.ca_key} off the robots")
     return 0
 
 
@@ -240,8 +280,9 @@ def main_parser(sub) -> None:
 
 
 def add_security_parsers(sub) -> None:
-    """Register ``coop access``, ``coop run --access-control``, and the network-fault flags
-    (:mod:`coop.netfault`) of ``coop run``, ``coop plant`` and ``coop agent``."""
+    """Register ``coop access``, ``coop run --access-control`` and ``--tls``, and the
+    network-fault flags (:mod:`coop.netfault`) of ``coop run``, ``coop plant`` and
+    ``coop agent``."""
     from coop.netfault import add_net_arguments
 
     main_parser(sub)
@@ -249,6 +290,9 @@ def add_security_parsers(sub) -> None:
     run.add_argument("--access-control", action="store_true",
                      help="zenoh: per-role credentials and access-control rules (coop/access.py), "
                           "generated in a private temporary directory for this run")
+    run.add_argument("--tls", action="store_true",
+                     help="zenoh: encrypt the bus with TLS (tls/127.0.0.1:PORT, a CA and a router "
+                          "certificate made for this run, coop/tls.py); implies --access-control")
     for name in ("run", "plant", "agent"):
         add_net_arguments(sub.choices[name])
 
@@ -270,8 +314,13 @@ class RunAccess:
         shutil.rmtree(self.files.directory, ignore_errors=True)
 
 
+def run_uses_tls(args) -> bool:
+    """``coop run --tls``: the launcher's endpoint is then ``tls/127.0.0.1:PORT``."""
+    return bool(getattr(args, "tls", False))
+
+
 def secure_role_commands(cmds: dict, scenario, run: str, args) -> tuple[dict, RunAccess | None]:
-    """Add ``--zenoh-config`` (``--access-control``) and the ``--net-*`` flags to the
+    """Add ``--zenoh-config`` (``--access-control``, ``--tls``) and the ``--net-*`` flags to the
     launcher's role commands (``{"plant": argv, "agent <R>": argv, "dashboard": argv}``).
 
     Returns the new commands and the :class:`RunAccess` (None without --access-control);
@@ -284,9 +333,11 @@ def secure_role_commands(cmds: dict, scenario, run: str, args) -> tuple[dict, Ru
     net = net_argv(args)  # ConfigError before anything starts
     out = {name: list(cmd) + (net if name == "plant" or name.startswith("agent ") else [])
            for name, cmd in cmds.items()}
-    if not getattr(args, "access_control", False):
+    if not (getattr(args, "access_control", False) or run_uses_tls(args)):
         return out, None
-    access = RunAccess(write_access_files(scenario, tempfile.mkdtemp(prefix="coop-access-"), run))
+    hosts = tls_files.DEFAULT_HOSTS if run_uses_tls(args) else None  # the roles are local
+    access = RunAccess(write_access_files(scenario, tempfile.mkdtemp(prefix="coop-access-"), run,
+                                          hosts))
     for name in out:
         out[name] += ["--zenoh-config", str(access.files.config_of(role_user(name)))]
     return out, access

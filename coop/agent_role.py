@@ -181,6 +181,9 @@ def cmd_agent(args) -> int:
     from coop.netfault import from_args as net_from_args
 
     net = net_from_args(args)
+    from coop import rt_priority
+
+    priority = rt_priority.apply(args, f"agent {robot}")  # before the session: its threads inherit it
     conf = config_from_args(args, connect_timeout_s=args.startup_timeout)
     with open_session(conf) as session:
         agent = AgentProcess(session, run, scenario, robot,
@@ -195,6 +198,7 @@ def cmd_agent(args) -> int:
     kinds = ", ".join(f"{c} {k}" for k, c in agent.rejects.as_dict().items() if c)
     print(f"coop agent {robot}: {agent.message}; {agent.steps} steps ({agent.skipped} stale states "
           f"skipped), {rejected} payloads rejected" + (f" ({kinds})" if kinds else "")
+          + (f"; SCHED_FIFO priority {priority}" if priority else "")
           + (f"; injected network faults {net.stats}" if net is not None else ""),
           file=sys.stderr if status else sys.stdout)
     return status

@@ -142,6 +142,9 @@ def cmd_run(args) -> int:
     if getattr(args, "viewer", None) and (args.transport == "inproc" or getattr(args, "no_dashboard", False)):
         raise ConfigError("--viewer", args.viewer, "the viewer is the dashboard's: it needs "
                                                    "--transport zenoh and no --no-dashboard")
+    from coop import rt_priority
+
+    rt_priority.requested(args)  # a bad --rt-priority stops here, before any process starts
     if args.transport != "inproc":
         from coop import launcher  # the distributed runtime
 
@@ -151,9 +154,9 @@ def cmd_run(args) -> int:
     if any(getattr(args, f, 0) for f in ("net_loss", "net_delay_ms", "net_jitter_ms")):
         raise ConfigError("--net-loss/--net-delay-ms/--net-jitter-ms", "set", "network faults are "
                           "injected in the bus layer: they need --transport zenoh")
-    if getattr(args, "access_control", False):
-        raise ConfigError("--access-control", True, "access control is the bus's: it needs "
-                                                    "--transport zenoh")
+    if getattr(args, "access_control", False) or getattr(args, "tls", False):
+        raise ConfigError("--access-control/--tls", True, "access control and TLS are the "
+                                                          "bus's: they need --transport zenoh")
     from coop.experiment import run_inproc
 
     progress = Progress(scenario, enabled=not args.no_progress)
@@ -186,6 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
         "Decentralized control of cooperative robots without velocity-force measurements."))
     sub = parser.add_subparsers(dest="command", required=True)
 
+    from coop import rt_priority
+
     run = sub.add_parser("run", help="run an experiment and write its run directory")
     add_scenario_arguments(run)
     run.add_argument("--transport", choices=("inproc", "zenoh"), default="zenoh",
@@ -196,6 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_timing_arguments(run)
+    rt_priority.add_argument(run)
     run.add_argument("--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)")
     run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
     from coop.dashboard_role import add_viewer_argument
@@ -221,6 +227,7 @@ def add_timing_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_role_parsers(sub) -> None:
     """`coop plant`, `coop agent` and `coop dashboard`: one process each (see coop.launcher)."""
+    from coop import rt_priority
     from coop.role_common import add_role_arguments
 
     plant = sub.add_parser("plant", help="the simulation; writes the run directory")
@@ -230,6 +237,7 @@ def add_role_parsers(sub) -> None:
     plant.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                        help="lockstep: wait for every torque; realtime: wall clock, zero-order hold")
     add_timing_arguments(plant)
+    rt_priority.add_argument(plant)
     plant.set_defaults(func=_role("coop.plant_role", "cmd_plant"))
 
     agent = sub.add_parser("agent", help="one robot's controller-observer")
@@ -238,6 +246,7 @@ def add_role_parsers(sub) -> None:
     agent.add_argument("--robot", required=True, help="name of the robot in the scenario, e.g. a465")
     agent.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                        help="realtime: compute on the newest state only, skipping stale ones")
+    rt_priority.add_argument(agent)
     agent.set_defaults(func=_role("coop.agent_role", "cmd_agent"))
 
     dash = sub.add_parser("dashboard", help="watches the truth and the diagnostics")

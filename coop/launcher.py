@@ -47,10 +47,12 @@ def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robot
         timing += ["--duration", str(args.duration)]
     if getattr(args, "deadline", None) is not None:
         timing += ["--deadline", str(args.deadline)]
+    prio = ["--rt-priority", str(args.rt_priority)] if getattr(args, "rt_priority", None) is not None else []
+    timing += prio
     cmds = {"plant": base + ["plant", *common, "--out", str(out), "--listen", endpoint, *timing]}
     for r in robots:
         cmds[f"agent {r}"] = base + ["agent", *common, "--robot", r, "--connect", endpoint,
-                                     "--mode", getattr(args, "mode", "lockstep")]
+                                     "--mode", getattr(args, "mode", "lockstep"), *prio]
     if not getattr(args, "no_dashboard", False):
         cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint, "--out", str(out)]
         if getattr(args, "viewer", None):
@@ -129,10 +131,12 @@ def run_distributed(scenario, out: Path, args) -> int:
         check_viewer(args.viewer)  # before any launch: a wrong viewer is a ConfigError
     out = Path(out).resolve()
     rundir.write_scenario(out, scenario)
+    from coop.access import run_uses_tls, secure_role_commands
+
     run = keys.new_run_id()
-    endpoint = local_endpoint(getattr(args, "port", None) or free_port())
+    endpoint = local_endpoint(getattr(args, "port", None) or free_port(),
+                              "tls" if run_uses_tls(args) else "tcp")  # --tls
     cmds = role_commands(out / rundir.SCENARIO, out, run, endpoint, scenario.robot_names, args)
-    from coop.access import secure_role_commands
 
     cmds, access = secure_role_commands(cmds, scenario, run, args)  # --access-control, --net-*
     procs = _spawn(cmds)

@@ -67,6 +67,9 @@ def cmd_plant(args) -> int:
     loop = PlantLoop(scenario)  # before the wait: MuJoCo's set-up is not on the clock
     n = {r: len(loop.plant.idx.robot_dof[r]) for r in scenario.robot_names}
 
+    from coop import rt_priority
+
+    priority = rt_priority.apply(args, "plant")  # before the session: its threads inherit it
     with open_session(config_from_args(args, connect_timeout_s=args.startup_timeout)) as session:
         exchange = ZenohExchange(session, run, scenario, n, mode=args.mode, timeout_s=args.timeout,
                                  deadline_s=args.deadline, truth_every=args.truth_every,
@@ -127,7 +130,7 @@ def cmd_plant(args) -> int:
                             robot_pids=pids, faults=faults, compute_s=loop.compute_s,
                             torque_counters=loop.plant.counters,
                             extra={"loop_wall_s": loop.wall_s or wall_s, "run_id": run,
-                                   "end_reason": reason, "safe_stop": stop_summary,
+                                   "end_reason": reason, "safe_stop": stop_summary, "plant_rt_priority": priority,
                                    "net_faults": net.as_dict() if net is not None else None,
                                    **exchange.timing_metrics()})
         for r in scenario.robot_names:

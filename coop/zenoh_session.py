@@ -15,6 +15,11 @@ localhost it only adds start-up time.
 Across hosts, give the plant ``--listen tcp/0.0.0.0:7447`` and every other role
 ``--connect tcp/<plant-host>:7447``, or one ``--zenoh-config FILE`` (json5) per role;
 flags given on the command line override the file's entries.
+
+With TLS (the config files of ``coop access --tls``, or ``coop run --tls``), every endpoint is
+``tls/HOST:PORT``: the files allow no other protocol (``transport/link/protocols``), the files
+they name must exist (checked here, with one sentence naming the file), and HOST must be one of
+the names in the router's certificate (:mod:`coop.tls`).
 """
 
 from __future__ import annotations
@@ -94,6 +99,15 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
             conf = zenoh.Config.from_file(str(path))
         except Exception as e:  # zenoh raises ZError with the parser's message
             raise ConfigError("--zenoh-config", zenoh_config, f"fix the file ({e})") from None
+        from coop.tls import check_config_files, config_uses_tls
+
+        check_config_files(conf, f"--zenoh-config {zenoh_config}")
+        if config_uses_tls(conf):
+            for flag, eps in (("--listen", listen), ("--connect", connect)):
+                for ep in eps:
+                    if not ep.startswith("tls/"):
+                        raise ConfigError(flag, ep, f"{zenoh_config} allows TLS links only: "
+                                                    f"write tls/{ep.split('/', 1)[1]}")
     else:
         if not listen and not connect:
             raise ConfigError("--connect", None, "give --listen or --connect endpoints, "
@@ -131,8 +145,14 @@ def open_session(conf):
     try:
         session = zenoh.open(conf)
     except Exception as e:
+        from coop.tls import config_uses_tls
+
+        fix = "check the endpoints and the config file (is the port free?)"
+        if config_uses_tls(conf):  # a TLS handshake that fails looks like a timeout
+            fix = ("check the endpoints and the config file; with TLS, the client's ca.pem must "
+                   "be the router's CA and the endpoint's host a name in router.pem")
         raise ConfigError("zenoh", str(e).splitlines()[0] if str(e) else type(e).__name__,
-                          "check the endpoints and the config file (is the port free?)") from None
+                          fix) from None
     try:
         yield session
     finally:
@@ -150,6 +170,6 @@ def free_port(host: str = "127.0.0.1") -> int:
         return s.getsockname()[1]
 
 
-def local_endpoint(port: int) -> str:
-    """``tcp/127.0.0.1:<port>``."""
-    return f"tcp/127.0.0.1:{port}"
+def local_endpoint(port: int, protocol: str = "tcp") -> str:
+    """``<protocol>/127.0.0.1:<port>`` (protocol ``"tcp"`` or ``"tls"``)."""
+    return f"{protocol}/127.0.0.1:{port}"

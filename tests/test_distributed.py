@@ -187,3 +187,15 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     lat = m["latency_us"]
     assert 0 < lat["p50"] <= lat["p99"] <= lat["max"]
     assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
+    from coop import rt_priority
+
+    if _fifo_allowed():  # the plant ran under SCHED_FIFO (coop/rt_priority.py), and the agents
+        assert m["plant_rt_priority"] == rt_priority.DEFAULT_PRIORITY
+        assert log.count(f"SCHED_FIFO priority {rt_priority.DEFAULT_PRIORITY}") == len(ROBOTS), log
+    else:
+        assert m["plant_rt_priority"] == 0 and "normal scheduling" in log
+
+
+def _fifo_allowed() -> bool:
+    probe = "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True).returncode == 0

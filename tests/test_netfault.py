@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -131,3 +132,43 @@ def test_realtime_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
     assert m["latency_us"]["p50"] > 2000  # the delay was applied (clean: about 1 ms)
     assert m["net_faults"]["kinds"] == ["torque"]
     assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
+
+
+#: K_R / 4 of the paper's gains: what the paper scenario needs to keep the object in real time
+#: at T = 4 ms over a bus with 2 +- 1 ms delay (STUDIES.md, delay: the paper's K_R tolerates
+#: about 5 ms of total loop delay, K_R / 4 about four times that).
+REALTIME_GAINS = ("--set", "robots[0].gains.K_R=[20.0, 20.0, 20.0]",
+                  "--set", "robots[1].gains.K_R=[10.0, 5.0, 10.0]")
+
+
+@pytest.mark.slow
+def test_paper_scenario_in_real_time_with_loss_and_delay_keeps_the_object(tmp_path):
+    """The issue's target: the paper scenario (90 s) in real time, 1 % loss and 2 +- 1 ms delay
+    on the torques, completes with the object held. T = 4 ms (1 ms is out of reach in real time
+    on these 2 cores), torque due 3.9 ms into the step, K_R / 4, plant and agents under
+    SCHED_FIFO (the default in --mode realtime). Measured under load average 5: force RMS
+    0.47 N, tracking RMS 0.50 / 0.35 mm, 55 % deadline misses; one retry, as above."""
+    failures = []
+    for attempt in range(2):
+        out = tmp_path / f"rt{attempt}"
+        p = subprocess.run(
+            [sys.executable, "-m", "coop.cli", "run", "--scenario", "paper", "--no-progress", "--no-dashboard",
+             "--out", str(out), "--mode", "realtime", "--control-period", "0.004", "--deadline", "0.0039",
+             *REALTIME_GAINS, "--net-loss", "0.01", "--net-delay-ms", "2", "--net-jitter-ms", "1",
+             "--net-keys", "torque", "--net-seed", "0"],
+            env=ENV, capture_output=True, text=True, timeout=300)
+        m = rundir.read_metrics(out) if (out / rundir.METRICS).is_file() else {}
+        if p.returncode == 0 and m.get("object_held") is True:
+            break
+        failures.append((p.returncode, m.get("object_lost_s"), p.stderr[-1500:]))
+    else:
+        pytest.fail(f"both real-time runs failed: {failures}")
+    assert m["mode"] == "realtime" and m["steps"] == 22500 and m["run_complete"] is True
+    # The torque faults are injected in the agents' publishers; each agent reports its counts.
+    counts = re.findall(r"'torque': \{'sent': (\d+), 'dropped': (\d+)", p.stdout + p.stderr)
+    assert len(counts) == 2, p.stdout + p.stderr
+    for sent, dropped in counts:
+        assert 0.005 < int(dropped) / int(sent) < 0.015  # 1 % loss, seeded (measured 0.94, 0.91 %)
+    for r in ("a465", "a255"):
+        assert m["robots"][r]["force_rms_err_N"] < 1.5, m["robots"]  # measured 0.47 N
+        assert m["robots"][r]["track_rms_mm"] < 2.0, m["robots"]  # measured 0.50 / 0.35 mm
