@@ -72,7 +72,8 @@ class ControllerObserver:
         spec = scenario.robot(robot_name)
         self.scenario = scenario
         self.name = robot_name
-        self.model = RobotModel(spec.model)
+        err = spec.model_error  # the agent's belief only: the plant keeps the true model
+        self.model = RobotModel(spec.model, err.mass_scale, err.damping_scale)
         g = spec.gains
         self.Lambda, self.k_d, self.beta = float(g.Lambda), float(g.k_d), float(g.beta)
         self.K_R = np.asarray(g.K_R, dtype=float)

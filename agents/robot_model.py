@@ -18,18 +18,30 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 class RobotModel:
     """Dynamics (1) and fingertip kinematics of one arm.
 
+    A model error (what an agent believes, never the plant: see scenario.ModelError) is applied
+    here: every body's spatial inertia (mass m_j and rotational inertia I_j about its centre of
+    mass c_j) becomes mass_scale (m_j, I_j) with c_j unchanged, so H(q), C(q, v) and g(q) all
+    scale by mass_scale; the rotor armature (a motor property, inside H) is left as it is. The
+    viscous friction becomes D_i = damping_scale D_i,true. Both 1.0: the plant's own model.
+
     Attributes:
         n: number of joints n_i.
         damping: viscous joint friction, the diagonal of D_i [N m s/rad].
+        mass_scale, damping_scale: the model error applied [-].
         q_lower, q_upper: joint limits [rad].
     """
 
-    def __init__(self, model_name: str):
+    def __init__(self, model_name: str, mass_scale: float = 1.0, damping_scale: float = 1.0):
         self.model = pin.buildModelFromMJCF(str(models.model_path(model_name)))
+        self.mass_scale, self.damping_scale = float(mass_scale), float(damping_scale)
+        if self.mass_scale != 1.0:
+            for j, inertia in enumerate(self.model.inertias):
+                self.model.inertias[j] = pin.Inertia(inertia.mass * self.mass_scale, inertia.lever.copy(),
+                                                     inertia.inertia * self.mass_scale)
         self.data = self.model.createData()
         self.tip_frame = self.model.getFrameId(models.TIP_SITE)
         self.n = self.model.nv
-        self.damping = self.model.damping.copy()
+        self.damping = self.model.damping.copy() * self.damping_scale
         self.q_lower = self.model.lowerPositionLimit.copy()
         self.q_upper = self.model.upperPositionLimit.copy()
 

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 
 from coop import rundir
-from coop.errors import ConfigError
+from coop.errors import ConfigError, SimulationError
 from coop.inproc import InprocExchange
-from coop.metrics import object_metrics, robot_metrics
+from coop.metrics import loss_metrics, object_metrics, robot_metrics
 from plant.loop import PlantLoop
 
 
@@ -36,6 +36,7 @@ def summarize(scenario, truth: dict, *, transport: str, mode: str, velocity: str
         "wall_s": wall_s,
         "real_time_factor": sim_time_s / wall_s if wall_s > 0 else float("nan"),
         **object_metrics(scenario, truth),
+        **loss_metrics(scenario, truth),
         "plant_pid": plant_pid,
         "faults": list(faults),
         "robots": {},
@@ -82,6 +83,14 @@ def run_inproc(scenario, out_dir: Path, progress=None, stop_after_s: float | Non
     faults: list = []
     try:
         loop.run(exchange, progress=progress, steps=steps)
+    except SimulationError as error:
+        # Recorded in metrics.json (written below with the rows up to the failure), then raised.
+        from bus_schema import keys
+        from coop.faults import fault_record
+
+        faults.append(fault_record(keys.PLANT_ROLE, "simulation", error.time_s, str(error),
+                                   step=int(error.time_s / scenario.control_period_s + 1e-9)))
+        raise
     finally:
         truth = loop.recorder.truth()
         wall_s = time.perf_counter() - start

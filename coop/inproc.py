@@ -3,12 +3,18 @@
 Every message is encoded and decoded exactly as over Zenoh, so the in-process run exercises
 the same schema, and the same bytes reach the same handlers. Only the oracle velocity variant
 needs something the bus never carries (the true joint velocity), and it exists only here.
+
+A non-finite torque from an agent (a diverged closed loop) raises
+:class:`coop.errors.SimulationError`, so the run stops there like a MuJoCo instability.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from agents.node import AgentNode
 from bus_schema import StateMsg, TorqueMsg, keys
+from coop.errors import SimulationError
 
 
 class InprocExchange:
@@ -26,9 +32,12 @@ class InprocExchange:
             msg = StateMsg.decode(state.encode(), key=keys.state(self.run, name), n=agent.n)
             qdot_true = truths[name].qdot if self.velocity == "oracle" else None
             torque, diag = agent.on_state(msg, qdot_true)
+            if not np.all(np.isfinite(torque.tau)):
+                # The bus would reject it (and a lockstep Zenoh run time out); in process the
+                # diverged closed loop ends the run as an unstable simulation, recorded so far.
+                raise SimulationError(msg.sim_time_s, f"the agent of {name} computed a non-finite "
+                                      f"torque at step {msg.seq} (the closed loop diverged)")
+            torque = TorqueMsg.decode(torque.encode(), key=keys.torque(self.run, name), n=agent.n)
             # The diagnostics feed no control path: they are handed over as they are.
-            replies[name] = (
-                TorqueMsg.decode(torque.encode(), key=keys.torque(self.run, name), n=agent.n),
-                diag,
-            )
+            replies[name] = (torque, diag)
         return replies

@@ -10,6 +10,10 @@ Definitions, per robot R:
 - force error = R.force_normal - R.force_desired [N]; RMS and max of its absolute value;
 - tracking error = || R.tip_pos - R.tip_pos_desired || [mm] (3-D, so the fingertip's pressing
   into the rubber-like contact counts); RMS and max;
+- track_max_run_mm: the largest tracking error over every recorded row (the whole run, free
+  motion included, not only the circles) [mm]; track_diverged_s: the first instant at which the
+  tracking error exceeds DIVERGED_MM [s] (None if never): where a loop went unstable, which the
+  windowed figures miss when it happens before the circles;
 - velocity error = R.qdot_est - R.qdot [rad/s]: sqrt(mean over samples of its squared norm);
 - torque_chatter_Nm_s: the torque's rate of change, the backward difference
   (R.tau[k] - R.tau[k-1]) / control_period_s [N m/s], sqrt(mean over samples of its squared
@@ -21,6 +25,17 @@ Definitions, per robot R:
   changing orientation (about 0.6 mm peak to peak), which is not slip;
 - object_held: over [lift_end_s, put_down_start_s] every fingertip pushes (normal force > 0)
   and the object stays off its stand (at least OFF_STAND_M above where it rested).
+
+Loss figures (:func:`loss_metrics`), for runs that may lose the object or stop early:
+- run_complete: the truth has every row of the scenario (False: the run stopped, e.g. on a
+  simulation error, and every other figure covers only what was recorded);
+- object_lost_s: the first instant of the hold window [lift_end_s, put_down_start_s] at which
+  object_held's condition fails (a fingertip's normal force <= 0, or the object within
+  OFF_STAND_M of its stand) [s]; None if it never does in the recorded rows;
+- object_creep_max_mm: the largest displacement, over the hold window, of the object relative
+  to the mean of the fingertip centres from its value at lift_end_s [mm]. Unlike object_slip_mm
+  it is not sampled at one circle phase, so it includes the fingertips' rolling (about 0.6 mm)
+  but also a sudden slip between two circle marks or outside the circles.
 """
 
 from __future__ import annotations
@@ -29,6 +44,9 @@ import numpy as np
 
 #: Height above its resting place from which the object counts as off the stand [m].
 OFF_STAND_M = 0.002
+#: Tracking error from which a loop counts as diverged [mm]: about 50x the paper scenario's
+#: largest error in a stable run (0.2-0.3 mm), and a quarter of the box's 40 mm half-width.
+DIVERGED_MM = 10.0
 
 
 def _window(t, lo, hi):
@@ -51,7 +69,9 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
     fd = truth[f"{name}.force_desired"]
     f_err = (truth[f"{name}.force_normal"] - fd)[force_window(scenario, t, fd)]
     track = _window(t, scenario.path.circle_start_s, scenario.path.circle_end_s)
-    e_mm = 1000 * np.linalg.norm(truth[f"{name}.tip_pos"] - truth[f"{name}.tip_pos_desired"], axis=1)[track]
+    e_all_mm = 1000 * np.linalg.norm(truth[f"{name}.tip_pos"] - truth[f"{name}.tip_pos_desired"], axis=1)
+    e_mm = e_all_mm[track]
+    diverged = np.flatnonzero(e_all_mm > DIVERGED_MM)
     v_err = (truth[f"{name}.qdot_est"] - truth[f"{name}.qdot"])[t >= 1.0]
     tau_rate = (np.diff(truth[f"{name}.tau"], axis=0) / scenario.control_period_s)[t[:-1] >= 1.0]
 
@@ -69,6 +89,8 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
         "velocity_rms_err_rad_s": float(np.sqrt(np.mean(np.sum(v_err**2, axis=1)))) if v_err.size else float("nan"),
         "torque_max_Nm": peak(truth[f"{name}.tau"]),
         "torque_chatter_Nm_s": float(np.sqrt(np.mean(np.sum(tau_rate**2, axis=1)))) if tau_rate.size else float("nan"),
+        "track_max_run_mm": peak(e_all_mm),
+        "track_diverged_s": float(t[diverged[0]]) if diverged.size else None,
     }
 
 
@@ -91,3 +113,22 @@ def object_metrics(scenario, truth: dict) -> dict:
     raised = bool(np.all(truth["object.pos"][hold, 2] > z_min))
     held = bool(hold.any() and pushing and raised)
     return {"object_held": held, "object_slip_mm": slip}
+
+
+def loss_metrics(scenario, truth: dict) -> dict:
+    """run_complete, object_lost_s and object_creep_max_mm (see module docstring)."""
+    t = truth["t"]
+    path, names = scenario.path, scenario.robot_names
+    hold = _window(t, path.lift_end_s, path.put_down_start_s)
+    z_min = scenario.object.center_on_stand_m[2] + OFF_STAND_M
+    ok = truth["object.pos"][:, 2] > z_min
+    for r in names:
+        ok &= truth[f"{r}.force_normal"] > 0
+    lost = np.flatnonzero(hold & ~ok)
+    rel = truth["object.pos"] - np.mean([truth[f"{r}.tip_pos"] for r in names], axis=0)
+    creep = np.linalg.norm(rel[hold] - rel[hold][0], axis=1) if hold.any() else np.zeros(0)
+    return {
+        "run_complete": bool(len(t) == scenario.n_steps),
+        "object_lost_s": float(t[lost[0]]) if lost.size else None,
+        "object_creep_max_mm": float(1000 * creep.max()) if creep.size else float("nan"),
+    }

@@ -157,7 +157,7 @@ class Scenario:
     path: PathSpec
     robots: tuple[RobotSpec, ...]
     # Optional, default 0: the torque computed from the state of step n reaches the plant at
-    # step n + torque_delay_periods (a deterministic bus delay, applied by coop.inproc); before
+    # step n + torque_delay_periods (a deterministic bus delay, applied by the plant loop, coop.torque_delay); before
     # the first one arrives the plant holds the torque of step 0. A whole number >= 0.
     torque_delay_periods: int = 0
 

@@ -2,6 +2,8 @@
 
     coop study velocity [--scenario paper] [--jobs 2] [--out studies]
     coop study gains    [--scenario paper] [--out studies]
+    coop study delay    [--scenario paper] [--jobs 2] [--out studies]
+    coop study mismatch [--scenario paper] [--jobs 2] [--out studies]
 
 A simulation study is a list of :class:`Variant` (a label, the table's parameter columns and the
 :func:`coop.scenario.with_overrides` changes). Each variant runs with :func:`coop.experiment.
@@ -10,6 +12,9 @@ run_inproc` (lockstep, bit-identical to a Zenoh run) in a pool of ``jobs`` proce
 unless ``keep_truth``). Every figure of the table is one of metrics.json, computed from the
 recorded truth by :mod:`coop.metrics`. The study writes ``OUT/NAME/table.md``, ``table.csv``,
 ``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table.
+A variant whose simulation fails (:class:`coop.errors.SimulationError`: a MuJoCo instability, or
+an agent's non-finite torque when its loop diverged) is still a row: its metrics cover the rows recorded up to the failure, with ``run_complete`` False.
+The variants and each study's columns are in :mod:`coop.study_variants`.
 
 The ``gains`` study is numeric (no simulation): see :mod:`coop.gains_study`.
 """
@@ -17,69 +22,17 @@ The ``gains`` study is numeric (no simulation): see :mod:`coop.gains_study`.
 from __future__ import annotations
 
 import csv
+import json
 import multiprocessing
 import re
 import shutil
-from dataclasses import dataclass, field
 from pathlib import Path
 
-from coop.errors import ConfigError
+from coop.errors import ConfigError, SimulationError
+# The variants and the table columns of each study live in coop.study_variants.
+from coop.study_variants import (COLUMNS, ROBOT_COLUMNS, STUDIES, Variant,  # noqa: F401 (re-exported)
+                                 delay_variants, mismatch_variants, sweep_variants, velocity_variants)
 
-#: Metric columns per robot: (metrics.json key, column header with its unit, format).
-ROBOT_COLUMNS = (
-    ("force_rms_err_N", "force RMS err [N]", "{:.3f}"),
-    ("track_rms_mm", "track RMS [mm]", "{:.3f}"),
-    ("velocity_rms_err_rad_s", "vel. est. RMS err [rad/s]", "{:.4f}"),
-    ("torque_chatter_Nm_s", "torque chatter RMS dtau/dt [N m/s]", "{:.1f}"),
-)
-
-
-@dataclass(frozen=True)
-class Variant:
-    """One run of a study: ``label`` (a directory name), ``params`` (the table's parameter
-    columns, in order) and ``overrides`` (keyword arguments of with_overrides)."""
-
-    label: str
-    params: dict
-    overrides: dict = field(default_factory=dict)
-
-
-def velocity_variants(scenario) -> list[Variant]:
-    """Observer, difference (no filter; 20, 50, 100 Hz first-order filter) and oracle, each with
-    ideal sensing, 200 counts/deg, and 200 counts/deg plus 1e-4 rad noise (seed 0)."""
-    estimators = [("observer", {"velocity": "observer"}),
-                  ("difference", {"velocity": "difference", "difference__filter_cutoff_hz": 0.0})]
-    estimators += [(f"difference {hz:g} Hz", {"velocity": "difference", "difference__filter_cutoff_hz": hz})
-                   for hz in (20.0, 50.0, 100.0)]
-    estimators.append(("oracle", {"velocity": "oracle"}))
-    sensings = [("ideal", {"sensing__encoder_counts_per_deg": 0.0, "sensing__noise_std_rad": 0.0}),
-                ("200 counts/deg", {"sensing__encoder_counts_per_deg": 200.0, "sensing__noise_std_rad": 0.0}),
-                ("200 counts/deg + 1e-4 rad noise", {"sensing__encoder_counts_per_deg": 200.0,
-                                                      "sensing__noise_std_rad": 1e-4})]
-    out = []
-    for sname, s in sensings:
-        for ename, e in estimators:
-            label = re.sub(r"[^A-Za-z0-9]+", "-", f"{ename}-{sname}").strip("-").lower()
-            out.append(Variant(label, {"velocity": ename, "sensing": sname},
-                               {**e, **s, "sensing__seed": 0}))
-    return out
-
-
-def sweep_variants(scenario) -> list[Variant]:
-    """k_d in {6, 12, 24} [1/s] x Lambda in {10, 20, 40} [1/s], the same for every robot."""
-    out = []
-    for kd in (6.0, 12.0, 24.0):
-        for lam in (10.0, 20.0, 40.0):
-            ov = {}
-            for i in range(len(scenario.robots)):
-                ov[f"robots[{i}].gains.k_d"] = kd
-                ov[f"robots[{i}].gains.Lambda"] = lam
-            out.append(Variant(f"kd{kd:g}-lambda{lam:g}", {"k_d [1/s]": kd, "Lambda [1/s]": lam}, ov))
-    return out
-
-
-#: Simulation studies: name -> function(scenario) -> variants.
-STUDIES = {"velocity": velocity_variants, "gains-sweep": sweep_variants}
 NUMERIC_STUDIES = ("gains",)
 
 
@@ -90,7 +43,12 @@ def _run_one(job):
     from coop.scenario import with_overrides
 
     sc = with_overrides(scenario, **variant.overrides) if variant.overrides else scenario
-    metrics = run_inproc(sc, out_dir)
+    try:
+        metrics = run_inproc(sc, out_dir)
+    except SimulationError:
+        # An unstable variant is a result, not a crash: run_inproc wrote metrics.json from the
+        # rows up to the failure (run_complete False, the fault in "faults").
+        metrics = json.loads((Path(out_dir) / "metrics.json").read_text())
     if not keep_truth:
         (Path(out_dir) / "truth.npz").unlink(missing_ok=True)
     return variant.label, metrics
@@ -123,17 +81,24 @@ def run_variants(scenario, variants: list[Variant], out_dir: Path, jobs: int = 2
     return [results[v.label] for v in variants]
 
 
-def table_rows(scenario, variants: list[Variant], metrics: list[dict]) -> tuple[list[str], list[list[str]]]:
-    """Header and rows: the parameter columns, then per robot ROBOT_COLUMNS, then object_held."""
+def _cell(fmt: str, value) -> str:
+    return "-" if value is None else fmt.format(value)  # None: e.g. an object never lost
+
+
+def table_rows(scenario, variants: list[Variant], metrics: list[dict], robot_columns=ROBOT_COLUMNS,
+               object_columns=()) -> tuple[list[str], list[list[str]]]:
+    """Header and rows: the parameter columns, per robot ``robot_columns``, then
+    ``object_columns`` (top-level metrics.json keys), then object_held."""
     header = list(variants[0].params)
     for r in scenario.robot_names:
-        header += [f"{r} {h}" for _, h, _ in ROBOT_COLUMNS]
-    header.append("object_held")
+        header += [f"{r} {h}" for _, h, _ in robot_columns]
+    header += [h for _, h, _ in object_columns] + ["object_held"]
     rows = []
     for v, m in zip(variants, metrics):
         row = [str(v.params[k]) for k in variants[0].params]
         for r in scenario.robot_names:
-            row += [fmt.format(m["robots"][r][key]) for key, _, fmt in ROBOT_COLUMNS]
+            row += [_cell(fmt, m["robots"][r][key]) for key, _, fmt in robot_columns]
+        row += [_cell(fmt, m.get(key)) for key, _, fmt in object_columns]
         row.append(str(m["object_held"]))
         rows.append(row)
     return header, rows
@@ -158,8 +123,9 @@ def write_table(study_dir: Path, header, rows) -> str:
     return md
 
 
-def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: list[dict]) -> None:
-    """figure.png: one panel per ROBOT_COLUMNS metric, one bar per variant and robot (log y)."""
+def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: list[dict],
+                 robot_columns=ROBOT_COLUMNS) -> None:
+    """figure.png: one panel per robot column metric, one bar per variant and robot (log y)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -169,18 +135,21 @@ def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: li
     names = scenario.robot_names
     x = np.arange(len(variants))
     width = 0.8 / len(names)
-    fig, axes = plt.subplots(len(ROBOT_COLUMNS), 1, figsize=(max(8, 0.55 * len(variants) + 3), 11), sharex=True)
-    for ax, (key, head, _) in zip(axes, ROBOT_COLUMNS):
+    fig, axes = plt.subplots(len(robot_columns), 1, figsize=(max(8, 0.55 * len(variants) + 3), 11), sharex=True)
+    for ax, (key, head, _) in zip(axes, robot_columns):
         for j, r in enumerate(names):
-            vals = [m["robots"][r][key] for m in metrics]
+            vals = [np.nan if m["robots"][r][key] is None else m["robots"][r][key] for m in metrics]
             ax.bar(x + (j - (len(names) - 1) / 2) * width, vals, width, label=r)
         ax.set_ylabel(head, fontsize=8)
-        if all(m["robots"][r][key] > 0 for m in metrics for r in names):
+        shown = [m["robots"][r][key] for m in metrics for r in names]
+        shown = [v for v in shown if v is not None and np.isfinite(v)]  # a stopped run has none
+        if shown and all(v > 0 for v in shown):
             ax.set_yscale("log")
         ax.grid(True, axis="y", alpha=0.3)
     axes[0].legend()
     axes[-1].set_xticks(x, [" / ".join(str(p) for p in v.params.values()) for v in variants],
                         rotation=60, ha="right", fontsize=7)
+    axes[-1].set_xlabel(" / ".join(variants[0].params), fontsize=8)
     fig.suptitle(f"study {study_dir.name} ({scenario.name} scenario)")
     fig.tight_layout()
     fig.savefig(study_dir / "figure.png", dpi=110)
@@ -188,12 +157,19 @@ def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: li
 
 
 def update_studies_md(path: Path, name: str, body: str) -> None:
-    """Replace (or append) the section of study ``name`` in STUDIES.md, between its markers."""
+    """Replace (or append) the section of study ``name`` in STUDIES.md, between its markers.
+
+    A hand-written block between ``<!-- findings:NAME -->`` and ``<!-- /findings:NAME -->``
+    inside the old section is kept, at the end of the new one."""
     start, end = f"<!-- study:{name} -->", f"<!-- /study:{name} -->"
-    section = f"{start}\n## {name}\n\n{body.rstrip()}\n{end}\n"
     text = path.read_text() if path.exists() else "# Studies\n\nMade by `coop study NAME` (coop/study.py).\n\n"
     pattern = re.compile(re.escape(start) + r".*?" + re.escape(end) + r"\n?", re.S)
-    text = pattern.sub(lambda _: section, text) if pattern.search(text) else text.rstrip("\n") + "\n\n" + section
+    old = pattern.search(text)
+    kept = re.search(rf"<!-- findings:{re.escape(name)} -->.*?<!-- /findings:{re.escape(name)} -->",
+                     old.group(0), re.S) if old else None
+    body = body.rstrip() + (f"\n\n{kept.group(0)}" if kept else "")
+    section = f"{start}\n## {name}\n\n{body}\n{end}\n"
+    text = pattern.sub(lambda _: section, text) if old else text.rstrip("\n") + "\n\n" + section
     path.write_text(text)
 
 
@@ -221,12 +197,21 @@ def run_study(name: str, scenario, out: Path, jobs: int = 2, command: str | None
     if study_dir.exists():
         shutil.rmtree(study_dir / "runs", ignore_errors=True)
     metrics = run_variants(scenario, variants, study_dir, jobs=jobs, keep_truth=keep_truth, progress=progress)
-    header, rows = table_rows(scenario, variants, metrics)
+    return write_study_files(name, scenario, variants, metrics, out, command, studies_md)
+
+
+def write_study_files(name: str, scenario, variants: list[Variant], metrics: list[dict], out: Path,
+                      command: str, studies_md: Path) -> dict:
+    """table.md, table.csv, figure.png and the STUDIES.md section of a study whose runs are
+    done (``metrics`` in variant order, e.g. read back from OUT/NAME/runs/*/metrics.json)."""
+    study_dir = Path(out) / name
+    robot_columns, object_columns = COLUMNS.get(name, (ROBOT_COLUMNS, ()))
+    header, rows = table_rows(scenario, variants, metrics, robot_columns, object_columns)
     md = write_table(study_dir, header, rows)
-    write_figure(study_dir, scenario, variants, metrics)
+    write_figure(study_dir, scenario, variants, metrics, robot_columns)
     body = (f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {len(variants)} runs in process "
             f"(lockstep), metrics from each run's truth (coop/metrics.py). Figure: "
-            f"[{name}/figure.png]({out.name}/{name}/figure.png).\n\n{md}")
+            f"[{name}/figure.png]({Path(out).name}/{name}/figure.png).\n\n{md}")
     update_studies_md(studies_md, name, body)
     return {"dir": study_dir, "header": header, "rows": rows, "metrics": metrics}
 

@@ -5,6 +5,9 @@ Each control period k, at t_k = k T:
   2. get each robot's torque for k (TorqueMsg k) and its diagnostics, from the exchange;
   3. record the truth of row k, apply the torques and step the physics.
 
+A scenario's ``torque_delay_periods`` d delays the torques by d steps on the way in
+(:mod:`coop.torque_delay`), whatever the exchange.
+
 The exchange is the only thing that differs between in-process and Zenoh runs: an object
 with ``exchange(states: dict[str, StateMsg], truths) -> dict[str, (TorqueMsg, DiagMsg | None)]``.
 """
@@ -16,6 +19,7 @@ import time
 from agents.controller import initial_joint_positions
 from bus_schema import StateMsg
 from coop.recording import Recorder
+from coop.torque_delay import with_torque_delay
 from plant.encoders import Encoders
 from plant.plant import Plant
 
@@ -40,6 +44,7 @@ class PlantLoop:
     def run(self, exchange, progress=None, steps: int | None = None) -> None:
         """Run ``steps`` control periods (the whole scenario by default)."""
         scenario, plant, rec = self.scenario, self.plant, self.recorder
+        exchange = with_torque_delay(exchange, scenario.torque_delay_periods)  # d = 0: unchanged
         T = scenario.control_period_s
         names = plant.robot_names
         N = scenario.n_steps if steps is None else steps

@@ -199,3 +199,22 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
 def _fifo_allowed() -> bool:
     probe = "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"
     return subprocess.run([sys.executable, "-c", probe], capture_output=True).returncode == 0
+
+
+def test_a_torque_delay_is_the_same_over_zenoh_as_in_process(tmp_path):
+    """scenario torque_delay_periods is applied by the plant loop, whatever the transport:
+    lockstep over Zenoh equals in process bit for bit with d = 3 as with d = 0."""
+    from coop.experiment import run_inproc
+    from coop.scenario import load_scenario
+
+    out = tmp_path / "zenoh"
+    code, log = finish(coop("run", "--scenario", "short", "--duration", "0.5", "--set", "torque_delay_periods=3",
+                            "--out", str(out), "--no-progress", "--no-dashboard"), 120)
+    assert code == 0, log
+    scenario = load_scenario(out / rundir.SCENARIO)
+    assert scenario.torque_delay_periods == 3
+    run_inproc(scenario, tmp_path / "inproc", stop_after_s=0.5)
+    a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(out)
+    assert [k for k in a if not np.array_equal(a[k], b[k])] == []
+    tau = b["a465.tau"]
+    assert np.array_equal(tau[1], tau[0]) and np.array_equal(tau[3], tau[0])  # step-0 torque held

@@ -1,19 +1,22 @@
 """coop/study.py: a tiny study of two variants of the short scenario, run on 2 processes.
 
 Checks the files it writes (table.md, table.csv, figure.png, STUDIES.md's section), that the
-table's figures are the runs' metrics.json, and the one-sentence errors of `coop study`.
+table's figures are the runs' metrics.json, and the one-sentence errors of `coop study`; and,
+without running them, that every study's variants have unique labels and overrides that apply
+to the paper scenario (the delay grid keeps the 0.5 ms physics timestep).
 """
 
 import csv
 import json
+import re
 from pathlib import Path
 
 import pytest
 
 from coop.cli import main
 from coop.errors import ConfigError
-from coop.scenario import load_scenario
-from coop.study import Variant, run_study, run_variants, update_studies_md
+from coop.scenario import load_scenario, scenario_to_dict, with_overrides
+from coop.study import STUDIES, Variant, run_study, run_variants, table_rows, update_studies_md
 
 SHORT = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "short.toml")
 
@@ -57,6 +60,17 @@ def test_studies_md_section_is_replaced_not_duplicated(tmp_path):
     assert text.index("<!-- study:a -->") < text.index("<!-- study:b -->")
 
 
+def test_hand_written_findings_survive_a_rerun(tmp_path):
+    p = tmp_path / "STUDIES.md"
+    update_studies_md(p, "a", "table v1")
+    p.write_text(p.read_text().replace("table v1", "table v1\n\n<!-- findings:a -->\nIt slips.\n<!-- /findings:a -->"))
+    update_studies_md(p, "a", "table v2")
+    update_studies_md(p, "b", "other")
+    text = p.read_text()
+    assert "table v2" in text and "table v1" not in text and text.count("It slips.") == 1
+    assert text.index("table v2") < text.index("It slips.") < text.index("<!-- /study:a -->")
+
+
 def test_wrong_arguments_are_one_sentence_exit_2(tmp_path, capsys):
     assert main(["study", "nonsense", "--out", str(tmp_path)]) == 2
     assert main(["study", "velocity", "--jobs", "0", "--out", str(tmp_path)]) == 2
@@ -64,3 +78,66 @@ def test_wrong_arguments_are_one_sentence_exit_2(tmp_path, capsys):
     assert err.count("coop: error:") == 2 and "Traceback" not in err
     with pytest.raises(ConfigError):
         run_variants(SHORT, [Variant("x", {}), Variant("x", {})], tmp_path)
+
+
+PAPER = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml")
+
+
+@pytest.mark.parametrize("name", sorted(STUDIES))
+def test_variant_lists_have_unique_labels_and_valid_overrides(name):
+    variants = STUDIES[name](PAPER)
+    labels = [v.label for v in variants]
+    assert len(set(labels)) == len(labels) and all(re.fullmatch(r"[A-Za-z0-9.-]+", x) for x in labels)
+    assert len({tuple(v.params.values()) for v in variants}) == len(variants)  # rows tell apart
+    for v in variants:
+        assert list(v.params) == list(variants[0].params)
+        with_overrides(PAPER, **v.overrides)  # raises ConfigError on a wrong override
+
+
+def test_delay_grid_keeps_the_physics_timestep():
+    variants = STUDIES["delay"](PAPER)
+    assert len(variants) == 12
+    seen = set()
+    for v in variants:
+        sc = with_overrides(PAPER, **v.overrides)
+        assert sc.physics_timestep_s == pytest.approx(0.0005, rel=1e-12)
+        seen.add((sc.control_period_s, sc.torque_delay_periods))
+    assert seen == {(T, d) for T in (0.001, 0.002, 0.005) for d in (0, 1, 2, 5)}
+
+
+def test_delay_gains_grid_scales_every_k_r_at_4_ms():
+    variants = STUDIES["delay-gains"](PAPER)
+    seen = set()
+    for v in variants:
+        sc = with_overrides(PAPER, **v.overrides)
+        assert sc.control_period_s == 0.004 and sc.physics_timestep_s == pytest.approx(0.0005, rel=1e-12)
+        scales = {k / k0 for r, r0 in zip(sc.robots, PAPER.robots) for k, k0 in zip(r.gains.K_R, r0.gains.K_R)}
+        assert len(scales) == 1  # one scale for every joint of every robot
+        seen.add((scales.pop(), sc.torque_delay_periods))
+    assert seen == {(s, d) for s in (1.0, 0.5, 0.25) for d in (0, 1, 2, 3)}
+
+
+def test_mismatch_grid_changes_only_the_agents_belief():
+    variants = STUDIES["mismatch"](PAPER)
+    got = set()
+    for v in variants:
+        sc = with_overrides(PAPER, **v.overrides)
+        errs = {r.model_error for r in sc.robots}
+        assert len(errs) == 1  # both arms alike
+        (e,) = errs
+        got.add((e.mass_scale, e.damping_scale))
+        assert scenario_to_dict(with_overrides(sc, **{f"robots[{i}].model_error": {"mass_scale": 1.0, "damping_scale": 1.0}
+                                                      for i in range(2)})) == scenario_to_dict(PAPER)
+    assert got == {(m, 1.0) for m in (0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2)} | {(1.0, d) for d in (0.0, 0.5, 2.0)}
+
+
+def test_table_cells_of_a_lost_object_and_missing_figures():
+    from coop.study_variants import LOSS_COLUMNS, ROBUSTNESS_COLUMNS
+
+    v = [Variant("a", {"p": 1})]
+    robot = {key: None for key, _, _ in ROBUSTNESS_COLUMNS}
+    m = {"robots": {r: robot for r in SHORT.robot_names}, "object_held": False, "object_slip_mm": None,
+         "object_creep_max_mm": 12.345, "object_lost_s": 2.5, "sim_time_s": 17.5, "run_complete": False}
+    header, rows = table_rows(SHORT, v, [m], ROBUSTNESS_COLUMNS, LOSS_COLUMNS)
+    assert len(header) == len(rows[0]) == 1 + 2 * len(ROBUSTNESS_COLUMNS) + len(LOSS_COLUMNS) + 1
+    assert rows[0][-6:] == ["-", "12.35", "2.500", "17.50", "False", "False"]

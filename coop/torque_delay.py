@@ -1,0 +1,67 @@
+"""A deterministic bus delay on the torque path: scenario ``torque_delay_periods`` = d >= 0.
+
+The torque an agent computes from the state of step n is applied by the plant over step n + d, i.e. a pure
+transport delay of d T on the torque path (T = control period). It is a FIFO of d torques per
+robot. For the first d steps no delayed torque has arrived yet: the plant gets the agents' step-0
+torque (computed from the initial state, the arm at rest on its desired path: about its gravity
+torque g(q_0)), as a controller that holds its first command would. Zero torque instead would
+drop the arms under gravity for d T before the first command, which is a start-up artefact, not
+the effect of the delay. The diagnostics (q_hat, qdot_hat, q_d) are not delayed: they describe
+the state of the step they are recorded in. d = 0 is the plain exchange, bit for bit.
+
+:class:`plant.loop.PlantLoop` wraps every exchange in it, so the delay is the same in process
+and over Zenoh (lockstep: bit for bit); in real time it comes on top of the bus's own latency.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+
+class TorqueDelay:
+    """A per-robot FIFO of ``periods`` torques: :meth:`push` torque n, get torque n - periods.
+
+    Before ``periods`` torques went in, :meth:`push` returns the first torque ever pushed.
+    """
+
+    def __init__(self, periods: int):
+        if isinstance(periods, bool) or not isinstance(periods, int) or periods < 0:
+            raise ValueError(f"torque delay must be a whole number of periods >= 0, not {periods!r}")
+        self.periods = periods
+        self._fifo: deque = deque()
+        self._first = None
+
+    def push(self, torque):
+        """Put in the torque of this step; returns the one the plant applies now."""
+        if self.periods == 0:
+            return torque
+        if self._first is None:
+            self._first = torque
+        self._fifo.append(torque)
+        return self._fifo.popleft() if len(self._fifo) > self.periods else self._first
+
+
+class DelayedExchange:
+    """An exchange (see :mod:`plant.loop`) whose torques reach the plant ``periods`` steps late;
+    everything else (the diagnostics, the exchange's attributes) passes through."""
+
+    def __init__(self, exchange, periods: int):
+        self.exchange = exchange
+        self.periods = periods
+        self.delays: dict[str, TorqueDelay] = {}
+
+    def __call__(self, states: dict, truths: dict) -> dict:
+        replies = self.exchange(states, truths)
+        out = {}
+        for name, (torque, diag) in replies.items():
+            fifo = self.delays.setdefault(name, TorqueDelay(self.periods))
+            out[name] = (fifo.push(torque), diag)
+        return out
+
+    def __getattr__(self, name):
+        return getattr(self.exchange, name)
+
+
+def with_torque_delay(exchange, periods: int):
+    """``exchange`` itself for d = 0 (the plain exchange, bit for bit), else a DelayedExchange."""
+    return exchange if periods == 0 else DelayedExchange(exchange, periods)
