@@ -156,6 +156,10 @@ def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: li
     plt.close(fig)
 
 
+#: The hand-written heading that closes STUDIES.md: new study sections go above it.
+CONCLUSIONS = "## Conclusions"
+
+
 def update_studies_md(path: Path, name: str, body: str) -> None:
     """Replace (or append) the section of study ``name`` in STUDIES.md, between its markers.
 
@@ -169,7 +173,13 @@ def update_studies_md(path: Path, name: str, body: str) -> None:
                      old.group(0), re.S) if old else None
     body = body.rstrip() + (f"\n\n{kept.group(0)}" if kept else "")
     section = f"{start}\n## {name}\n\n{body}\n{end}\n"
-    text = pattern.sub(lambda _: section, text) if old else text.rstrip("\n") + "\n\n" + section
+    if old:
+        text = pattern.sub(lambda _: section, text)
+    elif CONCLUSIONS in text:  # a new study goes before the hand-written conclusions
+        i = text.index(CONCLUSIONS)
+        text = text[:i] + section + "\n" + text[i:]
+    else:
+        text = text.rstrip("\n") + "\n\n" + section
     path.write_text(text)
 
 

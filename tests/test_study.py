@@ -60,6 +60,16 @@ def test_studies_md_section_is_replaced_not_duplicated(tmp_path):
     assert text.index("<!-- study:a -->") < text.index("<!-- study:b -->")
 
 
+def test_a_new_study_goes_above_the_conclusions(tmp_path):
+    p = tmp_path / "STUDIES.md"
+    update_studies_md(p, "a", "first")
+    p.write_text(p.read_text() + "\n## Conclusions (by hand)\n\n- kept\n")
+    update_studies_md(p, "b", "other")
+    text = p.read_text()
+    assert text.index("<!-- study:a -->") < text.index("<!-- study:b -->") < text.index("## Conclusions")
+    assert text.rstrip().endswith("- kept")
+
+
 def test_hand_written_findings_survive_a_rerun(tmp_path):
     p = tmp_path / "STUDIES.md"
     update_studies_md(p, "a", "table v1")
