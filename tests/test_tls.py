@@ -30,6 +30,7 @@ from coop.errors import ConfigError
 from coop.scenario import load_scenario
 from coop.tls import DEFAULT_HOSTS, write_ca
 from coop.zenoh_session import free_port, local_endpoint, make_config
+from tests.test_access_control import Counter  # counts samples, thread-safe
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -40,15 +41,6 @@ MARKER = b"coop-tls-plaintext-marker-0123456789"
 @pytest.fixture(scope="module")
 def scenario():
     return load_scenario(resolve_scenario_path("short"))
-
-
-class Counter:
-    def __init__(self):
-        self.n, self.lock = 0, threading.Lock()
-
-    def __call__(self, sample) -> None:
-        with self.lock:
-            self.n += 1
 
 
 def open_client(conf_file, ep: str):
