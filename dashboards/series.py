@@ -28,7 +28,7 @@ import rerun as rr
 ARROW_M_PER_N = 0.004
 #: The desired force is logged every this many samples, so that it draws as a dotted line.
 DESIRED_EVERY = 4
-MEASURED_COLOR = [[220, 60, 50], [40, 110, 220]]  # per robot, in scenario order
+MEASURED_COLOR = [[220, 60, 50], [40, 110, 220], [40, 160, 70], [230, 150, 30]]  # per robot, in scenario order
 DESIRED_COLOR = [[20, 20, 20]]
 AXES = ("x", "y", "z")
 

@@ -5,9 +5,10 @@ Headless Debian Chromium, driven by chromedriver through the W3C WebDriver HTTP 
 (WebGL through SwiftShader; it says "Software rasterizer" in its top bar). Skipped, with the
 reason, when chromium or chromedriver is not installed (``.ci/run`` installs both).
 
-The screenshot shows the recording was loaded when the a465's measured-force series, drawn
-in its own colour (dashboards.series.MEASURED_COLOR[0]), appears in the plot half of the
-window: the blueprint and static scene alone have no pixel of that colour there.
+The screenshot shows the recording was loaded when every robot's measured-force series, each
+drawn in its own colour (dashboards.series.MEASURED_COLOR), appears in the plot half of the
+window: the blueprint and static scene alone have no pixel of those colours there. Run for the
+two-robot and the three-robot scenario.
 """
 
 from __future__ import annotations
@@ -92,14 +93,15 @@ def _rgb(png: bytes) -> np.ndarray:
     return (mpimg.imread(io.BytesIO(png), format="png")[..., :3] * 255).astype(int)
 
 
-def _series_pixels(rgb: np.ndarray) -> int:
-    """Pixels of the a465 measured-force colour in the right (plot) half of the window."""
+def _series_pixels(rgb: np.ndarray, robot: int = 0) -> int:
+    """Pixels of robot ``robot``'s measured-force colour in the right (plot) half of the window."""
     right = rgb[:, rgb.shape[1] // 2:]
-    return int((np.abs(right - np.array(MEASURED_COLOR[0])).max(axis=-1) < 40).sum())
+    return int((np.abs(right - np.array(MEASURED_COLOR[robot])).max(axis=-1) < 40).sum())
 
 
-def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path):
-    run = subprocess.Popen([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--viewer", "web",
+@pytest.mark.parametrize("scenario, robots", [("short", 2), ("three_short", 3)])
+def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario, robots):
+    run = subprocess.Popen([sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--viewer", "web",
                             "--out", str(tmp_path / "run"), "--no-progress"], env=ENV,
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines: list[str] = []
@@ -119,7 +121,7 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path):
         while time.monotonic() < end:  # while the run goes on, and once after it ended
             done = run.poll() is not None
             png = driver.screenshot()
-            n = _series_pixels(_rgb(png))
+            n = min(_series_pixels(_rgb(png), i) for i in range(robots))  # every robot's series
             if n >= best:
                 best, best_png = n, png
             if done:
@@ -135,5 +137,5 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path):
     assert run.returncode == 0, "".join(lines)[-3000:]
     assert rgb.shape[1] == WINDOW[0] and rgb.shape[0] > WINDOW[1] // 2
     assert rgb.std() > 15, "the screenshot is (nearly) uniform: the viewer did not render"
-    assert best > 100, (f"no a465 force series in the plots ({best} pixels): the viewer did not load "
-                        f"the recording; screenshot in {tmp_path / SHOT}")
+    assert best > 100, (f"a robot's force series is missing from the plots ({best} pixels): the viewer did "
+                        f"not load the recording; screenshot in {tmp_path / SHOT}")
