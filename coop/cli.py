@@ -209,7 +209,7 @@ def build_parser() -> argparse.ArgumentParser:
     add_viewer_argument(run)
     run.set_defaults(func=cmd_run)
     add_role_parsers(sub)
-    from coop.access import add_security_parsers
+    from coop.access_cli import add_security_parsers
 
     add_security_parsers(sub)  # `coop access`, run's --access-control, the --net-* flags
     return parser

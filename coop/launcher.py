@@ -131,7 +131,7 @@ def run_distributed(scenario, out: Path, args) -> int:
         check_viewer(args.viewer)  # before any launch: a wrong viewer is a ConfigError
     out = Path(out).resolve()
     rundir.write_scenario(out, scenario)
-    from coop.access import run_uses_tls, secure_role_commands
+    from coop.access_cli import run_uses_tls, secure_role_commands
 
     run = keys.new_run_id()
     endpoint = local_endpoint(getattr(args, "port", None) or free_port(),
