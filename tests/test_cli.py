@@ -49,3 +49,15 @@ def test_a_new_control_period_keeps_the_physics_timestep():
         assert s.physics_timestep_s == pytest.approx(base.physics_timestep_s, rel=1e-12)
     s = load_with_overrides(args("--scenario", "short", "--control-period", "0.004", "--physics-substeps", "2"))
     assert s.physics_timestep_s == pytest.approx(0.002)  # an explicit --physics-substeps wins
+
+
+def test_a_closed_stdout_ends_quietly(tmp_path):
+    """`coop access ... | head -1`: the reader goes away; no traceback, exit 141 (SIGPIPE's)."""
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-m", "coop.cli", "access", "--scenario", "short", "--out",
+                          str(tmp_path / "acc")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # before the command writes a line
+    err = p.stderr.read().decode()
+    assert p.wait(60) == 141 and "Traceback" not in err, err
