@@ -94,38 +94,43 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
     }
 
 
+def _object_in_grasp(scenario, truth: dict) -> np.ndarray:
+    """The object's position relative to the mean of the fingertip centres, per row [m]."""
+    return truth["object.pos"] - np.mean([truth[f"{r}.tip_pos"] for r in scenario.robot_names], axis=0)
+
+
+def _held_rows(scenario, truth: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The hold window [lift_end_s, put_down_start_s] and, per row, object_held's condition:
+    every fingertip pushes (normal force > 0) and the object is OFF_STAND_M above its rest."""
+    t, path = truth["t"], scenario.path
+    hold = _window(t, path.lift_end_s, path.put_down_start_s)
+    ok = truth["object.pos"][:, 2] > scenario.object.center_on_stand_m[2] + OFF_STAND_M
+    for r in scenario.robot_names:
+        ok &= truth[f"{r}.force_normal"] > 0
+    return hold, ok
+
+
 def object_metrics(scenario, truth: dict) -> dict:
     """object_held and object_slip_mm (see module docstring)."""
     t = truth["t"]
     path = scenario.path
-    names = scenario.robot_names
-    tips = np.mean([truth[f"{r}.tip_pos"] for r in names], axis=0)
-    rel = truth["object.pos"] - tips
+    rel = _object_in_grasp(scenario, truth)
     period = 2 * np.pi / path.circle_omega_rad_s if path.circle_omega_rad_s > 0 else np.inf
     span = path.circle_end_s - path.circle_start_s
     marks = path.circle_start_s + period * np.arange(int(np.floor(span / period + 1e-9)) + 1) if np.isfinite(period) else np.array([path.circle_start_s, path.circle_end_s])
     rows = np.searchsorted(t, marks - 1e-9)
     rows = rows[rows < len(t)]
     slip = float(1000 * np.max(np.linalg.norm(rel[rows] - rel[rows[0]], axis=1))) if rows.size else float("nan")
-    hold = _window(t, path.lift_end_s, path.put_down_start_s)
-    z_min = scenario.object.center_on_stand_m[2] + OFF_STAND_M
-    pushing = all(np.all(truth[f"{r}.force_normal"][hold] > 0) for r in names)
-    raised = bool(np.all(truth["object.pos"][hold, 2] > z_min))
-    held = bool(hold.any() and pushing and raised)
-    return {"object_held": held, "object_slip_mm": slip}
+    hold, ok = _held_rows(scenario, truth)
+    return {"object_held": bool(hold.any() and ok[hold].all()), "object_slip_mm": slip}
 
 
 def loss_metrics(scenario, truth: dict) -> dict:
     """run_complete, object_lost_s and object_creep_max_mm (see module docstring)."""
     t = truth["t"]
-    path, names = scenario.path, scenario.robot_names
-    hold = _window(t, path.lift_end_s, path.put_down_start_s)
-    z_min = scenario.object.center_on_stand_m[2] + OFF_STAND_M
-    ok = truth["object.pos"][:, 2] > z_min
-    for r in names:
-        ok &= truth[f"{r}.force_normal"] > 0
+    hold, ok = _held_rows(scenario, truth)
     lost = np.flatnonzero(hold & ~ok)
-    rel = truth["object.pos"] - np.mean([truth[f"{r}.tip_pos"] for r in names], axis=0)
+    rel = _object_in_grasp(scenario, truth)
     creep = np.linalg.norm(rel[hold] - rel[hold][0], axis=1) if hold.any() else np.zeros(0)
     return {
         "run_complete": bool(len(t) == scenario.n_steps),
