@@ -28,7 +28,8 @@ _LOWER = {  # field name -> (lower bound, strict): a number below (or at, if str
     "duration_s": (0, True), "control_period_s": (0, True), "physics_substeps": (1, False), "seed": (0, False),
     "encoder_counts_per_deg": (0, False), "noise_std_rad": (0, False), "filter_cutoff_hz": (0, False),
     "start_s": (0, False), "mass_kg": (0, True), "half_size_m": (0, True), "friction": (0, False),
-    "circle_radius_m": (0, False), "half_height_m": (0, True), "Lambda": (0, True), "K_R": (0, True), "k_d": (0, True), "beta": (0, True)}
+    "circle_radius_m": (0, False), "half_height_m": (0, True), "Lambda": (0, True), "K_R": (0, True), "k_d": (0, True), "beta": (0, True),
+    "mass_scale": (0, True), "damping_scale": (0, False)}
 _CHOICES = {"velocity": VELOCITY_VARIANTS, "model": KNOWN_MODELS, "shape": tuple(OBJECT_SHAPES)}
 _TOP = ("name", "duration_s", "control_period_s", "physics_substeps", "velocity", "sensing",
         "difference", "phases", "force", "object", "path", "robots", "torque_delay_periods")
@@ -183,12 +184,6 @@ def _robots(v: Any) -> tuple[RobotSpec, ...]:
             r = {**r, "model_error": {**_plain(ModelError()), **r.get("model_error", {})}
                  if isinstance(r.get("model_error", {}), dict) else r["model_error"]}
         f, r = f"robots[{i}]", _build(RobotSpec, r, f"robots[{i}]")
-        if r.model_error.mass_scale <= 0:
-            raise ConfigError(f"{f}.model_error.mass_scale", r.model_error.mass_scale,
-                              "write a number > 0 (1.0 = the agent's link masses are the true ones)")
-        if r.model_error.damping_scale < 0:
-            raise ConfigError(f"{f}.model_error.damping_scale", r.model_error.damping_scale,
-                              "write a number >= 0 (1.0 = the true viscous friction, 0 = none)")
         if abs(math.hypot(*r.push_direction_in_world) - 1.0) > 1e-6:
             raise ConfigError(f"{f}.push_direction_in_world", list(r.push_direction_in_world),
                               "write a unit vector (norm 1 within 1e-6)")
