@@ -22,12 +22,12 @@ The ``gains`` study is numeric (no simulation): see :mod:`coop.gains_study`.
 from __future__ import annotations
 
 import csv
-import json
 import multiprocessing
 import re
 import shutil
 from pathlib import Path
 
+from coop import rundir
 from coop.errors import ConfigError, SimulationError
 # The variants and the table columns of each study live in coop.study_variants.
 from coop.study_variants import (COLUMNS, ROBOT_COLUMNS, STUDIES, Variant,  # noqa: F401 (re-exported)
@@ -48,7 +48,7 @@ def _run_one(job):
     except SimulationError:
         # An unstable variant is a result, not a crash: run_inproc wrote metrics.json from the
         # rows up to the failure (run_complete False, the fault in "faults").
-        metrics = json.loads((Path(out_dir) / "metrics.json").read_text())
+        metrics = rundir.read_metrics(out_dir)
     if not keep_truth:
         (Path(out_dir) / "truth.npz").unlink(missing_ok=True)
     return variant.label, metrics

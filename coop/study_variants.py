@@ -102,17 +102,22 @@ def sweep_variants(scenario) -> list[Variant]:
     return out
 
 
+def _period_and_delay(T: float, d: int) -> dict:
+    """Overrides for control period T [s] (physics timestep kept at PHYSICS_TIMESTEP_S) and a
+    torque delay of d periods."""
+    return {"control_period_s": T, "physics_substeps": round(T / PHYSICS_TIMESTEP_S),
+            "torque_delay_periods": d}
+
+
 def delay_variants(scenario) -> list[Variant]:
     """T in DELAY_CONTROL_PERIODS_S x d in DELAY_PERIODS; physics timestep PHYSICS_TIMESTEP_S."""
     out = []
     for T in DELAY_CONTROL_PERIODS_S:
-        substeps = round(T / PHYSICS_TIMESTEP_S)
         for d in DELAY_PERIODS:
             ms = round(T * 1000, 6)
             out.append(Variant(f"T{ms:g}ms-d{d}",
                                {"T [ms]": f"{ms:g}", "delay [periods]": d, "delay [ms]": f"{d * ms:g}"},
-                               {"control_period_s": T, "physics_substeps": substeps,
-                                "torque_delay_periods": d}))
+                               _period_and_delay(T, d)))
     return out
 
 
@@ -123,8 +128,7 @@ def delay_gains_variants(scenario) -> list[Variant]:
     out = []
     for scale in K_R_SCALES:
         for d in DELAY_GAINS_PERIODS:
-            ov = {"control_period_s": T, "physics_substeps": round(T / PHYSICS_TIMESTEP_S),
-                  "torque_delay_periods": d}
+            ov = _period_and_delay(T, d)
             for i, r in enumerate(scenario.robots):
                 ov[f"robots[{i}].gains.K_R"] = [scale * k for k in r.gains.K_R]
             out.append(Variant(f"kr{scale:g}-d{d}",
