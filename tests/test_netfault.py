@@ -105,6 +105,26 @@ def test_delay_in_lockstep_does_not_change_the_numbers(tmp_path):
     assert [k for k in a if not np.array_equal(a[k], b[k])] == []
 
 
+def realtime_until_held(tmp_path, scenario: str, timeout: float, *extra: str):
+    """``coop run`` in real time at T = 4 ms, torque due 3.9 ms into the step, 1 % loss and
+    2 +- 1 ms delay on the torques (seed 0), up to two attempts: (out, process, metrics) of the
+    first that completes with the object held; the test fails if both fail, with both reasons."""
+    failures = []
+    for attempt in range(2):
+        out = tmp_path / f"rt{attempt}"
+        p = subprocess.run(
+            [sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--no-progress", "--no-dashboard",
+             "--out", str(out), "--mode", "realtime", "--control-period", "0.004", "--deadline", "0.0039",
+             *extra, "--net-loss", "0.01", "--net-delay-ms", "2", "--net-jitter-ms", "1",
+             "--net-keys", "torque", "--net-seed", "0"],
+            env=ENV, capture_output=True, text=True, timeout=timeout)
+        m = rundir.read_metrics(out) if (out / rundir.METRICS).is_file() else {}
+        if p.returncode == 0 and m.get("object_held") is True:
+            return out, p, m
+        failures.append((p.returncode, m.get("object_lost_s"), m.get("robots"), p.stderr[-1500:]))
+    pytest.fail(f"both real-time runs failed: {failures}")
+
+
 def test_realtime_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
     """Short scenario in real time at T = 4 ms, 1 % loss and 2 +- 1 ms delay on the torques
     (agent -> plant), torque due 3.9 ms into the step: the run completes, the object is held.
@@ -116,18 +136,7 @@ def test_realtime_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
     the test fails only if both fail; the first failure is reported in the assertion of
     the second.
     """
-    failures = []
-    for attempt in range(2):
-        out = tmp_path / f"rt{attempt}"
-        p = coop_run("--out", str(out), "--mode", "realtime", "--control-period", "0.004",
-                     "--deadline", "0.0039", "--net-loss", "0.01", "--net-delay-ms", "2",
-                     "--net-jitter-ms", "1", "--net-keys", "torque", "--net-seed", "0")
-        m = rundir.read_metrics(out) if (out / rundir.METRICS).is_file() else {}
-        if p.returncode == 0 and m.get("object_held") is True:
-            break
-        failures.append((p.returncode, m.get("robots"), p.stderr[-1500:]))
-    else:
-        pytest.fail(f"both real-time runs failed: {failures}")
+    out, p, m = realtime_until_held(tmp_path, "short", 120)
     assert m["mode"] == "realtime" and m["steps"] == 1500
     assert m["latency_us"]["p50"] > 2000  # the delay was applied (clean: about 1 ms)
     assert m["net_faults"]["kinds"] == ["torque"]
@@ -148,21 +157,7 @@ def test_paper_scenario_in_real_time_with_loss_and_delay_keeps_the_object(tmp_pa
     on these 2 cores), torque due 3.9 ms into the step, K_R / 4, plant and agents under
     SCHED_FIFO (the default in --mode realtime). Measured under load average 5: force RMS
     0.47 N, tracking RMS 0.50 / 0.35 mm, 55 % deadline misses; one retry, as above."""
-    failures = []
-    for attempt in range(2):
-        out = tmp_path / f"rt{attempt}"
-        p = subprocess.run(
-            [sys.executable, "-m", "coop.cli", "run", "--scenario", "paper", "--no-progress", "--no-dashboard",
-             "--out", str(out), "--mode", "realtime", "--control-period", "0.004", "--deadline", "0.0039",
-             *REALTIME_GAINS, "--net-loss", "0.01", "--net-delay-ms", "2", "--net-jitter-ms", "1",
-             "--net-keys", "torque", "--net-seed", "0"],
-            env=ENV, capture_output=True, text=True, timeout=300)
-        m = rundir.read_metrics(out) if (out / rundir.METRICS).is_file() else {}
-        if p.returncode == 0 and m.get("object_held") is True:
-            break
-        failures.append((p.returncode, m.get("object_lost_s"), p.stderr[-1500:]))
-    else:
-        pytest.fail(f"both real-time runs failed: {failures}")
+    out, p, m = realtime_until_held(tmp_path, "paper", 300, *REALTIME_GAINS)
     assert m["mode"] == "realtime" and m["steps"] == 22500 and m["run_complete"] is True
     # The torque faults are injected in the agents' publishers; each agent reports its counts.
     counts = re.findall(r"'torque': \{'sent': (\d+), 'dropped': (\d+)", p.stdout + p.stderr)
