@@ -37,6 +37,10 @@ SESSION_MODES = ("router", "peer", "client")
 #: Retry period of a connect endpoint that is not up yet [ms]: a role started before the
 #: plant finds it within this time once it listens (Zenoh's default starts at 1000 ms).
 RETRY_PERIOD_MS = 100
+#: ``ZENOH_RUNTIME`` for a latency-bound role (read once, when the process first opens a
+#: session): one worker thread for the app pool, and the rx and acceptor pools handed over to
+#: it, so fewer runtime threads compete for the cores with the control loop (issue 10).
+LATENCY_RUNTIME = "(app: (worker_threads: 1), rx: (handover: app), acc: (handover: app))"
 
 
 def add_endpoint_arguments(p: argparse.ArgumentParser) -> None:
@@ -73,7 +77,7 @@ def _check_endpoint(flag: str, ep: object) -> str:
 
 
 def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: str | None = None,
-                connect_timeout_s: float = 30.0):
+                connect_timeout_s: float = 30.0, low_latency: bool = False):
     """A zenoh.Config for one role.
 
     Args:
@@ -83,6 +87,9 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
         mode: ``"router"``, ``"peer"`` or ``"client"``; default: the file's, else router
             when listening and client otherwise.
         connect_timeout_s: how long a connecting session waits for its peer to listen [s].
+        low_latency: Zenoh's low-latency unicast transport, with QoS off. It is negotiated
+            per link, so every session of a run must set it alike (the launcher passes it
+            to every role); a message must then fit one batch (64 KiB), as ours do.
 
     Raises:
         ConfigError: unreadable file, malformed endpoint, or neither file nor endpoints.
@@ -115,6 +122,9 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
         conf = zenoh.Config()
         conf.insert_json5("scouting/multicast/enabled", "false")
         mode = mode or ("router" if listen else "client")
+    if low_latency:
+        conf.insert_json5("transport/unicast/lowlatency", "true")
+        conf.insert_json5("transport/unicast/qos/enabled", "false")
     if mode:
         conf.insert_json5("mode", json.dumps(mode))
     if listen:

@@ -1,0 +1,142 @@
+"""The bus's own floor: a bare fan-out round trip, the least one lockstep step can cost.
+
+A router session (the plant's place) publishes a 48-byte payload, the size of a StateMsg with
+n = 3, to each of ``--clients`` client processes (the agents' places) on its own key; each
+answers at once on its own reply key, and the router waits for every answer. One round is one
+lockstep step with no physics and no control law. Per round, p50 / p99 / p99.9 / max [µs].
+
+Variants (all but the handler settings are the project's own, from :mod:`coop.zenoh_session`):
+
+- ``--plant queue``: Python callbacks push into a ``queue.SimpleQueue`` (the design before
+  issue 10); ``recv``: one FIFO subscriber per reply key, ``recv()`` on the main thread;
+  (A third way, ``try_recv()`` with 20 µs sleeps, hung within seconds here: not measured.)
+- ``--client callback|recv``: the clients answer from a Python callback or from ``recv()``.
+- ``--tuned``: the settings of :func:`coop.zenoh_session.tune_for_latency`: low-latency
+  transport, express publishers, fewer runtime threads (its environment variable is set on
+  every process of the benchmark, as the launcher does).
+
+Run: ``.venv/bin/python benchmarks/bench_floor.py [--rounds 5000] [--all]`` (``--all``: every
+variant, alternated, about 1 min).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import queue
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+import zenoh
+
+from coop.zenoh_session import (LATENCY_RUNTIME, free_port, local_endpoint, make_config,
+                                open_session)
+
+PAYLOAD = bytes(48)
+BLOCK = zenoh.CongestionControl.BLOCK
+
+
+def client(port: int, index: int, mode: str, tuned: bool) -> None:
+    """One client: answer every ping on its own key until told to stop."""
+    conf = make_config(connect=[local_endpoint(port)], low_latency=tuned)
+    with open_session(conf) as s:
+        pub = s.declare_publisher(f"floor/{index}/pong", express=tuned, congestion_control=BLOCK)
+        token = s.liveliness().declare_token(f"floor/alive/{index}")
+        if mode == "callback":
+            stop = queue.SimpleQueue()
+            sub = s.declare_subscriber(f"floor/{index}/ping",
+                                       lambda smp: pub.put(smp.payload.to_bytes()) if smp.payload.to_bytes() else stop.put(1))
+            stop.get()
+        else:
+            sub = s.declare_subscriber(f"floor/{index}/ping")
+            while True:
+                payload = sub.recv().payload.to_bytes()
+                if not payload:
+                    break
+                pub.put(payload)
+        del sub, token
+
+
+def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool) -> np.ndarray:
+    """Round times [s] of one variant, after 300 rounds of warm-up."""
+    port = free_port()
+    env = dict(os.environ)
+    if tuned:
+        env["ZENOH_RUNTIME"] = LATENCY_RUNTIME
+    conf = make_config(listen=[local_endpoint(port)], low_latency=tuned)
+    with open_session(conf) as s:
+        alive = s.liveliness().declare_subscriber("floor/alive/*", history=True)
+        procs = [subprocess.Popen([sys.executable, __file__, "--client", str(port), str(i),
+                                   client_mode, str(int(tuned))], env=env) for i in range(clients)]
+        for _ in range(clients):
+            alive.recv()
+        pubs = [s.declare_publisher(f"floor/{i}/ping", express=tuned, congestion_control=BLOCK) for i in range(clients)]
+        if plant == "queue":
+            inbox = queue.SimpleQueue()
+            subs = [s.declare_subscriber(f"floor/{i}/pong", lambda smp: inbox.put(smp.payload.to_bytes()))
+                    for i in range(clients)]
+            wait = lambda: [inbox.get(timeout=5) for _ in range(clients)]  # noqa: E731
+        else:
+            subs = [s.declare_subscriber(f"floor/{i}/pong") for i in range(clients)]
+            wait = lambda: [sub.recv() for sub in subs]  # noqa: E731
+        out = np.empty(rounds)
+        for k in range(rounds + 300):
+            t0 = time.perf_counter()
+            for pub in pubs:
+                pub.put(PAYLOAD)
+            wait()
+            if k >= 300:
+                out[k - 300] = time.perf_counter() - t0
+        for pub in pubs:
+            pub.put(b"")
+        for p in procs:
+            p.wait(timeout=10)
+        del subs, alive
+    return out
+
+
+VARIANTS = [("queue", "callback", False), ("recv", "recv", False), ("queue", "callback", True),
+            ("recv", "recv", True)]
+
+
+def summary(x: np.ndarray) -> dict:
+    """p50, p99, p99.9 and max of round times, in µs."""
+    us = x * 1e6
+    return {"p50": float(np.percentile(us, 50)), "p99": float(np.percentile(us, 99)),
+            "p999": float(np.percentile(us, 99.9)), "max": float(us.max())}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--rounds", type=int, default=5000)
+    p.add_argument("--clients", type=int, default=2)
+    p.add_argument("--plant", choices=("queue", "recv"), default="recv")
+    p.add_argument("--client-mode", choices=("callback", "recv"), default="recv")
+    p.add_argument("--tuned", action="store_true")
+    p.add_argument("--all", action="store_true", help="every variant, alternated 3 times")
+    p.add_argument("--client", nargs=4, help=argparse.SUPPRESS)
+    args = p.parse_args()
+    if args.client:
+        port, index, mode, tuned = args.client
+        return client(int(port), int(index), mode, bool(int(tuned)))
+    variants = VARIANTS if args.all else [(args.plant, args.client_mode, args.tuned)]
+    repeats = 3 if args.all else 1
+    results: dict = {v: [] for v in variants}
+    for _ in range(repeats):
+        for v in variants:
+            results[v].append(summary(measure(args.rounds, args.clients, *v)))
+    print(f"fan-out to {args.clients} clients, {args.rounds} rounds x {repeats}, medians of repeats; "
+          f"load average {os.getloadavg()[0]:.2f}")
+    print("| plant wait | client | tuned | p50 [µs] | p99 [µs] | p99.9 [µs] | max [µs] |")
+    print("|---|---|---|---|---|---|---|")
+    for (plant, cmode, tuned), rs in results.items():
+        med = {k: statistics.median(r[k] for r in rs) for k in rs[0]}
+        print(f"| {plant} | {cmode} | {'yes' if tuned else 'no'} | {med['p50']:.0f} | {med['p99']:.0f} | "
+              f"{med['p999']:.0f} | {med['max']:.0f} |")
+
+
+if __name__ == "__main__":
+    main()
