@@ -17,6 +17,7 @@ bounds that have no closed form here. What can be computed, per robot:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,44 @@ import numpy as np
 SAMPLE_PERIOD_S = 0.01
 JOINT_SAMPLES = 20000
 SEED = 0
+
+
+@dataclass(frozen=True)
+class Theorem1Check:
+    """The computable parts of (20) and (21) for one robot (K_R diagonal, so its eigenvalues are
+    its diagonal entries).
+
+    Attributes:
+        lambda_min_K_R, lambda_max_K_R: smallest and largest entry of K_R [N m s/rad].
+        k_d: observer gain [1/s]; lambda_h: min over q of lambda_min(H(q)) [kg m^2].
+        kd_lambda_h: k_d lambda_h [N m s].
+        margin_21: k_d lambda_h - lambda_max(K_R) [N m s], what (21) leaves for omega_i.
+        smallest_k_d: lambda_max(K_R) / lambda_h [1/s], the least k_d (21) could allow.
+        holds_20: lambda_min(K_R) > 1 (the necessary part of (20): mu_1 = 0, delta -> 0+).
+        holds_21: margin_21 > 0 (the necessary part of (21): omega -> 0+).
+    """
+
+    lambda_min_K_R: float
+    lambda_max_K_R: float
+    k_d: float
+    lambda_h: float
+    kd_lambda_h: float
+    margin_21: float
+    smallest_k_d: float
+    holds_20: bool
+    holds_21: bool
+
+
+def theorem1_check(K_R, k_d: float, lambda_h: float) -> Theorem1Check:
+    """(20) and (21), the parts computable without the bounds of Appendix B, for the diagonal of
+    K_R [N m s/rad], k_d [1/s] and lambda_h [kg m^2] > 0."""
+    K = np.asarray(K_R, dtype=float)
+    if lambda_h <= 0:
+        raise ValueError(f"lambda_h must be positive (H is positive definite), got {lambda_h}")
+    k_min, k_max, kd = float(K.min()), float(K.max()), float(k_d)
+    margin = kd * lambda_h - k_max
+    return Theorem1Check(k_min, k_max, kd, float(lambda_h), kd * lambda_h, margin, k_max / lambda_h,
+                         bool(k_min > 1.0), bool(margin > 0.0))
 
 
 def path_inertia_eigs(scenario, robot_name: str, period_s: float = SAMPLE_PERIOD_S):
@@ -64,18 +103,15 @@ def gains_rows(scenario) -> tuple[list[str], list[list[str]], dict]:
               "smallest k_d by (21) [1/s]", "(20) lambda_min(K_R) > 1", "(21) k_d lambda_h > lambda_max(K_R)"]
     rows, series = [], {}
     for spec in scenario.robots:
-        K = np.asarray(spec.gains.K_R, dtype=float)
-        kd = float(spec.gains.k_d)
         t, lmin, lmax = path_inertia_eigs(scenario, spec.name)
         series[spec.name] = (t, lmin, lmax)
         js_min, _ = joint_space_inertia_eigs(spec.model)
         lam_h = min(float(lmin.min()), float(js_min.min()))  # the conservative estimate
-        for_path = float(lmin.min())
-        margin = kd * lam_h - K.max()
-        rows.append([spec.name, spec.model, f"{K.min():g}", f"{K.max():g}", f"{kd:g}",
-                     f"{for_path:.5f}", f"{float(lmax.max()):.5f}", f"{float(js_min.min()):.5f}",
-                     f"{kd * lam_h:.4f}", f"{margin:.3f}", f"{K.max() / lam_h:.1f}",
-                     str(bool(K.min() > 1)), str(bool(margin > 0))])
+        c = theorem1_check(spec.gains.K_R, spec.gains.k_d, lam_h)
+        rows.append([spec.name, spec.model, f"{c.lambda_min_K_R:g}", f"{c.lambda_max_K_R:g}", f"{c.k_d:g}",
+                     f"{float(lmin.min()):.5f}", f"{float(lmax.max()):.5f}", f"{float(js_min.min()):.5f}",
+                     f"{c.kd_lambda_h:.4f}", f"{c.margin_21:.3f}", f"{c.smallest_k_d:.1f}",
+                     str(c.holds_20), str(c.holds_21)])
     return header, rows, series
 
 
