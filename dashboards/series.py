@@ -33,6 +33,13 @@ DESIRED_COLOR = [[20, 20, 20]]
 AXES = ("x", "y", "z")
 
 
+def robot_color(i: int) -> list[int]:
+    """The colour of the i-th robot of the scenario (0-based), on every one of its measured
+    entities: force series, tracking error and force arrow. Each of up to four robots has its
+    own; a fifth and later ones reuse them in order."""
+    return MEASURED_COLOR[i % len(MEASURED_COLOR)]
+
+
 @dataclass
 class Sample:
     """What the dashboard knows at one control step k (world frame, SI units).
@@ -75,7 +82,7 @@ class SeriesLogger:
         """Static series names and colours (before any data)."""
         rec = self.rec
         for i, r in enumerate(self.robots):
-            color = MEASURED_COLOR[i % len(MEASURED_COLOR)]
+            color = robot_color(i)
             for a in AXES:
                 rec.log(f"forces/{r}/f{a}/measured",
                         rr.SeriesLines(names=[f"F_{a} measured"], colors=[color], widths=[1.5]), static=True)
@@ -141,6 +148,6 @@ class SeriesLogger:
         """Static colours of the force arrows (measured: robot colour, desired: dark)."""
         for i, r in enumerate(self.robots):
             self.rec.log(f"world/forces/{r}/measured",
-                         rr.Arrows3D.from_fields(colors=[MEASURED_COLOR[i % 2]], radii=[0.002]), static=True)
+                         rr.Arrows3D.from_fields(colors=[robot_color(i)], radii=[0.002]), static=True)
             self.rec.log(f"world/forces/{r}/desired",
                          rr.Arrows3D.from_fields(colors=DESIRED_COLOR, radii=[0.0012]), static=True)
