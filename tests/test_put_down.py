@@ -36,15 +36,20 @@ FZ_MAX_N = 0.6
 #: Largest distance of the object's final position from where it rested before the lift [mm].
 #: Old behaviour: 0.137 mm.
 OFFSET_MAX_MM = 0.05
-KNOWN = pytest.mark.xfail(strict=True, reason="the box turns in the grasp during the circles and is "
+#: Only a failed assertion is the known failure: a crash of the run (the fixture raises
+#: RuntimeError) or any other exception is reported as a failure, not as the expected one.
+KNOWN = pytest.mark.xfail(strict=True, raises=AssertionError,
+                          reason="the box turns in the grasp during the circles and is "
                           "flattened on its edge at the put-down (see the module docstring)")
 
 
 @pytest.fixture(scope="module")
 def truth(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "short"
-    assert main(["run", "--transport", "inproc", "--scenario", "short", "--out", str(out), "--no-progress",
-                 "--no-dashboard"]) == 0
+    status = main(["run", "--transport", "inproc", "--scenario", "short", "--out", str(out), "--no-progress",
+                   "--no-dashboard"])
+    if status != 0:  # not an AssertionError: it must not pass for the known failure
+        raise RuntimeError(f"coop run --scenario short exited {status}")
     return dict(np.load(out / rundir.TRUTH))
 
 
