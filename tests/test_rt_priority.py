@@ -1,10 +1,14 @@
 """coop/rt_priority.py: which priority the flags ask for, and that it takes effect.
 
-The scheduling change is made in a child process, never in the test process itself."""
+The scheduling change is made in a child process, never in the test process itself. Where the
+machine can grant SCHED_FIFO (root on Linux, and the kernel lets this process take it: checked
+with a probe child), the test asserts that it is granted; the refusal path is exercised by a
+child that has dropped root (uid/gid 65534, RLIMIT_RTPRIO 0), so both run on this machine."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 
@@ -32,14 +36,54 @@ def test_out_of_range_is_a_config_error(bad):
     assert err.value.field == "--rt-priority"
 
 
-def test_apply_sets_sched_fifo_or_says_why_not():
-    code = ("import argparse; from coop import rt_priority as r; "
-            "got = r.apply(argparse.Namespace(mode='realtime', rt_priority=5), 'test'); "
-            "print(got, r.current())")
+IMPORT = "import argparse, os, resource; from coop import rt_priority as r; "
+APPLY = ("got = r.apply(argparse.Namespace(mode='realtime', rt_priority=5), 'test'); "
+         "print(got, r.current())")
+#: Drop root in the child after the imports (nobody may not read the interpreter's library)
+#: and before the call: no right to SCHED_FIFO any more.
+DROP_ROOT = ("resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0)); "
+             "os.setgroups([]); os.setgid(65534); os.setuid(65534); ")
+
+
+def _fifo_grantable() -> str | None:
+    """None if this machine grants SCHED_FIFO to a child, else why not (the skip reason)."""
+    if not sys.platform.startswith("linux") or not hasattr(os, "sched_setscheduler"):
+        return f"SCHED_FIFO is Linux's; this is {sys.platform}"
+    if os.geteuid() != 0:
+        return f"not root (euid {os.geteuid()}): SCHED_FIFO needs root, CAP_SYS_NICE or an rtprio limit"
+    probe = subprocess.run([sys.executable, "-c",
+                            "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"],
+                           capture_output=True, text=True, timeout=30)
+    if probe.returncode != 0:
+        return ("root, but the kernel refuses SCHED_FIFO here (a container without CAP_SYS_NICE?): "
+                + probe.stderr.strip().splitlines()[-1])
+    return None
+
+
+def _run(code: str) -> tuple[int, int, str]:
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
     assert p.returncode == 0, p.stderr
     got, current = map(int, p.stdout.split())
-    if got == 0:  # no right to it: one line on stderr, normal scheduling
-        assert current == 0 and "normal scheduling" in p.stderr
+    return got, current, p.stderr
+
+
+def test_apply_sets_sched_fifo_where_it_can_be_granted():
+    why_not = _fifo_grantable()
+    if why_not:
+        pytest.skip(why_not)
+    got, current, err = _run(IMPORT + APPLY)
+    assert (got, current, err) == (5, 5, "")  # granted, in force, and nothing said
+
+
+def test_apply_without_the_right_runs_normally_and_says_why():
+    if os.geteuid() == 0:
+        code = IMPORT + DROP_ROOT + APPLY
+    elif _fifo_grantable() is None:
+        pytest.skip("this process may take SCHED_FIFO and is not root: it cannot be refused here")
     else:
-        assert got == current == 5 and p.stderr == ""
+        code = IMPORT + APPLY
+    got, current, err = _run(code)
+    assert (got, current) == (0, 0)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("coop test: running with normal scheduling, "
+                                                   "SCHED_FIFO 5 was refused"), err
