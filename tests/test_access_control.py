@@ -61,13 +61,17 @@ def bus(tmp_path, scenario):
 
 
 def open_client(conf_file, ep: str):
-    """A client session, or None if the router refused it (wrong or missing credentials)."""
+    """A client session, or None if the router refused it (wrong or missing credentials).
+
+    Only Zenoh's own error counts as a refusal (zenoh.ZError: "Unable to connect ... Timeout");
+    anything else (a bad config file, a bug in make_config) is raised, not taken for "refused".
+    test_open_client_connects_with_each_roles_credentials is its positive control."""
     import zenoh
 
+    config = make_config(str(conf_file) if conf_file else None, connect=[ep], connect_timeout_s=1.5)
     try:
-        return zenoh.open(make_config(str(conf_file) if conf_file else None, connect=[ep],
-                                      connect_timeout_s=1.5))
-    except Exception:  # zenoh.ZError: "Unable to connect ... Timeout"
+        return zenoh.open(config)
+    except zenoh.ZError:
         return None
 
 
@@ -99,6 +103,22 @@ def test_files_are_private_and_one_user_per_role(tmp_path, scenario):
         assert not any("*" in k for r in own for k in r["key_exprs"])
     dash = [r for r in acl["rules"] if r["id"].startswith(DASHBOARD_USER + ":")]
     assert not any(r["flows"] == ["ingress"] and "put" in r["messages"] for r in dash)
+
+
+def test_open_client_connects_with_each_roles_credentials(bus, tmp_path):
+    """Positive control of open_client: with each client role's own file it connects (and its
+    session is a client of this router), while the same helper, same router, with a wrong
+    password is refused. So a None elsewhere is the router's refusal, not a broken helper."""
+    run, files, ep, router = bus
+    for user in [u for u in files.configs if u != PLANT_USER]:
+        s = open_client(files.config_of(user), ep)
+        assert s is not None, user
+        try:
+            assert str(router.info.zid()) in {str(z) for z in s.info.routers_zid()}, user
+        finally:
+            s.close()
+    assert open_client(wrong_password_file(tmp_path, agent_user("a465")), ep) is None
+    assert open_client(None, ep) is None
 
 
 def test_intruder_torques_never_reach_the_plant(bus, tmp_path):

@@ -44,12 +44,17 @@ def scenario():
 
 
 def open_client(conf_file, ep: str):
-    """A client session, or None if it could not connect (refused, or untrusted router)."""
+    """A client session, or None if it could not connect (refused, or untrusted router).
+
+    Only Zenoh's own error counts (zenoh.ZError: "Unable to connect ... Timeout!"); a bad file
+    (ConfigError from make_config) or any other exception is raised, not taken for a refusal.
+    test_open_client_connects_with_the_runs_files is its positive control."""
     import zenoh
 
+    config = make_config(str(conf_file), connect=[ep], connect_timeout_s=1.5)
     try:
-        return zenoh.open(make_config(str(conf_file), connect=[ep], connect_timeout_s=1.5))
-    except Exception:  # zenoh.ZError: "Unable to connect ... Timeout!"
+        return zenoh.open(config)
+    except zenoh.ZError:
         return None
 
 
@@ -120,6 +125,20 @@ def test_tls_files_are_private_and_the_certificate_names_the_hosts(tmp_path):
                             "--out", str(tmp_path / "b")], env=ENV, capture_output=True, text=True)
     assert plain.returncode == 0 and not (tmp_path / "b" / "ca.pem").exists()
     assert "link" not in json.loads((tmp_path / "b" / "plant.json5").read_text())["transport"]
+
+
+def test_open_client_connects_with_the_runs_files(bus):
+    """Positive control of open_client: every client file of a TLS run (run's CA, own
+    credentials) connects over tls/ to this router, with the same helper that returns None for
+    the refusals below."""
+    run, files, port, router = bus
+    for user in [u for u in files.configs if u != PLANT_USER]:
+        s = open_client(files.config_of(user), local_endpoint(port, "tls"))
+        assert s is not None, user
+        try:
+            assert str(router.info.zid()) in {str(z) for z in s.info.routers_zid()}, user
+        finally:
+            s.close()
 
 
 def test_only_a_client_that_trusts_the_runs_ca_gets_data(bus, tmp_path):
