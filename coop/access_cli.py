@@ -13,7 +13,8 @@ from coop.access import DASHBOARD_USER, AccessFiles, role_user, write_access_fil
 def add_access_arguments(p: argparse.ArgumentParser) -> None:
     """Flags of ``coop access``."""
     p.add_argument("--scenario", default="paper",
-                   help="scenario name in scenarios/ or path to a TOML file (default: paper)")
+                   help="name of a bundled scenario (paper, short, three, ...) or path to a TOML file "
+                        "(default: paper)")
     p.add_argument("--out", required=True, metavar="DIR", help="directory to write the files into")
     p.add_argument("--run", default="*", metavar="RUN_ID",
                    help="run id the rules allow (default '*': any run id)")

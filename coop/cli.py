@@ -4,6 +4,7 @@
     coop plant --run RUN_ID --scenario S --out DIR --listen tcp/0.0.0.0:7447 [--mode realtime]
     coop agent --run RUN_ID --scenario S --robot a465 --connect tcp/PLANT_HOST:7447
     coop dashboard --run RUN_ID --scenario S --connect tcp/PLANT_HOST:7447
+    coop --version          (also ``python -m coop ...``, see coop/__main__.py)
 
 ``coop run --transport zenoh`` (the default) starts the three roles as processes on this
 host (:mod:`coop.launcher`); each role can also be started by hand, on any host.
@@ -22,23 +23,7 @@ import time
 from pathlib import Path
 
 from coop.errors import CoopError, ConfigError
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS_DIR = REPO_ROOT / "scenarios"
-
-
-def resolve_scenario_path(value: str) -> Path:
-    """A scenario given as a path to a TOML file, or as the name of one in scenarios/."""
-    path = Path(value)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ConfigError("--scenario", value, "give an existing TOML file")
-        return path
-    candidate = SCENARIOS_DIR / f"{value}.toml"
-    if not candidate.is_file():
-        names = sorted(p.stem for p in SCENARIOS_DIR.glob("*.toml"))
-        raise ConfigError("--scenario", value, f"give a TOML file or one of {names}")
-    return candidate
+from coop.scenarios import resolve_scenario_path  # also imported from here by study, benchmarks
 
 
 #: Command-line flag (argparse dest) -> scenario field it overrides (see with_overrides).
@@ -84,7 +69,8 @@ def parse_set(item: str) -> tuple[str, object]:
 
 def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default="paper",
-                   help="scenario name in scenarios/ or path to a TOML file (default: paper)")
+                   help="name of a bundled scenario (paper, short, three, ...) or path to a TOML file "
+                        "(default: paper)")
     p.add_argument("--velocity", choices=("observer", "difference", "oracle"),
                    help="joint velocity source of the law (default: the scenario's)")
     p.add_argument("--control-period", type=float, metavar="S",
@@ -185,9 +171,25 @@ def print_summary(metrics: dict, out: Path) -> None:
               f"velocity RMS error {_fmt(r['velocity_rms_err_rad_s'], '.4f')} rad/s")
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: print coop.versions.version_text() to stdout and exit; the versions are
+    looked up only when asked for."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, nargs=0,
+                         help="print the versions of coop-control, zenoh, mujoco, pin and rerun, and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from coop.versions import version_text
+
+        print(version_text())
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="coop", description=(
         "Decentralized control of cooperative robots without velocity-force measurements."))
+    parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True)
 
     from coop import rt_priority
@@ -280,8 +282,8 @@ def _role(module: str, name: str):
 def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parser.parse_args(argv)  # inside: --version prints while parsing
         return args.func(args)
     except CoopError as error:
         print(f"coop: error: {error}", file=sys.stderr)
@@ -290,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
         print("coop: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
-        # The reader of our stdout went away (`coop access ... | head`): stop quietly, as
+        # The reader of our stdout went away (`coop --version | head -1`): stop quietly, as
         # the Python docs advise, without a second error when the interpreter flushes stdout.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141

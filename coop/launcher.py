@@ -26,7 +26,6 @@ from pathlib import Path
 from bus_schema import BusSchemaError, TruthMsg, keys
 from coop.errors import ConfigError, CoopError
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
 #: After the plant exits, how long the others may take to leave before being stopped [s].
 GRACE_S = 5.0
 #: Polling period of the children and of the progress bar [s].
@@ -61,13 +60,14 @@ def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robot
 
 
 def _spawn(cmds: dict) -> dict[str, subprocess.Popen]:
-    env = dict(os.environ)
-    # The children import this checkout, whatever the current directory is.
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(REPO_ROOT), env.get("PYTHONPATH")]))
-    procs = {}
-    for name, cmd in cmds.items():
-        procs[name] = subprocess.Popen(cmd, env=env, start_new_session=True)
-    return procs
+    """Start every role in a session of its own (Ctrl-C reaches the launcher only).
+
+    The commands start with ``sys.executable`` and the children inherit the environment and
+    the working directory unchanged, so they import coop from the launcher's installation (a
+    wheel or an editable install), never from a path into a checkout. As with any
+    ``python -m``, a ``coop/`` folder in the working directory would come first.
+    """
+    return {name: subprocess.Popen(cmd, start_new_session=True) for name, cmd in cmds.items()}
 
 
 def _signal_all(procs: dict, sig: int) -> None:

@@ -4,7 +4,6 @@ agents/constraint.py: J_phi^+, Q = I - J_phi^+ J_phi and their time derivatives 
 FaceConstraint's phi and J_phi, and its sign convention (lambda >= 0 is the push).
 """
 
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -15,9 +14,9 @@ from agents.controller import contact_face
 from agents.robot_model import RobotModel
 from coop import models
 from coop.scenario import load_scenario
+from coop.scenarios import bundled
 from coop.task_path import TaskPath
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 N = 3  # joints per arm
 #: Shapes m x n of J_phi: the paper's single face (1 x 3) and, to show the algebra is general,
 #: two constraints on a 3-joint arm (2 x 3).
@@ -142,7 +141,7 @@ def test_phi_sign_and_constraint_force_direction():
 def test_scenario_faces_have_phi_zero_at_the_grasp(name):
     """contact_face (world data -> base frame): at the grasp the desired tip has phi = 0, and a tip
     moved 1 mm further along the push direction has phi = -1 mm (tol 1e-12 m)."""
-    sc = load_scenario(SCENARIOS / "paper.toml")
+    sc = load_scenario(bundled("paper"))
     spec = sc.robot(name)
     face = contact_face(sc, spec)
     path = TaskPath(sc, name, models.fingertip_radius_m(spec.model))

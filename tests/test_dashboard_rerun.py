@@ -21,6 +21,7 @@ import pytest
 from bus_schema import DiagMsg, RobotTruth, TruthMsg
 from coop import rundir
 from coop.scenario import load_scenario
+from coop.scenarios import bundled
 from dashboards import live as live_mod
 from dashboards.live import LiveDashboard
 
@@ -140,7 +141,7 @@ def _diag(k: int, v: float) -> bytes:
 
 
 def _live():
-    scenario = load_scenario(REPO / "scenarios" / "short.toml")
+    scenario = load_scenario(bundled("short"))
     logger = _Logger()
     return LiveDashboard(scenario, "testrun", logger), logger
 

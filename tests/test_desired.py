@@ -11,7 +11,6 @@ Measured on this model and paper.toml (sampled every 10 ms), for the record:
     largest finite-difference errors: qdot_d 1.2e-9 rad/s, qddot_d 3.2e-6 rad/s^2 (at t = 70 s).
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,10 +19,10 @@ from agents.desired import InverseKinematicsError, JointDesired, solve_ik
 from agents.robot_model import RobotModel
 from coop import models
 from coop.scenario import load_scenario
+from coop.scenarios import bundled
 from coop.task_path import TaskPath
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-PAPER = load_scenario(SCENARIOS / "paper.toml")
+PAPER = load_scenario(bundled("paper"))
 SAMPLE_S = 0.01
 #: Assumption 1: smallest singular value of the 3x3 position Jacobian dp/dq [m/rad] along the
 #: whole desired trajectory. 0.05 m/rad: at that value a 1 mm/s tip speed needs 0.02 rad/s.

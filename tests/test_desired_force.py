@@ -1,7 +1,6 @@
 """Desired pushing force lambda_d(t): the paper's piecewise profile, boundaries, continuity."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,8 +10,8 @@ from hypothesis import strategies as st
 from coop.desired_force import DesiredForce
 from coop.errors import ConfigError
 from coop.scenario import ForceSegment, load_scenario
+from coop.scenarios import bundled
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 def paper_lambda(t: float) -> float:
@@ -28,12 +27,12 @@ def paper_lambda(t: float) -> float:
 
 @pytest.fixture(scope="module")
 def paper():
-    return DesiredForce.from_scenario(load_scenario(SCENARIOS / "paper.toml"))
+    return DesiredForce.from_scenario(load_scenario(bundled("paper")))
 
 
 @pytest.fixture(scope="module")
 def short():
-    return DesiredForce.from_scenario(load_scenario(SCENARIOS / "short.toml"))
+    return DesiredForce.from_scenario(load_scenario(bundled("short")))
 
 
 def test_matches_the_paper_formula_everywhere(paper):
@@ -90,7 +89,7 @@ def test_no_segments_means_zero():
     assert f(3.0) == 0.0 and f.values(np.ones((2, 2))).shape == (2, 2)
 
 
-PAPER_FORCE = DesiredForce.from_scenario(load_scenario(SCENARIOS / "paper.toml"))
+PAPER_FORCE = DesiredForce.from_scenario(load_scenario(bundled("paper")))
 
 
 @given(st.lists(st.floats(-5.0, 95.0), min_size=1, max_size=50))

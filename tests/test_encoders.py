@@ -1,14 +1,13 @@
 """plant/encoders.py: ideal, quantized and noisy joint readings."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from coop.scenario import load_scenario, with_overrides
+from coop.scenarios import bundled
 from plant.encoders import Encoders
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 COUNTS_PER_DEG = 200.0  # the A255 controller's resolution on joints 1-3
 RESOLUTION_DEG = 0.005  # = 1 / 200 deg
 
@@ -64,7 +63,7 @@ def test_noise_then_quantization_stays_on_the_grid():
 
 
 def test_from_scenario():
-    sc = with_overrides(load_scenario(SCENARIOS / "short.toml"), sensing__encoder_counts_per_deg=COUNTS_PER_DEG,
+    sc = with_overrides(load_scenario(bundled("short")), sensing__encoder_counts_per_deg=COUNTS_PER_DEG,
                         sensing__noise_std_rad=1e-4, sensing__seed=9)
     enc = Encoders.from_scenario(sc)
     assert enc.resolution_rad == pytest.approx(np.deg2rad(RESOLUTION_DEG))

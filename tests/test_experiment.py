@@ -17,9 +17,9 @@ from coop import rundir
 from coop.cli import main
 from coop.metrics import object_metrics, robot_metrics
 from coop.scenario import load_scenario
+from coop.scenarios import bundled
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHORT = load_scenario(SCENARIOS / "short.toml")
+SHORT = load_scenario(bundled("short"))
 TOP_KEYS = ("scenario", "transport", "mode", "velocity", "control_period_s", "sim_time_s", "steps",
             "wall_s", "real_time_factor", "object_held", "object_slip_mm", "plant_pid", "faults",
             "robots")

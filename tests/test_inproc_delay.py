@@ -7,7 +7,6 @@ the controller-observer, so the test sees which step's torque the exchange hands
 The last test runs the real plant loop, which applies the delay whatever the exchange.
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,8 +16,9 @@ from coop.errors import SimulationError
 from coop.inproc import InprocExchange
 from coop.torque_delay import TorqueDelay, with_torque_delay
 from coop.scenario import load_scenario, with_overrides
+from coop.scenarios import bundled
 
-SHORT = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "short.toml")
+SHORT = load_scenario(bundled("short"))
 
 
 class FakeAgent:

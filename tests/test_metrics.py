@@ -9,7 +9,6 @@ errors are made large, so a wrong window shows.
 Tolerances: 1e-9 relative (the values are sums of a few thousand float64 terms).
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,10 +17,10 @@ from coop import models
 from coop.desired_force import DesiredForce
 from coop.metrics import OFF_STAND_M, force_window, object_metrics, robot_metrics
 from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+from coop.scenarios import bundled
 from coop.task_path import TaskPath
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHORT = load_scenario(SCENARIOS / "short.toml")
+SHORT = load_scenario(bundled("short"))
 REL = 1e-9
 FORCE_OFFSET_N = 0.5
 TIP_OFFSET_M = np.array([0.0, 0.001, 0.0])  # 1 mm

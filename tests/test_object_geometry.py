@@ -16,9 +16,10 @@ import pytest
 from coop import object_geometry as og
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, scenario_from_dict, with_overrides
+from coop.scenarios import bundled
 
-PAPER = load_scenario("scenarios/paper.toml")
-THREE = load_scenario("scenarios/three.toml")
+PAPER = load_scenario(bundled("paper"))
+THREE = load_scenario(bundled("three"))
 
 
 @pytest.mark.parametrize("scenario", [PAPER, THREE], ids=["box", "prism"])

@@ -1,6 +1,5 @@
 """plant/plant.py (and plant/scene.py): torque guarding, instability as an error, contact force sign."""
 
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -12,11 +11,11 @@ from agents.robot_model import RobotModel
 from coop import models
 from coop.errors import SimulationError
 from coop.scenario import load_scenario
+from coop.scenarios import bundled
 from coop.task_path import TaskPath
 from plant.plant import Plant
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHORT = load_scenario(SCENARIOS / "short.toml")
+SHORT = load_scenario(bundled("short"))
 
 
 @pytest.fixture

@@ -16,7 +16,6 @@ holding still while the force ramps out made the paper's spikes larger (7.3-12.5
 see README.md, "Known limitations".
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,9 +23,9 @@ import pytest
 from coop import rundir
 from coop.cli import main
 from coop.scenario import load_scenario
+from coop.scenarios import bundled
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHORT = load_scenario(SCENARIOS / "short.toml")
+SHORT = load_scenario(bundled("short"))
 #: Largest |F_y|, |F_z| of any fingertip's contact force from put_down_start_s to the end [N]
 #: (tangential: both fingers push along x).
 #: Measured: F_y stays within 0.02 N while the flat box is carried down; F_z is each fingertip's

@@ -12,6 +12,7 @@ import pytest
 from coop import report, rundir
 from coop.experiment import run_inproc
 from coop.scenario import load_scenario
+from coop.scenarios import bundled
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -20,7 +21,7 @@ REPO = Path(__file__).resolve().parents[1]
 def short_dir(tmp_path_factory):
     """An in-process run of the short scenario (about 4 s)."""
     out = tmp_path_factory.mktemp("report-short")
-    run_inproc(load_scenario(REPO / "scenarios" / "short.toml"), out)
+    run_inproc(load_scenario(bundled("short")), out)
     return out
 
 

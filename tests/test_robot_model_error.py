@@ -62,13 +62,12 @@ def test_the_kinematics_do_not_change():
 
 
 def test_the_controller_uses_the_scenario_model_error_and_the_plant_does_not():
-    from pathlib import Path
-
     from agents.controller import ControllerObserver
     from coop.scenario import load_scenario, with_overrides
+    from coop.scenarios import bundled
     from plant.plant import Plant
 
-    short = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "short.toml")
+    short = load_scenario(bundled("short"))
     sc = with_overrides(short, **{"robots[1].model_error.mass_scale": 1.1})
     assert ControllerObserver(sc, "a255").model.mass_scale == 1.1
     assert ControllerObserver(sc, "a465").model.mass_scale == 1.0

@@ -4,7 +4,6 @@ import copy
 import dataclasses
 import math
 import tomllib
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,9 +14,9 @@ from hypothesis import strategies as st
 from coop.errors import ConfigError
 from coop.scenario import (Scenario, load_scenario, scenario_from_dict, scenario_to_dict,
                            with_overrides)
+from coop.scenarios import bundled
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-PAPER_FILE, SHORT_FILE = SCENARIOS / "paper.toml", SCENARIOS / "short.toml"
+PAPER_FILE, SHORT_FILE = bundled("paper"), bundled("short")
 
 
 def raw(path=PAPER_FILE) -> dict:

@@ -2,20 +2,19 @@
 their one-sentence errors (torque_delay_periods; robots[i].model_error)."""
 
 import tomllib
-from pathlib import Path
 
 import pytest
 import tomli_w
 
 from coop.errors import ConfigError
 from coop.scenario import ModelError, load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
+from coop.scenarios import bundled
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
-SHORT = load_scenario(SCENARIOS / "short.toml")
+SHORT = load_scenario(bundled("short"))
 
 
 def test_defaults_when_absent_from_the_file():
-    raw = tomllib.loads((SCENARIOS / "short.toml").read_text())
+    raw = tomllib.loads(bundled("short").read_text())
     assert "torque_delay_periods" not in raw and all("model_error" not in r for r in raw["robots"])
     assert SHORT.torque_delay_periods == 0
     assert all(r.model_error == ModelError(1.0, 1.0) for r in SHORT.robots)

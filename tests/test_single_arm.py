@@ -10,16 +10,15 @@ Measured (a465): in 4..5 s the force error is below 0.05 N and the tracking erro
 at first contact (2..3 s) the force error reaches about 1.8 N.
 """
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from coop.inproc import InprocExchange
 from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict
+from coop.scenarios import bundled
 from plant.loop import PlantLoop
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 DURATION_S = 5.0
 CONTACT_S = 2.0  # constrained from here (the fingertip reaches the face at lift_start_s)
 FORCE_N = 15.0
@@ -30,7 +29,7 @@ OBJECT_STILL_M = 1e-5  # the rigid face does not move while pushed [m]
 
 
 def single_arm_scenario(robot: str):
-    d = scenario_to_dict(load_scenario(SCENARIOS / "short.toml"))
+    d = scenario_to_dict(load_scenario(bundled("short")))
     d["name"] = f"single-{robot}"
     d["duration_s"] = DURATION_S
     d["robots"] = [r for r in d["robots"] if r["name"] == robot]

@@ -9,16 +9,16 @@ to the paper scenario (the delay grid keeps the 0.5 ms physics timestep).
 import csv
 import json
 import re
-from pathlib import Path
 
 import pytest
 
 from coop.cli import main
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, with_overrides
+from coop.scenarios import bundled
 from coop.study import STUDIES, Variant, run_study, run_variants, table_rows, update_studies_md
 
-SHORT = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "short.toml")
+SHORT = load_scenario(bundled("short"))
 
 
 def test_tiny_study_writes_its_files_and_rows(tmp_path):
@@ -90,7 +90,7 @@ def test_wrong_arguments_are_one_sentence_exit_2(tmp_path, capsys):
         run_variants(SHORT, [Variant("x", {}), Variant("x", {})], tmp_path)
 
 
-PAPER = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "paper.toml")
+PAPER = load_scenario(bundled("paper"))
 
 
 @pytest.mark.parametrize("name", sorted(STUDIES))

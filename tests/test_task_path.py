@@ -2,19 +2,18 @@
 
 import math
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, scenario_from_dict, with_overrides
+from coop.scenarios import bundled
 from coop.task_path import TaskPath
 
-SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 RADIUS = 0.0125  # a fingertip sphere radius [m]; any value >= 0 works
-PAPER = load_scenario(SCENARIOS / "paper.toml")
-SHORT = load_scenario(SCENARIOS / "short.toml")
+PAPER = load_scenario(bundled("paper"))
+SHORT = load_scenario(bundled("short"))
 CASES = [(PAPER, "a465"), (PAPER, "a255"), (SHORT, "a465"), (SHORT, "a255")]
 IDS = [f"{s.name}-{r}" for s, r in CASES]
 

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from coop import rundir
+from coop.scenarios import bundled
 from tests.test_dashboard_rerun import read_rrd
 
 REPO = Path(__file__).resolve().parents[1]
@@ -83,11 +84,11 @@ def test_the_dashboard_records_all_three_robots_and_the_prism(three_run):
 
 
 def test_four_fingers_hold_the_square_prism_in_process(tmp_path):
-    """l = 4 (scenarios/four_short.toml, the scaling benchmark's 4-agent case) holds too."""
+    """l = 4 (four_short.toml, the scaling benchmark's 4-agent case) holds too."""
     from coop.experiment import run_inproc
     from coop.scenario import load_scenario
 
-    m = run_inproc(load_scenario(REPO / "scenarios" / "four_short.toml"), tmp_path)
+    m = run_inproc(load_scenario(bundled("four_short")), tmp_path)
     assert m["object_held"] is True and len(m["robots"]) == 4
     # measured: 0.56, 0.33, 0.91, 0.76 N; the y-face fingers see the circle along their normal
     assert max(r["force_rms_err_N"] for r in m["robots"].values()) < 1.5, m["robots"]
