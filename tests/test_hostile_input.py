@@ -117,9 +117,13 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
                  "duplicate_seq", "future_seq"):
         assert plant_rejects[kind] > 0, kind
         assert all(a[kind] > 0 for a in agent_rejects), (kind, agent_rejects)
-    # Logged once per kind, not once per message.
-    plant_log = results["plant"][1]
-    assert plant_log.count("rejected a message (non_finite)") == 1, plant_log[-3000:]
+    # Logged once per kind, not once per message: every kind counted is in its process's log
+    # exactly once, and a kind never counted is not in it at all.
+    logs = {"plant": (results["plant"][1], plant_rejects)}
+    logs |= {f"agent {r}": (results[f"agent {r}"][1], a) for r, a in zip(ROBOTS, agent_rejects)}
+    for who, (log, counts) in logs.items():
+        logged = {kind: log.count(f"rejected a message ({kind})") for kind in counts}
+        assert logged == {kind: int(n > 0) for kind, n in counts.items()}, (who, logged, counts)
 
     clean = tmp_path / "clean"
     run_inproc(load_scenario(out / rundir.SCENARIO), clean)
