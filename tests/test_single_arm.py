@@ -6,8 +6,10 @@ The scenario is short.toml cut down to one robot pushing on a 1000 kg box that d
 desired force ramped 0 -> 15 N over 2..3 s, then held at 15 N until the end (5 s of sim time,
 about 1.5 s of wall time per robot). The paper's observer gives the velocity.
 
-Measured (a465): in 4..5 s the force error is below 0.05 N and the tracking error 0.002 mm;
-at first contact (2..3 s) the force error reaches about 1.8 N.
+Measured (in-process lockstep, deterministic): in 4..5 s the force error is at most 0.0491 N
+(a465) / 0.0164 N (a255) and the tracking error 0.00197 / 0.00098 mm; at first contact
+(2..3 s) the force error reaches 1.83 / 1.52 N. Each bound below is ~1.25x its measured value,
+written beside it, per robot.
 """
 
 
@@ -22,10 +24,21 @@ from plant.loop import PlantLoop
 DURATION_S = 5.0
 CONTACT_S = 2.0  # constrained from here (the fingertip reaches the face at lift_start_s)
 FORCE_N = 15.0
-#: Convergence criteria over the last second (4..5 s):
-FORCE_TOL_N = 0.5  # |force_normal - force_desired|
-TRACK_TOL_M = 1e-3  # |tip_pos - tip_pos_desired|
-OBJECT_STILL_M = 1e-5  # the rigid face does not move while pushed [m]
+#: Convergence criteria over the last second (4..5 s), per robot:
+#: max |force_normal - force_desired| [N]
+FORCE_TOL_N = {"a465": 0.061,    # measured 0.04909
+               "a255": 0.021}    # measured 0.01640
+#: max |tip_pos - tip_pos_desired| [m]
+TRACK_TOL_M = {"a465": 2.5e-6,   # measured 1.974e-06
+               "a255": 1.22e-6}  # measured 0.977e-06
+#: max |tip_pos - tip_pos_desired| over the whole run (its largest is in free motion) [m]
+TRACK_RUN_TOL_M = {"a465": 6.2e-5,   # measured 4.965e-05
+                   "a255": 5.8e-5}   # measured 4.623e-05
+#: max |qdot_hat - qdot| at rest against the face [rad/s]
+VELOCITY_TOL = {"a465": 8.6e-9,   # measured 6.88e-09
+                "a255": 1.5e-8}   # measured 1.186e-08
+#: The rigid face does not move while pushed: max displacement from 1.5 s [m]
+OBJECT_STILL_M = 2.2e-7  # measured 1.746e-07 (a465), 1.741e-07 (a255)
 
 
 def single_arm_scenario(robot: str):
@@ -67,9 +80,9 @@ def test_force_error_converges(run):
     t = truth["t"]
     err = np.abs(truth[f"{name}.force_normal"] - truth[f"{name}.force_desired"])
     last = t >= DURATION_S - 1.0
-    assert err[last].max() < FORCE_TOL_N
+    assert err[last].max() < FORCE_TOL_N[name], err[last].max()
     # the finger really pushes, and the error shrank from its contact transient
-    assert truth[f"{name}.force_normal"][last].min() > FORCE_N - FORCE_TOL_N
+    assert truth[f"{name}.force_normal"][last].min() > FORCE_N - FORCE_TOL_N[name]
     assert err[last].max() < err[(t >= CONTACT_S) & (t < 3.0)].max()
     # no force before contact
     assert np.all(truth[f"{name}.force_normal"][t < CONTACT_S - 0.05] == 0.0)
@@ -80,16 +93,18 @@ def test_tracking_error_is_small(run):
     name, sc, truth, _ = run
     t = truth["t"]
     e = np.linalg.norm(truth[f"{name}.tip_pos"] - truth[f"{name}.tip_pos_desired"], axis=1)
-    assert e[t >= DURATION_S - 1.0].max() < TRACK_TOL_M
-    assert e.max() < TRACK_TOL_M  # and in free motion before it too
+    assert e[t >= DURATION_S - 1.0].max() < TRACK_TOL_M[name], e[t >= DURATION_S - 1.0].max()
+    assert e.max() < TRACK_RUN_TOL_M[name], e.max()  # and in free motion before it too
 
 
 def test_observer_converges_and_object_stays(run):
     name, sc, truth, _ = run
     t = truth["t"]
     last = t >= DURATION_S - 1.0
-    # at rest against the face the velocity estimate error dies out (tol 1e-4 rad/s)
-    assert np.abs(truth[f"{name}.qdot_est"][last] - truth[f"{name}.qdot"][last]).max() < 1e-4
+    # at rest against the face the velocity estimate error dies out
+    v_err = np.abs(truth[f"{name}.qdot_est"][last] - truth[f"{name}.qdot"][last]).max()
+    assert v_err < VELOCITY_TOL[name], v_err
     # the box settles about 0.1 mm into its stand in the first second, then does not move
     pos = truth["object.pos"][t >= CONTACT_S - 0.5]
-    assert np.linalg.norm(pos - pos[0], axis=1).max() < OBJECT_STILL_M
+    moved = np.linalg.norm(pos - pos[0], axis=1).max()
+    assert moved < OBJECT_STILL_M, moved
