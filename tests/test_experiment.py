@@ -3,7 +3,8 @@ the run directory of issue 2, section 6, the closed-loop quality on the 6 s shor
 determinism, and the command line's error handling.
 
 Two short runs (6 s of sim time each, about 4 s of wall time each).
-Measured on short.toml: force RMS error 0.40 N, tracking RMS 0.13 mm (a465) / 0.10 mm (a255).
+Measured on short.toml (in process, lockstep: deterministic): force RMS error 0.399 N (both),
+tracking RMS 0.129 mm (a465) / 0.099 mm (a255); the bounds are ~1.25x these, per robot.
 """
 
 import math
@@ -29,9 +30,22 @@ ROBOT_KEYS = ("force_rms_err_N", "force_max_err_N", "track_rms_mm", "track_max_m
 ROBOT_ARRAYS = {"q": (3,), "qdot": (3,), "qdot_est": (3,), "tau": (3,), "force_normal": (),
                 "force_desired": (), "force_world": (3,), "tip_pos": (3,), "tip_pos_desired": (3,)}
 OBJECT_ARRAYS = {"object.pos": (3,), "object.quat": (4,)}
-#: Closed-loop quality asked for by issue 2 (the paper scenario's bounds, on the short one).
-FORCE_RMS_MAX_N = 1.0
-TRACK_RMS_MAX_MM = 1.0
+#: Closed-loop quality of the short run, per robot: metric -> bound, ~1.25x the measured value
+#: (issue 2 asked for 1 N and 1 mm; the product's goals are 0.5 N and 0.5 mm).
+QUALITY_MAX = {
+    "a465": {"force_rms_err_N": 0.50,          # measured 0.3989
+             "force_max_err_N": 0.60,          # measured 0.4769
+             "track_rms_mm": 0.161,            # measured 0.1288
+             "track_max_mm": 0.185,            # measured 0.1481
+             "velocity_rms_err_rad_s": 0.00133},  # measured 0.001064
+    "a255": {"force_rms_err_N": 0.50,          # measured 0.3989
+             "force_max_err_N": 0.60,          # measured 0.4769
+             "track_rms_mm": 0.124,            # measured 0.0994
+             "track_max_mm": 0.142,            # measured 0.1134
+             "velocity_rms_err_rad_s": 0.0017},   # measured 0.001355
+}
+#: The object's slip in the grasp over the short run [mm]: measured 0.000305.
+SLIP_MAX_MM = 0.00038
 
 
 def coop_run(out: Path) -> int:
@@ -102,9 +116,11 @@ def test_scenario_toml_is_the_input(run_dir):
 def test_object_held_force_and_tracking(run_dir):
     m = rundir.read_metrics(run_dir)
     assert m["object_held"] is True
+    assert m["object_slip_mm"] < SLIP_MAX_MM, m["object_slip_mm"]
+    assert set(m["robots"]) == set(QUALITY_MAX)
     for name, r in m["robots"].items():
-        assert r["force_rms_err_N"] < FORCE_RMS_MAX_N, name
-        assert r["track_rms_mm"] < TRACK_RMS_MAX_MM, name
+        for key, bound in QUALITY_MAX[name].items():
+            assert r[key] < bound, (name, key, r[key], bound)
         assert r["torque_clipped"] == 0 and r["torque_rejected"] == 0, name
 
 
