@@ -1,9 +1,10 @@
 """The paper's 90 s experiment in process: the "done when" figures of the science core.
 
 Slow (two full runs, about 1 min each on 2 cores): marked ``slow``.
-Thresholds are the issue's acceptance bounds: force RMS error <= 1 N, tracking RMS <= 1 mm,
-the object held from the lift to the put-down with <= 2 mm creep over the circles, and the
-observer's force error within 1.5x of the oracle's.
+The bounds are ~1.25x the measured values (in process, lockstep: deterministic), written beside
+each. The values are those of the same runs in the studies (studies/velocity/table.md, rows
+"observer, ideal" and "oracle, ideal"; studies/delay/table.md, row T = 1 ms, delay 0, for the
+maxima and the object's slip and creep). Issue 2's acceptance bounds were 1 N, 1 mm and 2 mm.
 """
 
 from __future__ import annotations
@@ -13,6 +14,25 @@ import pytest
 from coop.cli import resolve_scenario_path
 from coop.experiment import run_inproc
 from coop.scenario import load_scenario, with_overrides
+
+#: The observer run's figures, per robot: metric -> bound (~1.25x the measured value).
+OBSERVER_MAX = {
+    "a465": {"force_rms_err_N": 0.30,     # measured 0.242
+             "force_max_err_N": 0.45,     # measured 0.36
+             "track_rms_mm": 0.18,        # measured 0.144
+             "track_max_mm": 0.225},      # measured 0.18
+    "a255": {"force_rms_err_N": 0.30,     # measured 0.242
+             "force_max_err_N": 0.45,     # measured 0.36
+             "track_rms_mm": 0.22,        # measured 0.174
+             "track_max_mm": 0.31},       # measured 0.25
+}
+#: The object's slip in the grasp over the circles [mm]: measured 0.048.
+SLIP_MAX_MM = 0.060
+#: Largest creep of the object in the grasp [mm]: measured 0.63.
+CREEP_MAX_MM = 0.79
+#: Observer force RMS / oracle force RMS, ideal encoders: measured 1.00 (0.242 / 0.242 N, both
+#: robots); the bound leaves 5 % (1.25x of a ratio near 1 would allow a 25 % worse observer).
+OBSERVER_OVER_ORACLE_MAX = 1.05
 
 
 @pytest.fixture(scope="module")
@@ -30,15 +50,18 @@ def test_paper_observer_meets_force_and_tracking_bounds(paper_runs):
     m = paper_runs["observer"]
     assert m["steps"] == 90_000
     assert m["object_held"] is True
-    assert m["object_slip_mm"] <= 2.0
+    assert m["object_slip_mm"] <= SLIP_MAX_MM, m["object_slip_mm"]
+    assert m["object_creep_max_mm"] <= CREEP_MAX_MM, m["object_creep_max_mm"]
+    assert set(m["robots"]) == set(OBSERVER_MAX)
     for name, r in m["robots"].items():
-        assert r["force_rms_err_N"] <= 1.0, name
-        assert r["track_rms_mm"] <= 1.0, name
+        for key, bound in OBSERVER_MAX[name].items():
+            assert r[key] <= bound, (name, key, r[key], bound)
 
 
 @pytest.mark.slow
-def test_paper_observer_force_error_within_1_5x_of_oracle(paper_runs):
+def test_paper_observer_force_error_within_5_percent_of_oracle(paper_runs):
     for name in paper_runs["observer"]["robots"]:
         observer = paper_runs["observer"]["robots"][name]["force_rms_err_N"]
         oracle = paper_runs["oracle"]["robots"][name]["force_rms_err_N"]
-        assert observer <= 1.5 * oracle, (name, observer, oracle)
+        assert observer <= OBSERVER_OVER_ORACLE_MAX * oracle, (name, observer, oracle)
+        assert oracle <= OBSERVER_MAX[name]["force_rms_err_N"], (name, oracle)  # measured 0.242
