@@ -176,3 +176,41 @@ def test_oracle_refuses_without_true_velocity():
 def test_unknown_velocity_variant_is_a_config_error():
     with pytest.raises(ConfigError):
         make_velocity_source("magic", Q0, LAMBDA, K_D, T)
+
+
+@pytest.mark.parametrize("periods", [2, 3, 7])
+def test_observer_integrates_over_skipped_periods(periods):
+    """update(..., periods=k) is one forward-Euler step of length k T (a real-time agent that
+    skipped to the newest state): exactly the step of an observer whose period is k T, and
+    k T qdot_hat away from the old q_hat (tol 1e-15 rad: one rounding)."""
+    q0 = Q0 + 0.01
+    skipping, long_period = Observer(q0, LAMBDA, K_D, T), Observer(q0, LAMBDA, K_D, periods * T)
+    q, qddot = Q0 + np.array([0.003, -0.002, 0.004]), np.array([0.5, -1.0, 2.0])
+    for obs, k in ((skipping, periods), (long_period, 1)):
+        z, qdot_hat = obs.outputs(q)
+        obs.update(z, qdot_hat, qddot, k)
+    np.testing.assert_array_equal(skipping.q_hat, long_period.q_hat)
+    np.testing.assert_array_equal(skipping.qdot_o_hat, long_period.qdot_o_hat)
+    z, qdot_hat = Observer(q0, LAMBDA, K_D, T).outputs(q)
+    np.testing.assert_allclose(skipping.q_hat, q0 + periods * T * qdot_hat, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(skipping.qdot_o_hat, periods * T * (qddot + K_D * LAMBDA * z),
+                               rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("periods", [2, 5])
+def test_difference_over_skipped_periods(periods):
+    """The backward difference over k skipped periods divides by k T: exact on a ramp."""
+    v = np.array([0.3, -0.2, 0.1])
+    d = DifferenceVelocity(Q0, T)
+    e = d.estimate(Q0 + periods * T * v, periods=periods)
+    np.testing.assert_allclose(e.qdot_hat, v, rtol=1e-9)
+
+
+def test_observer_state_is_float_and_its_own_copy():
+    """An integer q0 (e.g. encoder counts read as ints) still gives a float state, and the
+    observer keeps its own copy of q0."""
+    q0 = np.array([0, 1, 2])
+    obs = Observer(q0, LAMBDA, K_D, T)
+    assert obs.q_hat.dtype == np.float64 and obs.qdot_o_hat.dtype == np.float64
+    q0[0] = 5
+    assert obs.q_hat[0] == 0.0
