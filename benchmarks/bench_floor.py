@@ -9,7 +9,9 @@ Variants (all but the handler settings are the project's own, from :mod:`coop.ze
 
 - ``--plant queue``: Python callbacks push into a ``queue.SimpleQueue`` (the design before
   issue 10); ``recv``: one FIFO subscriber per reply key, ``recv()`` on the main thread;
-  (A third way, ``try_recv()`` with 20 µs sleeps, hung within seconds here: not measured.)
+  ``direct``: callbacks run on Zenoh's own thread (``Callback(f, indirect=False)``) and push
+  into the queue, whose ``get(timeout)`` keeps a precise deadline.
+  (A fourth way, ``try_recv()`` with 20 µs sleeps, hung within seconds here: not measured.)
 - ``--client callback|recv``: the clients answer from a Python callback or from ``recv()``.
 - ``--tuned``: the settings of :func:`coop.zenoh_session.tune_for_latency`: low-latency
   transport, express publishers, fewer runtime threads (its environment variable is set on
@@ -44,14 +46,15 @@ def client(port: int, index: int, mode: str, tuned: bool) -> None:
     conf = make_config(connect=[local_endpoint(port)], low_latency=tuned)
     with open_session(conf) as s:
         pub = s.declare_publisher(f"floor/{index}/pong", express=tuned, congestion_control=BLOCK)
-        token = s.liveliness().declare_token(f"floor/alive/{index}")
         if mode == "callback":
             stop = queue.SimpleQueue()
             sub = s.declare_subscriber(f"floor/{index}/ping",
                                        lambda smp: pub.put(smp.payload.to_bytes()) if smp.payload.to_bytes() else stop.put(1))
+            token = s.liveliness().declare_token(f"floor/alive/{index}")  # after the subscriber
             stop.get()
         else:
             sub = s.declare_subscriber(f"floor/{index}/ping")
+            token = s.liveliness().declare_token(f"floor/alive/{index}")  # after the subscriber
             while True:
                 payload = sub.recv().payload.to_bytes()
                 if not payload:
@@ -79,6 +82,11 @@ def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool
             subs = [s.declare_subscriber(f"floor/{i}/pong", lambda smp: inbox.put(smp.payload.to_bytes()))
                     for i in range(clients)]
             wait = lambda: [inbox.get(timeout=5) for _ in range(clients)]  # noqa: E731
+        elif plant == "direct":
+            inbox = queue.SimpleQueue()
+            subs = [s.declare_subscriber(f"floor/{i}/pong", zenoh.handlers.Callback(
+                lambda smp: inbox.put(smp.payload.to_bytes()), indirect=False)) for i in range(clients)]
+            wait = lambda: [inbox.get(timeout=5) for _ in range(clients)]  # noqa: E731
         else:
             subs = [s.declare_subscriber(f"floor/{i}/pong") for i in range(clients)]
             wait = lambda: [sub.recv() for sub in subs]  # noqa: E731
@@ -98,8 +106,8 @@ def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool
     return out
 
 
-VARIANTS = [("queue", "callback", False), ("recv", "recv", False), ("queue", "callback", True),
-            ("recv", "recv", True)]
+VARIANTS = [("queue", "callback", False), ("recv", "recv", False), ("queue", "recv", True),
+            ("direct", "recv", True), ("recv", "recv", True)]
 
 
 def summary(x: np.ndarray) -> dict:
@@ -113,7 +121,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rounds", type=int, default=5000)
     p.add_argument("--clients", type=int, default=2)
-    p.add_argument("--plant", choices=("queue", "recv"), default="recv")
+    p.add_argument("--plant", choices=("queue", "direct", "recv"), default="recv")
     p.add_argument("--client-mode", choices=("callback", "recv"), default="recv")
     p.add_argument("--tuned", action="store_true")
     p.add_argument("--all", action="store_true", help="every variant, alternated 3 times")
