@@ -27,6 +27,7 @@ from agents.constraint import FaceConstraint, free_motion, orthogonalize
 from agents.desired import JointDesired
 from agents.law import control_torque
 from agents.robot_model import RobotModel
+from agents.timeline import Timeline
 from agents.velocity import make_velocity_source
 from coop import models
 from coop.desired_force import DesiredForce
@@ -84,10 +85,27 @@ class ControllerObserver:
         self.desired = JointDesired(self.model, self.task_path, spec.R_world_base,
                                     spec.base_pos_in_world_m, spec.ik_seed_rad)
         self.force = DesiredForce(scenario.force_segments)
+        self.timeline = Timeline(scenario, self.task_path, self.force, self.desired.R_base_world,
+                                 self.desired.base_pos)
+        self._prepared: tuple[float, object] | None = None
         self.velocity_variant = velocity or scenario.velocity
         self.velocity = None  # made at the first measurement: q_hat(0) = q(0), at rest
         self._free = free_motion(self.model.n)
         self._z_prev = np.zeros(self.model.n)
+
+    def prepare(self, t: float) -> None:
+        """Compute the desired trajectory of time t [s] ahead of the step that needs it.
+
+        An agent on the bus calls this for the next step right after it sent its torque, so
+        the inverse kinematics runs while the torque travels, not between state and torque.
+        """
+        self._prepared = (t, self.desired.solve(t, *self.timeline.path(t)))
+
+    def _desired(self, t: float):
+        ready = self._prepared
+        if ready is not None and ready[0] == t:
+            return ready[1]
+        return self.desired.solve(t, *self.timeline.path(t))
 
     def step(self, t: float, q: np.ndarray, qdot_true: np.ndarray | None = None,
              periods: int = 1) -> StepOutput:
@@ -102,8 +120,8 @@ class ControllerObserver:
                 self.velocity_variant, q, self.Lambda, self.k_d, self.period_s,
                 self.scenario.difference.filter_cutoff_hz)
         e = self.velocity.estimate(q, qdot_true, periods)
-        d = self.desired(t)
-        constrained = self.scenario.constrained_at(t)
+        d = self._desired(t)
+        constrained = self.timeline.in_contact(t)
         Lam, beta = self.Lambda, self.beta
         if constrained:
             p_tip, J, Jdot = self.model.tip_jacobian_and_rate(q, e.qdot_o)
@@ -113,7 +131,7 @@ class ControllerObserver:
             pdot_d = np.array([-(n @ d.xdot_d)])
             pddot_d = np.array([-(n @ d.xddot_d)])
             pdot = o.J_phi @ e.qdot_o
-            lambda_d = np.array([self.force(t)])
+            lambda_d = np.array([self.timeline.force(t)])
         else:
             o = self._free
             delta_p = pdot_d = pddot_d = pdot = np.zeros(1)

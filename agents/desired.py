@@ -96,7 +96,10 @@ class JointDesired:
         return R @ (np.asarray(x_world) - self.base_pos), R @ xdot_world, R @ xddot_world
 
     def __call__(self, t: float) -> DesiredState:
-        x, xd, xdd = self.to_base(*self.task_path(t))
+        return self.solve(t, *self.to_base(*self.task_path(t)))
+
+    def solve(self, t: float, x: np.ndarray, xd: np.ndarray, xdd: np.ndarray) -> DesiredState:
+        """The joint trajectory at t [s] from the fingertip's x_d, xdot_d, xddot_d (base frame)."""
         guess = self.q_last
         if self._t_last is not None:
             # A second-order Taylor guess from the last step leaves Newton one iteration.

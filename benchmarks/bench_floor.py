@@ -10,7 +10,8 @@ Variants (all but the handler settings are the project's own, from :mod:`coop.ze
 - ``--plant queue``: Python callbacks push into a ``queue.SimpleQueue`` (the design before
   issue 10); ``recv``: one FIFO subscriber per reply key, ``recv()`` on the main thread;
   ``direct``: callbacks run on Zenoh's own thread (``Callback(f, indirect=False)``) and push
-  into the queue, whose ``get(timeout)`` keeps a precise deadline.
+  into the queue, whose ``get(timeout)`` keeps a precise deadline. It lost replies here
+  (a 5 s wait ran out with the tuned runtime), so ``--all`` leaves it out.
   (A fourth way, ``try_recv()`` with 20 µs sleeps, hung within seconds here: not measured.)
 - ``--client callback|recv``: the clients answer from a Python callback or from ``recv()``.
 - ``--tuned``: the settings of :func:`coop.zenoh_session.tune_for_latency`: low-latency
@@ -24,6 +25,7 @@ variant, alternated, about 1 min).
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import queue
 import statistics
@@ -44,7 +46,7 @@ BLOCK = zenoh.CongestionControl.BLOCK
 def client(port: int, index: int, mode: str, tuned: bool) -> None:
     """One client: answer every ping on its own key until told to stop."""
     conf = make_config(connect=[local_endpoint(port)], low_latency=tuned)
-    with open_session(conf) as s:
+    with open_session(conf, latency_runtime=tuned) as s:
         pub = s.declare_publisher(f"floor/{index}/pong", express=tuned, congestion_control=BLOCK)
         if mode == "callback":
             stop = queue.SimpleQueue()
@@ -66,11 +68,11 @@ def client(port: int, index: int, mode: str, tuned: bool) -> None:
 def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool) -> np.ndarray:
     """Round times [s] of one variant, after 300 rounds of warm-up."""
     port = free_port()
-    env = dict(os.environ)
+    env = {k: v for k, v in os.environ.items() if k != "ZENOH_RUNTIME"}
     if tuned:
         env["ZENOH_RUNTIME"] = LATENCY_RUNTIME
     conf = make_config(listen=[local_endpoint(port)], low_latency=tuned)
-    with open_session(conf) as s:
+    with open_session(conf, latency_runtime=tuned) as s:
         alive = s.liveliness().declare_subscriber("floor/alive/*", history=True)
         procs = [subprocess.Popen([sys.executable, __file__, "--client", str(port), str(i),
                                    client_mode, str(int(tuned))], env=env) for i in range(clients)]
@@ -106,8 +108,9 @@ def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool
     return out
 
 
+#: "direct" is left out: it lost replies here (a 5 s wait ran out), see the docstring.
 VARIANTS = [("queue", "callback", False), ("recv", "recv", False), ("queue", "recv", True),
-            ("direct", "recv", True), ("recv", "recv", True)]
+            ("recv", "recv", True)]
 
 
 def summary(x: np.ndarray) -> dict:
@@ -117,25 +120,41 @@ def summary(x: np.ndarray) -> dict:
             "p999": float(np.percentile(us, 99.9)), "max": float(us.max())}
 
 
+def run_variant(rounds: int, clients: int, variant: tuple) -> dict:
+    """One variant in a process of its own: Zenoh's runtime settings are per process."""
+    plant, cmode, tuned = variant
+    cmd = [sys.executable, __file__, "--rounds", str(rounds), "--clients", str(clients),
+           "--plant", plant, "--client-mode", cmode, "--json"] + (["--tuned"] if tuned else [])
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--rounds", type=int, default=5000)
     p.add_argument("--clients", type=int, default=2)
-    p.add_argument("--plant", choices=("queue", "direct", "recv"), default="recv")
+    p.add_argument("--plant", choices=("queue", "direct", "recv"), default="queue")
     p.add_argument("--client-mode", choices=("callback", "recv"), default="recv")
     p.add_argument("--tuned", action="store_true")
     p.add_argument("--all", action="store_true", help="every variant, alternated 3 times")
+    p.add_argument("--json", action="store_true", help="print one JSON line of the summary")
     p.add_argument("--client", nargs=4, help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.client:
         port, index, mode, tuned = args.client
         return client(int(port), int(index), mode, bool(int(tuned)))
-    variants = VARIANTS if args.all else [(args.plant, args.client_mode, args.tuned)]
-    repeats = 3 if args.all else 1
-    results: dict = {v: [] for v in variants}
-    for _ in range(repeats):
-        for v in variants:
-            results[v].append(summary(measure(args.rounds, args.clients, *v)))
+    if not args.all:
+        result = summary(measure(args.rounds, args.clients, args.plant, args.client_mode, args.tuned))
+        if args.json:
+            print(json.dumps(result))
+            return
+        results = {(args.plant, args.client_mode, args.tuned): [result]}
+    else:
+        results = {v: [] for v in VARIANTS}
+        for _ in range(3):
+            for v in VARIANTS:  # alternated, so that every variant sees the same machine
+                results[v].append(run_variant(args.rounds, args.clients, v))
+    repeats = len(next(iter(results.values())))
     print(f"fan-out to {args.clients} clients, {args.rounds} rounds x {repeats}, medians of repeats; "
           f"load average {os.getloadavg()[0]:.2f}")
     print("| plant wait | client | tuned | p50 [µs] | p99 [µs] | p99.9 [µs] | max [µs] |")

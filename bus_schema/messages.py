@@ -101,32 +101,55 @@ class TorqueMsg(Message):
         seq: seq of the StateMsg this command answers (>= 0).
         tau: joint torques to apply, float64[n] [N·m].
         compute_s: wall-clock time the agent spent computing tau [s].
+        qdot_hat: the agent's velocity estimate at this step, float64[n] [rad/s], or None.
+        q_d: the desired joint positions at this step, float64[n] [rad], or None.
 
-    Wire map: ``{"v": 1, "k": seq, "tau": bin<f8[n]>, "c": compute_s}``.
+    ``qdot_hat`` and ``q_d`` are what the plant records of the agent (truth.npz) each
+    step. They ride in the torque so that one message per robot and step is all the plant
+    waits for; the full DiagMsg goes to the dashboard at its own, lower rate (issue 10).
+
+    Wire map: ``{"v": 1, "k": seq, "tau": bin<f8[n]>, "c": compute_s}``, plus
+    ``"qh": bin<f8[n]>`` and ``"qd": bin<f8[n]>`` when given (optional entries: older
+    senders omit them, and the receiver then records NaN).
     """
 
     seq: int
     tau: np.ndarray
     compute_s: float
+    qdot_hat: np.ndarray | None = None
+    q_d: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self._seq()
-        self._vec("tau")
+        n = self._vec("tau")
         self._float("compute_s")
+        for name in ("qdot_hat", "q_d"):
+            if getattr(self, name) is not None:
+                self._vec(name, n)
 
     def encode(self) -> bytes:
         """Payload bytes of this message."""
-        tau = WIRE_ARRAYS.pack(self.tau)
-        return pack_map({"v": SCHEMA_VERSION, "k": self.seq, "tau": tau, "c": self.compute_s})
+        pack = WIRE_ARRAYS.pack
+        m = {"v": SCHEMA_VERSION, "k": self.seq, "tau": pack(self.tau), "c": self.compute_s}
+        if self.qdot_hat is not None:
+            m["qh"] = pack(self.qdot_hat)
+        if self.q_d is not None:
+            m["qd"] = pack(self.q_d)
+        return pack_map(m)
 
     @classmethod
     def decode(cls, payload: bytes, *, key: str, n: int | None = None) -> TorqueMsg:
         """Validate and decode; arguments as :meth:`StateMsg.decode`."""
         m = unpack_map(payload, key, SCHEMA_VERSION)
+        read = WIRE_ARRAYS.read
+        tau = read(m, key, "tau", "tau", n)
+        n = len(tau)  # the optional arrays must match tau
         return cls._trusted(
             read_seq(m, key),
-            WIRE_ARRAYS.read(m, key, "tau", "tau", n),
+            tau,
             read_float(m, key, "c", "compute_s"),
+            read(m, key, "qh", "qdot_hat", n) if "qh" in m else None,
+            read(m, key, "qd", "q_d", n) if "qd" in m else None,
         )
 
 

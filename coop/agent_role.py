@@ -28,6 +28,7 @@ plant does not appear within ``--startup-timeout``; 130 on Ctrl-C.
 from __future__ import annotations
 
 import dataclasses
+import gc
 import os
 import sys
 import threading
@@ -55,10 +56,23 @@ def own_part(scenario, robot: str):
 
 
 class AgentProcess(RunMember):
-    """The bus side of one agent; :meth:`wait` returns the exit status."""
+    """The bus side of one agent; :meth:`wait` runs it on the calling thread and returns the
+    exit status.
+
+    The path from state to torque stays on one thread: the state subscriber is a FIFO channel
+    that :meth:`wait` drains with ``recv()`` (Zenoh's Rust side wakes this thread directly;
+    a Python callback would add a thread hand-off and two GIL transfers, measured in
+    BENCHMARKS.md, "The bus's floor"). The rare run-wide events, the end and the plant's
+    liveliness, arrive on callbacks, which wake the loop with a session-local sample on the
+    state key (:attr:`_wake`: it never leaves this process).
+
+    Per state: decode and check, compute, publish the torque (which carries what the plant
+    records), then, off the critical path, a DiagMsg every ``diag_every`` steps and the
+    desired trajectory of the next step.
+    """
 
     def __init__(self, session, run: str, scenario, robot: str, latest_only: bool = False,
-                 net=None):
+                 net=None, diag_every: int = 1):
         from agents.node import AgentNode
         from coop.faults import serve_rejects
         from coop.hello import serve_pid
@@ -71,51 +85,57 @@ class AgentProcess(RunMember):
         self.rejects = RejectCounter()
         self.state_key = keys.state(run, robot)
         self.end_key = keys.end(run)
+        self.latest_only = latest_only
+        self.diag_every = max(1, int(diag_every))
         # Lockstep: the plant sends every step, so the next state is exactly last + 1.
         self.guard = SequenceGuard(self.state_key, max_gap=1000 if latest_only else 1)
         self.steps = 0
         self.skipped = 0
-        # Real time: a worker computes on the newest state only, so a slow step never builds
-        # a queue of stale states. Lockstep has one state in flight: computing on Zenoh's
-        # thread saves the hop (~50 µs per step).
-        self._newest = None
-        self._slot = threading.Lock()
-        self._arrived = threading.Event()
-        self._worker = None
-        if latest_only:
-            self._worker = threading.Thread(target=self._work, name=f"agent-{robot}", daemon=True)
-            self._worker.start()
         block = zenoh.CongestionControl.BLOCK
         self._pid = serve_pid(session, run, robot, os.getpid())
         self._rejects_q = serve_rejects(session, run, robot, self.rejects)
-        self.tau_pub = session.declare_publisher(keys.torque(run, robot), congestion_control=block)
+        self.tau_pub = session.declare_publisher(keys.torque(run, robot), congestion_control=block,
+                                                 express=True)
         self.diag_pub = session.declare_publisher(keys.diag(run, robot), congestion_control=block)
         if net is not None:  # injected network faults (coop.netfault), off by default
             self.tau_pub = net.wrap(self.tau_pub, "torque", robot)
             self.diag_pub = net.wrap(self.diag_pub, "diag", robot)
         (data_key,), (end_key,), (plant_key,) = (self.keys[k] for k in ("data", "control", "liveliness"))
-        on_state = self._keep_newest if latest_only else self._on_state
-        self.subs = [session.declare_subscriber(data_key, on_state),
-                     session.declare_subscriber(end_key, self._on_end),
+        self.state_sub = session.declare_subscriber(data_key)
+        self._wake = session.declare_publisher(data_key, allowed_destination=zenoh.Locality.SESSION_LOCAL)
+        self.subs = [session.declare_subscriber(end_key, self._on_end),
                      session.liveliness().declare_subscriber(plant_key, self.on_plant, history=True)]
         self.token = session.liveliness().declare_token(keys.alive(run, keys.agent_role(robot)))
 
-    def _keep_newest(self, sample) -> None:
-        with self._slot:
-            if self._newest is not None:
-                self.skipped += 1  # the worker had not taken the previous one: stale now
-            self._newest = sample
-        self._arrived.set()
+    def finish(self, status: int, message: str) -> None:
+        first = not self.done.is_set()
+        super().finish(status, message)
+        if first:
+            self._wake.put(b"")  # the loop may be blocked in recv(): wake it
 
-    def _work(self) -> None:
-        while not self.done.is_set():
-            if not self._arrived.wait(0.1):
-                continue
-            self._arrived.clear()
-            with self._slot:
-                sample, self._newest = self._newest, None
-            if sample is not None:
+    def wait(self, startup_timeout_s: float) -> int:
+        """Serve states until the run ends, or no plant appeared in ``startup_timeout_s``."""
+        timer = threading.Timer(startup_timeout_s, self._startup_check, (startup_timeout_s,))
+        timer.daemon = True
+        timer.start()
+        try:
+            recv, try_recv = self.state_sub.recv, self.state_sub.try_recv
+            while not self.done.is_set():
+                sample = recv()
+                if self.latest_only:  # real time: only the newest state is worth computing
+                    while (newer := try_recv()) is not None:
+                        self.skipped += 1
+                        sample = newer
+                if self.done.is_set():
+                    break  # woken by the end or by the plant's departure
                 self._on_state(sample)
+        finally:
+            timer.cancel()
+        return self.status
+
+    def _startup_check(self, startup_timeout_s: float) -> None:
+        if not self.plant_seen:
+            self.finish(1, f"no plant on run {self.run} after {startup_timeout_s:g} s")
 
     def _on_state(self, sample) -> None:
         try:
@@ -123,18 +143,20 @@ class AgentProcess(RunMember):
                 raise BusSchemaError(str(sample.key_expr), "wrong_key", f"expected {self.state_key!r}")
             msg = StateMsg.decode(sample.payload.to_bytes(), key=self.state_key, n=self.n)
             # Lockstep starts at step 0: a first "state" further ahead is not the plant's.
-            first = self.guard.last is None and self._worker is None
+            first = self.guard.last is None and not self.latest_only
             self.guard.check(msg.seq, expected=0 if first else None)
         except BusSchemaError as error:
             self.rejects.add(error)
             return
         try:
-            torque, diag = self.node.on_state(msg)
+            want_diag = msg.seq % self.diag_every == 0
+            torque, diag = self.node.on_state(msg, diag=want_diag)
             self.guard.accept(msg.seq)
-            # Torque first: the plant waits for it, the dashboard can wait for diag.
-            self.tau_pub.put(torque.encode())
-            self.diag_pub.put(diag.encode())
+            self.tau_pub.put(torque.encode())  # first: the plant waits for it
+            if diag is not None:
+                self.diag_pub.put(diag.encode())
             self.steps += 1
+            self.node.prepare(msg.seq + 1)  # while the torque travels
         except Exception as error:  # a bug or a numerical failure: stop loudly, not silently
             self.finish(1, f"step {msg.seq} failed: {type(error).__name__}: {error}")
 
@@ -174,6 +196,8 @@ def cmd_agent(args) -> int:
     run = keys.check_name("run", args.run)
     robot = keys.check_name("robot", args.robot)
     scenario.robot(robot)  # ConfigError naming the valid robots
+    if args.diag_every < 1:
+        raise ConfigError("--diag-every", args.diag_every, "give a step count >= 1")
     if scenario.velocity == "oracle":  # refused before any session is opened
         raise ConfigError("--velocity", "oracle",
                           "the oracle needs the true velocity, which never goes over the bus; "
@@ -183,12 +207,16 @@ def cmd_agent(args) -> int:
     net = net_from_args(args)
     from coop import rt_priority
 
+    from coop import cpu_latency
+
+    cpu_latency.hold(getattr(args, "cpu_dma_latency", cpu_latency.DEFAULT_US), f"agent {robot}")
     priority = rt_priority.apply(args, f"agent {robot}")  # before the session: its threads inherit it
     conf = config_from_args(args, connect_timeout_s=args.startup_timeout)
     with open_session(conf) as session:
         agent = AgentProcess(session, run, scenario, robot,
                              latest_only=getattr(args, "mode", "lockstep") == "realtime",
-                             net=net)
+                             net=net, diag_every=getattr(args, "diag_every", 1))
+        gc.freeze()  # the model and the tables live to the end: out of the collector's sight
         try:
             status = agent.wait(args.startup_timeout)
         except KeyboardInterrupt:

@@ -192,7 +192,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True)
 
-    from coop import rt_priority
+    from coop import cpu_latency, rt_priority
 
     run = sub.add_parser("run", help="run an experiment and write its run directory")
     add_scenario_arguments(run)
@@ -205,6 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_timing_arguments(run)
     rt_priority.add_argument(run)
+    cpu_latency.add_argument(run)
     run.add_argument("--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)")
     run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
     from coop.dashboard_role import add_viewer_argument
@@ -230,7 +231,7 @@ def add_timing_arguments(p: argparse.ArgumentParser) -> None:
 
 def add_role_parsers(sub) -> None:
     """`coop plant`, `coop agent` and `coop dashboard`: one process each (see coop.launcher)."""
-    from coop import rt_priority
+    from coop import cpu_latency, rt_priority
     from coop.role_common import add_role_arguments
 
     plant = sub.add_parser("plant", help="the simulation; writes the run directory")
@@ -241,6 +242,7 @@ def add_role_parsers(sub) -> None:
                        help="lockstep: wait for every torque; realtime: wall clock, zero-order hold")
     add_timing_arguments(plant)
     rt_priority.add_argument(plant)
+    cpu_latency.add_argument(plant)
     plant.set_defaults(func=_role("coop.plant_role", "cmd_plant"))
 
     agent = sub.add_parser("agent", help="one robot's controller-observer")
@@ -249,7 +251,11 @@ def add_role_parsers(sub) -> None:
     agent.add_argument("--robot", required=True, help="name of the robot in the scenario, e.g. a465")
     agent.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep",
                        help="realtime: compute on the newest state only, skipping stale ones")
+    agent.add_argument("--diag-every", type=int, default=10, metavar="STEPS",
+                       help="publish a DiagMsg for the dashboard every STEPS steps (default 10, "
+                            "the plant's --truth-every, with which they pair)")
     rt_priority.add_argument(agent)
+    cpu_latency.add_argument(agent)
     agent.set_defaults(func=_role("coop.agent_role", "cmd_agent"))
 
     dash = sub.add_parser("dashboard", help="watches the truth and the diagnostics")

@@ -31,7 +31,7 @@ class InprocExchange:
             agent = self.agents[name]
             msg = StateMsg.decode(state.encode(), key=keys.state(self.run, name), n=agent.n)
             qdot_true = truths[name].qdot if self.velocity == "oracle" else None
-            torque, diag = agent.on_state(msg, qdot_true)
+            torque, diag = agent.on_state(msg, qdot_true, diag=False)  # no dashboard in process
             if not np.all(np.isfinite(torque.tau)):
                 # The bus would reject it (and a lockstep Zenoh run time out); in process the
                 # diverged closed loop ends the run as an unstable simulation, recorded so far.

@@ -47,11 +47,16 @@ def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robot
     if getattr(args, "deadline", None) is not None:
         timing += ["--deadline", str(args.deadline)]
     prio = ["--rt-priority", str(args.rt_priority)] if getattr(args, "rt_priority", None) is not None else []
+    dma = getattr(args, "cpu_dma_latency", 0)
+    prio += ["--cpu-dma-latency", "none" if dma is None else str(dma)]
     timing += prio
+    # The dashboard pairs each TruthMsg with the DiagMsgs of the same step.
+    diag_every = getattr(args, "truth_every", 10) or 10
     cmds = {"plant": base + ["plant", *common, "--out", str(out), "--listen", endpoint, *timing]}
     for r in robots:
         cmds[f"agent {r}"] = base + ["agent", *common, "--robot", r, "--connect", endpoint,
-                                     "--mode", getattr(args, "mode", "lockstep"), *prio]
+                                     "--mode", getattr(args, "mode", "lockstep"), *prio,
+                                     "--diag-every", str(diag_every)]
     if not getattr(args, "no_dashboard", False):
         cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint, "--out", str(out)]
         if getattr(args, "viewer", None):

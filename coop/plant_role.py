@@ -21,6 +21,7 @@ went away, the physics failed; the run directory still holds the rows simulated 
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import time
@@ -69,6 +70,9 @@ def cmd_plant(args) -> int:
 
     from coop import rt_priority
 
+    from coop import cpu_latency
+
+    cpu_latency.hold(getattr(args, "cpu_dma_latency", cpu_latency.DEFAULT_US), "plant")
     priority = rt_priority.apply(args, "plant")  # before the session: its threads inherit it
     with open_session(config_from_args(args, connect_timeout_s=args.startup_timeout)) as session:
         exchange = ZenohExchange(session, run, scenario, n, mode=args.mode, timeout_s=args.timeout,
@@ -98,6 +102,9 @@ def cmd_plant(args) -> int:
         reason, status = "complete", 0
         start = time.perf_counter()
         T = scenario.control_period_s
+        # Everything built so far lives to the end of the run: out of the collector's sight,
+        # so that its full collections stay short (they walk only what the loop allocates).
+        gc.freeze()
         try:
             loop.run(exchange, steps=steps)
         except ExchangeFault as error:
@@ -119,6 +126,7 @@ def cmd_plant(args) -> int:
             reason, status = "stopped", 130
         wall_s = time.perf_counter() - start
         running[0] = False
+        exchange.close()
         k_last = max(exchange.k, 0)
         agent_rejects = {r: query_rejects(session, run, r) for r in scenario.robot_names}
         end = EndMsg(seq=k_last, sim_time_s=k_last * T, reason=reason,

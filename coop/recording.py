@@ -55,17 +55,27 @@ class Recorder:
 
     def record_robot(self, k: int, name: str, truth, q_measured, qdot_est, q_d) -> None:
         """Row k of robot ``name``: the plant's truth and what its agent estimated."""
+        self.record_robot_truth(k, name, truth, q_measured)
+        self.record_robot_agent(k, name, truth.tau, qdot_est, q_d)
+
+    def record_robot_truth(self, k: int, name: str, truth, q_measured) -> None:
+        """The part of row k known before the torques: the state, forces and measurement."""
         a = self.arrays
         a[f"{name}.q"][k] = truth.q
         a[f"{name}.qdot"][k] = truth.qdot
-        a[f"{name}.tau"][k] = truth.tau
         a[f"{name}.force_world"][k] = truth.force_world
         a[f"{name}.force_normal"][k] = self.normals[name] @ truth.force_world
         a[f"{name}.ft_force"][k] = truth.ft_force_sensor
         a[f"{name}.tip_pos"][k] = truth.tip_pos
         a[f"{name}.q_measured"][k] = q_measured
-        a[f"{name}.qdot_est"][k] = qdot_est
-        a[f"{name}.q_d"][k] = q_d
+
+    def record_robot_agent(self, k: int, name: str, tau_applied, qdot_est, q_d) -> None:
+        """The part of row k that comes with the torques: the torque applied [N m] and the
+        agent's qdot_hat [rad/s] and q_d [rad] (None: not known, recorded as NaN)."""
+        a = self.arrays
+        a[f"{name}.tau"][k] = tau_applied
+        a[f"{name}.qdot_est"][k] = float("nan") if qdot_est is None else qdot_est
+        a[f"{name}.q_d"][k] = float("nan") if q_d is None else q_d
 
     def record_object(self, k: int, pos, quat) -> None:
         self.arrays["object.pos"][k] = pos

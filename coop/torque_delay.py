@@ -15,6 +15,7 @@ and over Zenoh (lockstep: bit for bit); in real time it comes on top of the bus'
 
 from __future__ import annotations
 
+import inspect
 from collections import deque
 
 
@@ -50,16 +51,34 @@ class DelayedExchange:
         self.periods = periods
         self.delays: dict[str, TorqueDelay] = {}
 
-    def __call__(self, states: dict, truths: dict) -> dict:
-        replies = self.exchange(states, truths)
+    def __call__(self, states: dict, truths: dict, during=None) -> dict:
+        if during is None:
+            replies = self.exchange(states, truths)
+        else:
+            if takes_during(self.exchange):
+                replies = self.exchange(states, truths, during)
+            else:
+                replies = self.exchange(states, truths)
+                during()
         out = {}
         for name, (torque, diag) in replies.items():
             fifo = self.delays.setdefault(name, TorqueDelay(self.periods))
-            out[name] = (fifo.push(torque), diag)
+            # The undelayed reply stands as the step's diagnostics (it carries qdot_hat, q_d).
+            out[name] = (fifo.push(torque), diag if diag is not None else torque)
         return out
 
     def __getattr__(self, name):
         return getattr(self.exchange, name)
+
+
+def takes_during(exchange) -> bool:
+    """Whether ``exchange`` accepts :class:`plant.loop.PlantLoop`'s ``during`` hook (a third
+    positional parameter): then the loop records row k while the torques travel."""
+    try:
+        params = inspect.signature(exchange).parameters
+    except (TypeError, ValueError):
+        return False
+    return len(params) >= 3
 
 
 def with_torque_delay(exchange, periods: int):

@@ -1,9 +1,15 @@
 """The plant's side of the bus: the exchange that :class:`plant.loop.PlantLoop` calls each step.
 
 Each step k it publishes every robot's StateMsg k on that robot's own key, then collects
-TorqueMsg k and DiagMsg k from every agent. Zenoh calls the subscribers' callbacks on its
-own threads; they only stamp the arrival time and queue the raw bytes, and all decoding and
-checking happens here on the plant's thread, so the bookkeeping needs no lock.
+TorqueMsg k from every agent (it carries the agent's qdot_hat and q_d, which the plant
+records; the DiagMsgs go to the dashboard only). The torque subscribers are FIFO channels
+that the plant's own thread drains: no Python callback thread sits between Zenoh and the
+loop (each one cost a thread wake-up and two GIL hand-offs per message, BENCHMARKS.md), and
+all decoding and checking happens on the plant's thread, so the bookkeeping needs no lock.
+Lockstep blocks in ``recv()``; real time polls with ``try_recv()`` and short sleeps, since
+``recv()`` has no timeout and the deadline must be kept to the tens of µs. Rare events (an
+agent's liveliness token gone, a lockstep timeout) wake a blocked ``recv()`` with a
+session-local sample (:data:`WAKE`), which never leaves this process.
 
 Two modes:
 
@@ -32,17 +38,18 @@ on 2 shared cores a slow but alive agent misses many, and the zero-order hold co
 
 from __future__ import annotations
 
-import queue
+import threading
 import time
+from collections import deque
 
 import numpy as np
 
 import zenoh
-from bus_schema import (BusSchemaError, DiagMsg, RejectCounter, RobotTruth, SequenceGuard,
+from bus_schema import (BusSchemaError, RejectCounter, RobotTruth, SequenceGuard,
                         TorqueMsg, TruthMsg, keys)
 from coop.errors import CoopError
 
-TAU, DIAG, GONE = "tau", "diag", "gone"
+TAU, GONE = "tau", "gone"
 
 
 #: Real time: an agent from which no valid torque (late ones included) arrived for this
@@ -51,6 +58,13 @@ TAU, DIAG, GONE = "tau", "diag", "gone"
 SILENCE_S = 0.25
 #: Real time: the agents' first torque may take this long after the first state [s].
 FIRST_REPLY_S = 2.0
+#: Real time: sleep between two polls of the torque channels while waiting [s].
+POLL_S = 50e-6
+#: Lockstep: how often the watchdog looks for a reply overdue by ``timeout_s`` [s]; the
+#: timeout is thus kept to within this.
+WATCHDOG_S = 0.05
+#: Attachment of the session-local samples that wake the plant's blocked ``recv()``.
+WAKE = b"coop-wake"
 
 
 class ExchangeFault(CoopError):
@@ -98,51 +112,67 @@ class ZenohExchange:
         self.deadline_s = 0.5 * self.T if deadline_s is None else deadline_s
         self.truth_every = truth_every
         self.rejects = RejectCounter()
-        self.inbox: queue.SimpleQueue = queue.SimpleQueue()
+        self._events: deque = deque()  # (GONE, robot, detected_unix_s), from Zenoh's threads
         block = zenoh.CongestionControl.BLOCK  # lockstep must never lose a state silently
-        self.state_pubs = {r: session.declare_publisher(keys.state(run, r), congestion_control=block)
+        # express: sent at once, not batched with what follows (BENCHMARKS.md, the floor)
+        self.state_pubs = {r: session.declare_publisher(keys.state(run, r), congestion_control=block,
+                                                        express=True)
                            for r in self.names}
         self.truth_pub = session.declare_publisher(keys.truth(run))
         if net is not None:  # injected network faults (coop.netfault), off by default
             self.state_pubs = {r: net.wrap(p, "state", r) for r, p in self.state_pubs.items()}
             self.truth_pub = net.wrap(self.truth_pub, "truth")
         self.guards = {}
-        self.subs = []
+        self.subs = {}
+        self._wakes = {}
+        local = zenoh.Locality.SESSION_LOCAL
         for r in self.names:
-            for kind, key in ((TAU, keys.torque(run, r)), (DIAG, keys.diag(run, r))):
-                self.guards[kind, r] = SequenceGuard(key)
-                self.subs.append(session.declare_subscriber(key, self._callback(kind, r, key)))
+            key = keys.torque(run, r)
+            self.guards[TAU, r] = SequenceGuard(key)
+            self.subs[r] = session.declare_subscriber(key)  # FIFO channel, drained in _collect
+            self._wakes[r] = session.declare_publisher(key, allowed_destination=local)
+        self._waiting_since: float | None = None  # lockstep: perf_counter when the wait began
+        self._closed = threading.Event()
+        if mode == "lockstep":
+            threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
         # Step bookkeeping [s on time.perf_counter's clock].
         self.sent_at: dict[int, float] = {}
         self.latency_s = {r: [] for r in self.names}
-        self.held: dict[str, tuple] = {}
+        self.held: dict[str, TorqueMsg] = {}
         self.miss = dict.fromkeys(self.names, 0)
         self.silence_s = silence_s
         self.heard: dict[str, float] = {}  # robot -> perf_counter of its newest valid torque
         self.late = dict.fromkeys(self.names, 0)
         self.start: float | None = None
         self.k = -1
-
-    def _callback(self, kind: str, robot: str, key: str):
-        put = self.inbox.put
-
-        def on_sample(sample) -> None:
-            # Zenoh's thread: no decoding here, just hand the bytes over with their time
-            # and the key they came on (checked against ``key`` on the plant's thread).
-            put((kind, robot, str(sample.key_expr), sample.payload.to_bytes(), time.perf_counter()))
-
-        return on_sample
+        self.wait_s = 0.0  # wall time spent waiting for torques [s]
 
     def agent_gone(self, robot: str) -> None:
         """Called (from any thread) when an agent's liveliness token disappears."""
-        self.inbox.put((GONE, robot, "", b"", time.time()))
+        self._events.append((GONE, robot, time.time()))
+        self._wake_all()
+
+    def _wake_all(self) -> None:
+        for pub in self._wakes.values():
+            pub.put(b"", attachment=WAKE)
+
+    def _watchdog(self) -> None:
+        # Lockstep's recv() has no timeout: wake it once a reply is overdue.
+        while not self._closed.wait(WATCHDOG_S):
+            since = self._waiting_since
+            if since is not None and time.perf_counter() - since > self.timeout_s:
+                self._wake_all()
+
+    def close(self) -> None:
+        """Stop the watchdog (the session's close ends the subscriptions)."""
+        self._closed.set()
 
     # --- one step ---
-    def __call__(self, states: dict, truths: dict) -> dict:
+    def __call__(self, states: dict, truths: dict, during=None) -> dict:
+        """Step k: publish the states, run ``during()`` (the plant's recording) and the
+        TruthMsg while the agents compute, then collect the torques."""
         k = next(iter(states.values())).seq
         self.k = k
-        if self.truth_every and k % self.truth_every == 0:
-            self._publish_truth(k, truths)
         if self.mode == "realtime":
             if self.start is None:
                 self.start = time.perf_counter()
@@ -154,14 +184,20 @@ class ZenohExchange:
         self.sent_at.pop(k - 1000, None)  # keep a second of history for late replies
         for r in self.names:
             self.state_pubs[r].put(states[r].encode())
+        if during is not None:
+            during()
+        if self.truth_every and k % self.truth_every == 0:
+            self._publish_truth(k, truths)
         if self.mode == "realtime":
             until = self.start + k * self.T + self.deadline_s
         else:
             until = now + self.timeout_s
+        waited = time.perf_counter()
         got = self._collect(k, until)
+        self.wait_s += time.perf_counter() - waited
         replies = {}
         for r in self.names:
-            tau, diag = got.get((TAU, r)), got.get((DIAG, r))
+            tau = got.get((TAU, r))
             if tau is None:  # only in real time: lockstep raised already
                 self.miss[r] += 1
                 heard = self.heard.get(r)
@@ -170,11 +206,11 @@ class ZenohExchange:
                     raise ExchangeFault(
                         f"no torque from the agent of {r} for {silent * 1e3:.0f} ms (step {k})",
                         role=f"agent/{r}", kind="deadline", step=k)
-                tau = self.held.get(r, (None, None))[0]
+                tau = self.held.get(r)
                 if tau is None:  # nothing valid yet: no torque rather than a guess
                     tau = self._zero_torque(k, r)
-            replies[r] = (tau, diag if diag is not None else self.held.get(r, (None, None))[1])
-            self.held[r] = replies[r]
+            replies[r] = (tau, None)
+            self.held[r] = tau
         return replies
 
     def _zero_torque(self, k: int, robot: str) -> TorqueMsg:
@@ -182,57 +218,77 @@ class ZenohExchange:
 
     def _collect(self, k: int, until: float) -> dict:
         """Replies of step k, until all are in or the wall clock reaches ``until``."""
-        want = {(kind, r) for r in self.names for kind in (TAU, DIAG)}
+        want = set(self.names)
         got: dict = {}
-        while want:
-            remaining = until - time.perf_counter()
-            try:
-                item = self.inbox.get(timeout=remaining) if remaining > 0 else self.inbox.get_nowait()
-            except queue.Empty:
-                if self.mode == "realtime":
-                    return got
-                missing = ", ".join(f"{kind} of {r}" for kind, r in sorted(want))
-                first = sorted(want)[0][1]
-                raise ExchangeFault(f"no {missing} for step {k} within {self.timeout_s:g} s",
-                                    role=f"agent/{first}", kind="timeout", step=k) from None
-            kind, r, key, payload, arrived = item
-            if kind == GONE:
-                raise ExchangeFault(f"the agent of {r} went away at step {k}", role=f"agent/{r}",
-                                    kind="agent_gone", step=k, detected_unix_s=arrived)
-            msg = self._decode(kind, r, key, payload, k)
-            if msg is None:
-                continue
-            if kind == TAU:
-                self.heard[r] = arrived
-                sent = self.sent_at.get(msg.seq)
-                if sent is not None:
-                    self.latency_s[r].append(arrived - sent)
-                if msg.seq < k:  # real time only: a late reply of an earlier step
-                    self.late[r] += 1
-            if msg.seq == k:
-                got[kind, r] = msg
-                want.discard((kind, r))
-            elif self.mode == "realtime":
-                self._hold_newer(kind, r, msg)
+        realtime = self.mode == "realtime"
+        self._waiting_since = time.perf_counter()
+        try:
+            while want:
+                for r in tuple(want):
+                    sub = self.subs[r]
+                    while r in want and (sample := sub.try_recv()) is not None:
+                        self._take(k, r, sample, got, want)
+                self._check_events(k)
+                if not want:
+                    break
+                now = time.perf_counter()
+                if now >= until:
+                    if realtime:
+                        return got
+                    missing = ", ".join(f"tau of {r}" for r in sorted(want))
+                    raise ExchangeFault(f"no {missing} for step {k} within {self.timeout_s:g} s",
+                                        role=f"agent/{min(want)}", kind="timeout", step=k)
+                if realtime:
+                    time.sleep(min(POLL_S, until - now))
+                else:  # block on one missing robot; the watchdog or agent_gone wakes us
+                    r = min(want)
+                    self._take(k, r, self.subs[r].recv(), got, want)
+        finally:
+            self._waiting_since = None
         return got
 
-    def _hold_newer(self, kind: str, r: str, msg) -> None:
+    def _check_events(self, k: int) -> None:
+        if self._events:
+            _, r, detected = self._events.popleft()
+            raise ExchangeFault(f"the agent of {r} went away at step {k}", role=f"agent/{r}",
+                                kind="agent_gone", step=k, detected_unix_s=detected)
+
+    def _take(self, k: int, r: str, sample, got: dict, want: set) -> None:
+        """Handle one sample from robot r's torque channel while collecting step k."""
+        arrived = time.perf_counter()
+        payload = sample.payload.to_bytes()
+        if not payload:
+            att = sample.attachment
+            if att is not None and att.to_bytes() == WAKE:
+                self._check_events(k)  # a wake carries nothing; what woke us is looked at
+                return
+        msg = self._decode(TAU, r, str(sample.key_expr), payload, k)
+        if msg is None:
+            return
+        self.heard[r] = arrived
+        sent = self.sent_at.get(msg.seq)
+        if sent is not None:
+            self.latency_s[r].append(arrived - sent)
+        if msg.seq < k:  # real time only: a late reply of an earlier step
+            self.late[r] += 1
+        if msg.seq == k:
+            got[TAU, r] = msg
+            want.discard(r)
+        elif self.mode == "realtime":
+            self._hold_newer(r, msg)
+
+    def _hold_newer(self, r: str, msg) -> None:
         # A late reply is still the newest valid one: zero-order hold uses it from now on.
-        tau, diag = self.held.get(r, (None, None))
-        if kind == TAU and (tau is None or msg.seq > tau.seq):
-            self.held[r] = (msg, diag)
-        elif kind == DIAG and (diag is None or msg.seq > diag.seq):
-            self.held[r] = (tau, msg)
+        tau = self.held.get(r)
+        if tau is None or msg.seq > tau.seq:
+            self.held[r] = msg
 
     def _decode(self, kind: str, r: str, key: str, payload: bytes, k: int):
         guard = self.guards[kind, r]
         try:
             if key != guard.key:  # Zenoh delivers only what matches; checked all the same
                 raise BusSchemaError(key, "wrong_key", f"expected {guard.key!r}")
-            if kind == TAU:
-                msg = TorqueMsg.decode(payload, key=key, n=self.n[r])
-            else:
-                msg = DiagMsg.decode(payload, key=key, n=self.n[r])
+            msg = TorqueMsg.decode(payload, key=key, n=self.n[r])
             guard.check(msg.seq, expected=k)
         except BusSchemaError as error:
             self.rejects.add(error)
@@ -269,4 +325,5 @@ class ZenohExchange:
                 "deadline_s": self.deadline_s,
             }
         out["bus_rejects"] = self.rejects.as_dict()
+        out["plant_wait_s"] = self.wait_s
         return out

@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import socket
 from pathlib import Path
 
@@ -87,9 +88,11 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
         mode: ``"router"``, ``"peer"`` or ``"client"``; default: the file's, else router
             when listening and client otherwise.
         connect_timeout_s: how long a connecting session waits for its peer to listen [s].
-        low_latency: Zenoh's low-latency unicast transport, with QoS off. It is negotiated
-            per link, so every session of a run must set it alike (the launcher passes it
-            to every role); a message must then fit one batch (64 KiB), as ours do.
+        low_latency: Zenoh's low-latency unicast transport, with QoS off (negotiated per
+            link). Off for the roles: it gained nothing in a whole run here (loop 5.0 s
+            without, 5.1 s with, short scenario), and a message larger than one batch
+            (64 KiB), such as a hostile peer's, broke the links it was routed to (the
+            hostile-input test's dashboard lost its link). bench_floor.py measures it.
 
     Raises:
         ConfigError: unreadable file, malformed endpoint, or neither file nor endpoints.
@@ -147,11 +150,19 @@ def config_from_args(args, default_mode: str | None = None, connect_timeout_s: f
 
 
 @contextlib.contextmanager
-def open_session(conf):
+def open_session(conf, latency_runtime: bool = True):
     """A Zenoh session that is always closed (a process with callback subscribers hangs
-    at exit otherwise)."""
+    at exit otherwise).
+
+    ``latency_runtime``: give Zenoh's runtime :data:`LATENCY_RUNTIME` unless the environment
+    says otherwise; it only acts at the first open of a process.
+    """
     import zenoh
 
+    # Zenoh reads ZENOH_RUNTIME when its runtime starts, at the first open of the process; a
+    # value the user set wins.
+    if latency_runtime:
+        os.environ.setdefault("ZENOH_RUNTIME", LATENCY_RUNTIME)
     try:
         session = zenoh.open(conf)
     except Exception as e:

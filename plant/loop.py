@@ -19,7 +19,7 @@ import time
 from agents.controller import initial_joint_positions
 from bus_schema import StateMsg
 from coop.recording import Recorder
-from coop.torque_delay import with_torque_delay
+from coop.torque_delay import takes_during, with_torque_delay
 from plant.encoders import Encoders
 from plant.plant import Plant
 
@@ -42,9 +42,16 @@ class PlantLoop:
         self.wall_s = 0.0
 
     def run(self, exchange, progress=None, steps: int | None = None) -> None:
-        """Run ``steps`` control periods (the whole scenario by default)."""
+        """Run ``steps`` control periods (the whole scenario by default).
+
+        The exchange is called as ``exchange(states, truths, during)``: it sends the states,
+        calls ``during()`` (the recording of row k, which needs no torque) while the agents
+        compute, and then waits for their torques. An exchange without a ``during``
+        parameter is called as ``exchange(states, truths)`` and the row is recorded after.
+        """
         scenario, plant, rec = self.scenario, self.plant, self.recorder
         exchange = with_torque_delay(exchange, scenario.torque_delay_periods)  # d = 0: unchanged
+        overlap = takes_during(exchange)
         T = scenario.control_period_s
         names = plant.robot_names
         N = scenario.n_steps if steps is None else steps
@@ -57,18 +64,33 @@ class PlantLoop:
             for name in names:
                 q_meas[name] = self.encoders[name].measure(truths[name].q)
                 states[name] = StateMsg(seq=k, sim_time_s=t, q=q_meas[name])
-            replies = exchange(states, truths)
+
+            def record_row(k=k, truths=truths, q_meas=q_meas) -> None:
+                for name in names:
+                    rec.record_robot_truth(k, name, truths[name], q_meas[name])
+                rec.record_object(k, *plant.object_pose())
+
+            try:
+                if overlap:
+                    replies = exchange(states, truths, record_row)
+                else:
+                    replies = exchange(states, truths)
+                    record_row()
+            except BaseException:
+                rec.rows = min(rec.rows, k)  # row k was never simulated: not part of the run
+                raise
             for name in names:
                 torque, diag = replies[name]
                 applied = plant.apply_torques(name, torque.tau)
-                truth = truths[name]
-                truth.tau = applied
-                rec.record_robot(k, name, truth, q_meas[name],
-                                 diag.qdot_hat if diag is not None else float("nan"),
-                                 diag.q_d if diag is not None else float("nan"))
+                truths[name].tau = applied
+                # What the agent estimated at this step: its DiagMsg if the exchange gives one
+                # (a delayed exchange: the undelayed reply), else its torque, which carries it.
+                src = diag if diag is not None else torque
+                rec.record_robot_agent(k, name, applied, getattr(src, "qdot_hat", None),
+                                       getattr(src, "q_d", None))
                 self.compute_s[name].append(torque.compute_s)
-            rec.record_object(k, *plant.object_pose())
             plant.step()
             if progress is not None:
                 progress(k, t)
         self.wall_s = time.perf_counter() - start
+

@@ -190,27 +190,40 @@ def main(argv=None) -> int:
     sent = {"total": 0, "by_key": dict.fromkeys(KEY_KINDS, 0), "by_category": dict.fromkeys(CATEGORIES, 0)}
     block = zenoh.CongestionControl.BLOCK  # every hostile message is delivered, none dropped
     with open_session(make_config(connect=[a.connect], connect_timeout_s=a.wait)) as s:
-        def watch(sample):
-            gen.observe(str(sample.key_expr), sample.payload.to_bytes())
-            if str(sample.key_expr) == keys.truth(a.run):
-                started.set()
-
         def on_plant(sample):
             if sample.kind == zenoh.SampleKind.DELETE:
                 ended.set()
 
-        subs = [s.declare_subscriber(k, watch) for r in robots
-                for k in (keys.state(a.run, r), keys.torque(a.run, r), keys.diag(a.run, r))]
-        subs.append(s.declare_subscriber(keys.truth(a.run), watch))
-        subs.append(s.liveliness().declare_subscriber(keys.alive(a.run, keys.PLANT_ROLE), on_plant))
+        # Templates only need the newest genuine message of each key: one-slot ring channels,
+        # read by this loop. Callbacks on every message (4 kHz of states and torques) fell
+        # seconds behind on 2 busy cores, and saw the run's first truth only at its end.
+        rings = [s.declare_subscriber(k, zenoh.handlers.RingChannel(1)) for r in robots
+                 for k in (keys.state(a.run, r), keys.torque(a.run, r), keys.diag(a.run, r))]
+        rings.append(s.declare_subscriber(keys.truth(a.run), zenoh.handlers.RingChannel(1)))
+        subs = [*rings, s.liveliness().declare_subscriber(keys.alive(a.run, keys.PLANT_ROLE), on_plant)]
+
+        def watch() -> None:
+            for ring in rings:
+                sample = ring.try_recv()
+                if sample is not None:
+                    gen.observe(str(sample.key_expr), sample.payload.to_bytes())
+                    if str(sample.key_expr) == keys.truth(a.run):
+                        started.set()
+
         pubs = {k: s.declare_publisher(k, congestion_control=block,
                                        allowed_destination=zenoh.Locality.REMOTE)
                 for k, _ in gen.targets}
-        if not started.wait(a.wait):
+        print("fuzz_bus: connected", file=sys.stderr, flush=True)  # the test starts the agents now
+        deadline = time.monotonic() + a.wait
+        while not started.is_set() and time.monotonic() < deadline:
+            watch()
+            time.sleep(0.001)
+        if not started.is_set():
             print(json.dumps({"error": "no truth seen", **sent}))
             return 1
         t0 = time.perf_counter()
         while sent["total"] < a.count and not ended.is_set():
+            watch()
             item = gen.next()
             if item is None:
                 time.sleep(0.001)

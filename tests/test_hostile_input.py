@@ -87,12 +87,15 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     run, port = keys.new_run_id(), free_port()
     out = tmp_path / "fuzzed"
     plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5"))
-    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     dash = coop(*role_args(run, port, "dashboard"))
     fuzzer = subprocess.Popen(
         [sys.executable, str(REPO / "tests" / "fuzz_bus.py"), "--connect", local_endpoint(port),
          "--run", run, "--robots", ",".join(ROBOTS), "--count", str(FUZZ_COUNT), "--seed", "5",
          "--rate", "2500"], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The agents last: the run itself takes about 5 s, less than the fuzzer's start-up on 2
+    # busy cores, and the plant starts its loop only once every agent is on the bus.
+    assert "connected" in fuzzer.stderr.readline()  # blocks until the fuzzer's session is open
+    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     results = {name: finish(p, 180) for name, p in
                [("plant", plant), *(("agent " + r, a) for r, a in zip(ROBOTS, agents)),
                 ("dashboard", dash), ("fuzzer", fuzzer)]}
@@ -106,7 +109,7 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     assert m["faults"] == [] and m["end_reason"] == "complete"
     plant_rejects = m["bus_rejects"]
     agent_rejects = [m["robots"][r]["agent_bus_rejects"] for r in ROBOTS]
-    sent_to_plant = sent["by_key"]["torque"] + sent["by_key"]["diag"]
+    sent_to_plant = sent["by_key"]["torque"]  # the plant hears torques only; diag goes to the dashboard
     print(f"\nfuzzer sent {sent}\nplant rejects {plant_rejects}\nagent rejects {agent_rejects}")
     # The plant decodes its inbox only while it collects a step: the last few may be unread.
     assert 0.9 * sent_to_plant <= sum(plant_rejects.values()) <= sent_to_plant, (plant_rejects, sent)

@@ -29,7 +29,7 @@ class FakeAgent:
     def __init__(self, nan_at=None):
         self.nan_at = nan_at
 
-    def on_state(self, msg, qdot_true=None):
+    def on_state(self, msg, qdot_true=None, diag=True):
         value = np.nan if self.nan_at is not None and msg.seq >= self.nan_at else float(msg.seq)
         diag = DiagMsg(seq=msg.seq, sim_time_s=msg.sim_time_s, q_hat=msg.q, qdot_hat=np.zeros(3),
                        z=np.zeros(3), s=np.zeros(3), r=np.zeros(3), q_d=msg.q,
