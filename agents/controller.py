@@ -88,6 +88,7 @@ class ControllerObserver:
         self.timeline = Timeline(scenario, self.task_path, self.force, self.desired.R_base_world,
                                  self.desired.base_pos)
         self._prepared: tuple[float, object] | None = None
+        self._pending: tuple[np.ndarray, int] | None = None  # a deferred observer update
         self.velocity_variant = velocity or scenario.velocity
         self.velocity = None  # made at the first measurement: q_hat(0) = q(0), at rest
         self._free = free_motion(self.model.n)
@@ -107,14 +108,24 @@ class ControllerObserver:
             return ready[1]
         return self.desired.solve(t, *self.timeline.path(t))
 
+    def complete(self) -> None:
+        """The observer's update (13)-(14) of the last step, if :meth:`step` deferred it."""
+        if self._pending is not None:
+            qddot_r, periods = self._pending
+            self._pending = None
+            self.velocity.update(qddot_r, periods)
+
     def step(self, t: float, q: np.ndarray, qdot_true: np.ndarray | None = None,
-             periods: int = 1) -> StepOutput:
+             periods: int = 1, defer_update: bool = False) -> StepOutput:
         """One control period at time t [s] from the measured joint positions q [rad].
 
         ``periods``: control periods since the previous measurement processed (1 unless
         measurements were skipped).
+        ``defer_update``: leave the observer's update, which the torque does not need, to
+        :meth:`complete` (an agent on the bus calls it once the torque is sent).
         """
         q = np.asarray(q, dtype=float)
+        self.complete()  # a deferred update belongs to the previous step: it comes first
         if self.velocity is None:
             self.velocity = make_velocity_source(
                 self.velocity_variant, q, self.Lambda, self.k_d, self.period_s,
@@ -140,7 +151,9 @@ class ControllerObserver:
         qddot_r = reference.qddot_r_hat(o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam,
                                         pddot_d, pdot, pdot_d, beta, delta_p)
         tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d)
-        self.velocity.update(qddot_r, periods)
+        self._pending = (qddot_r, periods)
+        if not defer_update:
+            self.complete()
         r_hat = (e.z - self._z_prev) / (self.period_s * periods) + Lam * e.z
         self._z_prev = e.z
         x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos

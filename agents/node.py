@@ -25,16 +25,18 @@ class AgentNode:
         self.last_seq: int | None = None
 
     def on_state(self, msg: StateMsg, qdot_true: np.ndarray | None = None,
-                 diag: bool = True) -> tuple[TorqueMsg, DiagMsg | None]:
+                 diag: bool = True, defer: bool = False) -> tuple[TorqueMsg, DiagMsg | None]:
         """One control period from a (validated) state message; ``qdot_true`` only for oracle.
 
         The TorqueMsg carries qdot_hat and q_d, what the plant records of the agent; the full
         DiagMsg is built only if ``diag`` (the dashboard takes one every few steps).
+        ``defer``: leave the observer's update to :meth:`prepare`, after the torque is sent.
         """
         start = time.perf_counter()
         periods = 1 if self.last_seq is None else max(1, msg.seq - self.last_seq)
         self.last_seq = msg.seq
-        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods)
+        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods,
+                                   defer_update=defer)
         compute_s = time.perf_counter() - start
         # Our own arrays, fresh from the step: no need for __post_init__'s normalisation.
         torque = TorqueMsg._trusted(msg.seq, out.tau, compute_s, out.qdot_hat, out.q_d)
@@ -46,5 +48,7 @@ class AgentNode:
 
     def prepare(self, seq: int) -> None:
         """Precompute what step ``seq`` needs that depends on time alone (its desired
-        trajectory), off the path from state to torque."""
+        trajectory, and the observer's update of the step just answered), off the path from
+        state to torque."""
+        self.controller.complete()
         self.controller.prepare(seq * self.controller.period_s)

@@ -150,7 +150,7 @@ class AgentProcess(RunMember):
             return
         try:
             want_diag = msg.seq % self.diag_every == 0
-            torque, diag = self.node.on_state(msg, diag=want_diag)
+            torque, diag = self.node.on_state(msg, diag=want_diag, defer=True)
             self.guard.accept(msg.seq)
             self.tau_pub.put(torque.encode())  # first: the plant waits for it
             if diag is not None:

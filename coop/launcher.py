@@ -111,15 +111,17 @@ class _TruthWatcher:
 
 
 def _dashboard_counters(out: Path) -> dict:
-    """"dashboard_dropped" (payloads the dashboard dropped) and "dashboard_unpaired" from
-    ``out/dashboard.json``; both None if the dashboard wrote no such file."""
+    """"dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired" and
+    "dashboard_lag_s" (p50/p99/max [s] from a truth's arrival to its send to Rerun) from
+    ``out/dashboard.json``; None if the dashboard wrote no such file."""
     import json
 
     try:
         stats = json.loads((out / "dashboard.json").read_text())
-        return {"dashboard_dropped": int(stats["dropped"]), "dashboard_unpaired": int(stats["unpaired"])}
+        return {"dashboard_dropped": int(stats["dropped"]), "dashboard_unpaired": int(stats["unpaired"]),
+                "dashboard_lag_s": stats.get("lag_s")}
     except (OSError, ValueError, KeyError, TypeError):
-        return {"dashboard_dropped": None, "dashboard_unpaired": None}
+        return {"dashboard_dropped": None, "dashboard_unpaired": None, "dashboard_lag_s": None}
 
 
 def run_distributed(scenario, out: Path, args) -> int:

@@ -31,8 +31,9 @@ from dashboards.series import Sample
 
 #: Most payloads waiting for the worker; beyond this they are dropped (and counted).
 QUEUE_MAX = 100_000
-#: Wall time between two batches sent to Rerun [s].
-FLUSH_S = 1.0
+#: Wall time between two batches sent to Rerun [s]: the view is at most about this much
+#: behind the plant (issue 10 asks for 0.25 s; the lag is measured, "lag_s" in stats()).
+FLUSH_S = 0.1
 #: Before the first TruthMsg, DiagMsgs of seq up to this are kept for pairing [steps].
 DIAG_BEFORE_TRUTH = 1000
 #: A truth sample waits at most this long [s] for its DiagMsgs before being sent without them.
@@ -68,6 +69,7 @@ class LiveDashboard:
         self.skipped = 0
         self.logged = 0
         self.busy_s = 0.0  # worker time spent decoding and logging [s]
+        self.lags_s: list[float] = []  # per sample sent: wall time from its truth's arrival [s]
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._work, name="dashboard-worker", daemon=True)
         self.thread.start()
@@ -144,6 +146,7 @@ class LiveDashboard:
                 break  # keep the order: wait for this one's diagnostics
             if len(s.qdot_hat) < len(self.robots):
                 self.unpaired += 1
+            self.lags_s.append(now - arrived)
             out.append(s)
             del self.pending[seq]
             self.last_sent_seq = seq
@@ -192,4 +195,13 @@ class LiveDashboard:
         return {"dropped": self.dropped, "unpaired": self.unpaired, "logged_samples": self.logged,
                 "skipped_diag": self.skipped,
                 "rejected": self.rejects.total, "received": dict(self.counts),
-                "worker_busy_s": round(self.busy_s, 3)}
+                "worker_busy_s": round(self.busy_s, 3), "lag_s": self.lag_summary()}
+
+    def lag_summary(self) -> dict | None:
+        """p50, p99 and max [s] of the lag from a TruthMsg's arrival to its batch's send
+        to Rerun (the view's delay behind the plant, Rerun's own drawing excluded)."""
+        if not self.lags_s:
+            return None
+        lag = np.asarray(self.lags_s)
+        return {"p50": float(np.percentile(lag, 50)), "p99": float(np.percentile(lag, 99)),
+                "max": float(lag.max())}
