@@ -14,9 +14,10 @@ Variants (all but the handler settings are the project's own, from :mod:`coop.ze
   (a 5 s wait ran out with the tuned runtime), so ``--all`` leaves it out.
   (A fourth way, ``try_recv()`` with 20 µs sleeps, hung within seconds here: not measured.)
 - ``--client callback|recv``: the clients answer from a Python callback or from ``recv()``.
-- ``--tuned``: the settings of :func:`coop.zenoh_session.tune_for_latency`: low-latency
-  transport, express publishers, fewer runtime threads (its environment variable is set on
-  every process of the benchmark, as the launcher does).
+- ``--tuned``: what the roles of ``coop run`` use: express publishers, fewer runtime threads
+  (:data:`coop.zenoh_session.LATENCY_RUNTIME`) and the CPUs kept out of deep idle states
+  (:mod:`coop.cpu_latency`); ``--low-latency`` adds Zenoh's low-latency transport, which
+  the roles leave off (see :func:`coop.zenoh_session.make_config`).
 
 Run: ``.venv/bin/python benchmarks/bench_floor.py [--rounds 5000] [--all]`` (``--all``: every
 variant, alternated, about 1 min).
@@ -36,6 +37,7 @@ import time
 import numpy as np
 import zenoh
 
+from coop import cpu_latency
 from coop.zenoh_session import (LATENCY_RUNTIME, free_port, local_endpoint, make_config,
                                 open_session)
 
@@ -43,9 +45,11 @@ PAYLOAD = bytes(48)
 BLOCK = zenoh.CongestionControl.BLOCK
 
 
-def client(port: int, index: int, mode: str, tuned: bool) -> None:
+def client(port: int, index: int, mode: str, tuned: bool, low_latency: bool = False) -> None:
     """One client: answer every ping on its own key until told to stop."""
-    conf = make_config(connect=[local_endpoint(port)], low_latency=tuned)
+    if tuned:
+        cpu_latency.hold(0, "bench client")
+    conf = make_config(connect=[local_endpoint(port)], low_latency=low_latency)
     with open_session(conf, latency_runtime=tuned) as s:
         pub = s.declare_publisher(f"floor/{index}/pong", express=tuned, congestion_control=BLOCK)
         if mode == "callback":
@@ -65,17 +69,21 @@ def client(port: int, index: int, mode: str, tuned: bool) -> None:
         del sub, token
 
 
-def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool) -> np.ndarray:
+def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool,
+            low_latency: bool = False) -> np.ndarray:
     """Round times [s] of one variant, after 300 rounds of warm-up."""
+    if tuned:
+        cpu_latency.hold(0, "bench")
     port = free_port()
     env = {k: v for k, v in os.environ.items() if k != "ZENOH_RUNTIME"}
     if tuned:
         env["ZENOH_RUNTIME"] = LATENCY_RUNTIME
-    conf = make_config(listen=[local_endpoint(port)], low_latency=tuned)
+    conf = make_config(listen=[local_endpoint(port)], low_latency=low_latency)
     with open_session(conf, latency_runtime=tuned) as s:
         alive = s.liveliness().declare_subscriber("floor/alive/*", history=True)
         procs = [subprocess.Popen([sys.executable, __file__, "--client", str(port), str(i),
-                                   client_mode, str(int(tuned))], env=env) for i in range(clients)]
+                                   client_mode, str(int(tuned)), str(int(low_latency))], env=env)
+                 for i in range(clients)]
         for _ in range(clients):
             alive.recv()
         pubs = [s.declare_publisher(f"floor/{i}/ping", express=tuned, congestion_control=BLOCK) for i in range(clients)]
@@ -108,9 +116,13 @@ def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool
     return out
 
 
-#: "direct" is left out: it lost replies here (a 5 s wait ran out), see the docstring.
-VARIANTS = [("queue", "callback", False), ("recv", "recv", False), ("queue", "recv", True),
-            ("recv", "recv", True)]
+#: (plant wait, client, tuned, low-latency transport). "direct" is left out: it lost replies
+#: here once (a 5 s wait ran out), see the docstring. ("recv", "recv", True, False) is what
+#: the roles of `coop run` do in lockstep.
+VARIANTS = [("queue", "callback", False, False), ("recv", "recv", False, False),
+            ("queue", "recv", True, False), ("recv", "recv", True, False),
+            ("recv", "recv", True, True)]
+ROLES = ("recv", "recv", True, False)
 
 
 def summary(x: np.ndarray) -> dict:
@@ -120,11 +132,12 @@ def summary(x: np.ndarray) -> dict:
             "p999": float(np.percentile(us, 99.9)), "max": float(us.max())}
 
 
-def run_variant(rounds: int, clients: int, variant: tuple) -> dict:
+def run_variant(rounds: int, clients: int, variant: tuple = ROLES) -> dict:
     """One variant in a process of its own: Zenoh's runtime settings are per process."""
-    plant, cmode, tuned = variant
+    plant, cmode, tuned, low = variant
     cmd = [sys.executable, __file__, "--rounds", str(rounds), "--clients", str(clients),
-           "--plant", plant, "--client-mode", cmode, "--json"] + (["--tuned"] if tuned else [])
+           "--plant", plant, "--client-mode", cmode, "--json"]
+    cmd += (["--tuned"] if tuned else []) + (["--low-latency"] if low else [])
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -136,19 +149,21 @@ def main() -> None:
     p.add_argument("--plant", choices=("queue", "direct", "recv"), default="queue")
     p.add_argument("--client-mode", choices=("callback", "recv"), default="recv")
     p.add_argument("--tuned", action="store_true")
+    p.add_argument("--low-latency", action="store_true")
     p.add_argument("--all", action="store_true", help="every variant, alternated 3 times")
     p.add_argument("--json", action="store_true", help="print one JSON line of the summary")
-    p.add_argument("--client", nargs=4, help=argparse.SUPPRESS)
+    p.add_argument("--client", nargs=5, help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.client:
-        port, index, mode, tuned = args.client
-        return client(int(port), int(index), mode, bool(int(tuned)))
+        port, index, mode, tuned, low = args.client
+        return client(int(port), int(index), mode, bool(int(tuned)), bool(int(low)))
     if not args.all:
-        result = summary(measure(args.rounds, args.clients, args.plant, args.client_mode, args.tuned))
+        result = summary(measure(args.rounds, args.clients, args.plant, args.client_mode, args.tuned,
+                                 args.low_latency))
         if args.json:
             print(json.dumps(result))
             return
-        results = {(args.plant, args.client_mode, args.tuned): [result]}
+        results = {(args.plant, args.client_mode, args.tuned, args.low_latency): [result]}
     else:
         results = {v: [] for v in VARIANTS}
         for _ in range(3):
@@ -157,12 +172,12 @@ def main() -> None:
     repeats = len(next(iter(results.values())))
     print(f"fan-out to {args.clients} clients, {args.rounds} rounds x {repeats}, medians of repeats; "
           f"load average {os.getloadavg()[0]:.2f}")
-    print("| plant wait | client | tuned | p50 [µs] | p99 [µs] | p99.9 [µs] | max [µs] |")
-    print("|---|---|---|---|---|---|---|")
-    for (plant, cmode, tuned), rs in results.items():
+    print("| plant wait | client | tuned | low-latency | p50 [µs] | p99 [µs] | p99.9 [µs] | max [µs] |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (plant, cmode, tuned, low), rs in results.items():
         med = {k: statistics.median(r[k] for r in rs) for k in rs[0]}
-        print(f"| {plant} | {cmode} | {'yes' if tuned else 'no'} | {med['p50']:.0f} | {med['p99']:.0f} | "
-              f"{med['p999']:.0f} | {med['max']:.0f} |")
+        print(f"| {plant} | {cmode} | {'yes' if tuned else 'no'} | {'yes' if low else 'no'} | "
+              f"{med['p50']:.0f} | {med['p99']:.0f} | {med['p999']:.0f} | {med['max']:.0f} |")
 
 
 if __name__ == "__main__":

@@ -3,12 +3,15 @@
 For each repeat, runs ``coop run --transport inproc`` then ``coop run --transport zenoh``
 (lockstep) on the same scenario, as separate commands, and reads their metrics.json: the
 wall time of the whole command (start-up included) and of the control loop alone, and the
-plant's state-to-torque latency percentiles. Then a ping-pong of a 48-byte payload between
-this process and a child process over tcp/127.0.0.1, Python callbacks on both sides: the
-round-trip floor one control step over the bus cannot beat. Figures are medians over repeats.
+plant's state-to-torque latency percentiles. Between the runs, the bus's own floor: the bare
+fan-out round trip of :mod:`bench_floor` (a router and one client per robot, 48 bytes, the
+roles' own Zenoh settings), so that "the bus's cost per step", the Zenoh step minus the
+in-process step, is set against a floor measured on the same machine in the same minutes.
+Figures are medians over repeats; ratios are taken pair by pair.
 
-Run: ``/work/venv/bin/python benchmarks/bench_runtime.py`` (short scenario, 3 repeats, about
-1 min on 2 cores) or ``... --scenario paper --repeats 1`` (about 4 min).
+Run: ``.venv/bin/python benchmarks/bench_runtime.py`` (short scenario, 3 repeats, about
+1 min on 2 cores) or ``... --scenario paper --repeats 1`` (about 2 min); ``--realtime``
+adds a real-time run of the scenario at its own period (deadline 0.9 ms).
 """
 
 from __future__ import annotations
@@ -17,7 +20,6 @@ import argparse
 import json
 import os
 import platform
-import queue
 import statistics
 import subprocess
 import sys
@@ -34,6 +36,8 @@ def run_once(scenario: str, transport: str, out: Path, extra=()) -> dict:
     """One `coop run`; its metrics.json plus the command's own wall time [s]."""
     cmd = [sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--transport",
            transport, "--no-progress", "--out", str(out), *extra]
+    if transport == "zenoh" and "--viewer" not in extra:
+        cmd += ["--viewer", "none"]
     start = time.perf_counter()
     done = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
     wall = time.perf_counter() - start
@@ -42,48 +46,6 @@ def run_once(scenario: str, transport: str, out: Path, extra=()) -> dict:
     m = json.loads((out / "metrics.json").read_text())
     m["command_wall_s"] = wall
     return m
-
-
-def pong(port: int) -> None:
-    """Child side of the ping-pong: echo every ping back."""
-    from coop.zenoh_session import local_endpoint, make_config, open_session
-
-    with open_session(make_config(connect=[local_endpoint(port)])) as s:
-        pub = s.declare_publisher("bench/pong")
-        sub = s.declare_subscriber("bench/ping", lambda sample: pub.put(sample.payload.to_bytes()))
-        end = queue.SimpleQueue()
-        stop = s.declare_subscriber("bench/stop", lambda sample: end.put(1))
-        tok = s.liveliness().declare_token("bench/alive/pong")
-        end.get(timeout=120)
-        del sub, stop, tok
-
-
-def ping(n: int = 5000) -> list[float]:
-    """Round trips [s] of a 48-byte payload to a child process and back."""
-    from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
-
-    port = free_port()
-    with open_session(make_config(listen=[local_endpoint(port)])) as s:
-        child = subprocess.Popen([sys.executable, __file__, "--pong", str(port)], env=ENV)
-        inbox = queue.SimpleQueue()
-        sub = s.declare_subscriber("bench/pong", lambda sample: inbox.put(time.perf_counter()))
-        alive = queue.SimpleQueue()
-        live = s.liveliness().declare_subscriber("bench/alive/pong", lambda smp: alive.put(1),
-                                                 history=True)
-        alive.get(timeout=30)
-        pub = s.declare_publisher("bench/ping")
-        payload = bytes(48)  # the size of a StateMsg with n = 3
-        rtt = []
-        for i in range(n + 200):
-            t0 = time.perf_counter()
-            pub.put(payload)
-            t1 = inbox.get(timeout=5)
-            if i >= 200:  # warm-up
-                rtt.append(t1 - t0)
-        s.put("bench/stop", b"")
-        child.wait(timeout=10)
-        del sub, live
-    return rtt
 
 
 def pct(values, q: float) -> float:
@@ -95,17 +57,23 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenario", default="short", help="short (default) or paper")
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--pong", type=int, help=argparse.SUPPRESS)
+    p.add_argument("--realtime", action="store_true", help="also one real-time run")
     args = p.parse_args()
-    if args.pong:
-        return pong(args.pong)
+
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    import bench_floor
 
     rows = {"inproc": [], "zenoh": []}
+    floors = []
+    realtime = None
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeats):
             for transport in rows:  # alternated, so both see the same machine load
                 rows[transport].append(run_once(args.scenario, transport, Path(tmp) / f"{transport}{i}"))
-    rtt = ping()
+            floors.append(bench_floor.run_variant(3000, 2))
+        if args.realtime:
+            realtime = run_once(args.scenario, "zenoh", Path(tmp) / "rt",
+                                ["--mode", "realtime", "--deadline", "0.0009", "--viewer", "none"])
 
     med = lambda xs: statistics.median(xs)  # noqa: E731
     print(f"scenario {args.scenario}, {args.repeats} repeats, medians; Python "
@@ -129,8 +97,19 @@ def main() -> None:
     comp = {t: med([med([r['compute_us_p50'] for r in m['robots'].values()]) for m in ms])
             for t, ms in rows.items()}
     print(f"agent compute p50: inproc {comp['inproc']:.0f} µs, zenoh {comp['zenoh']:.0f} µs")
-    print(f"raw Zenoh ping-pong, 48 B, {len(rtt)} round trips: p50 {pct(rtt, 50) * 1e6:.0f} µs, "
-          f"p99 {pct(rtt, 99) * 1e6:.0f} µs, max {max(rtt) * 1e6:.0f} µs")
+    floor = med([f["p50"] for f in floors])
+    print(f"bare fan-out floor (bench_floor, the roles' settings, 3000 rounds x {len(floors)}): "
+          f"p50 {floor:.0f} µs, p99 {med([f['p99'] for f in floors]):.0f} µs")
+    ratios = [((z["loop_wall_s"] - i["loop_wall_s"]) / steps * 1e6) / f["p50"]
+              for z, i, f in zip(rows["zenoh"], rows["inproc"], floors)]
+    print(f"bus cost per step / floor p50, pair by pair: median {med(ratios):.2f} "
+          f"({', '.join(f'{r:.2f}' for r in ratios)})")
+    if realtime is not None:
+        d = realtime["deadline_miss"]
+        lat = realtime["latency_us"]
+        print(f"real time: deadline {d['deadline_s'] * 1e3:.2f} ms, misses {100 * d['ratio']:.2f} %, "
+              f"latency p50 {lat['p50']:.0f} µs, p99 {lat['p99']:.0f} µs, object held "
+              f"{realtime['object_held']}, dashboard lag {realtime.get('dashboard_lag_s')}")
 
 
 if __name__ == "__main__":

@@ -52,30 +52,40 @@ class Recorder:
         self.arrays["object.pos"] = np.zeros((N, 3))
         self.arrays["object.quat"] = np.zeros((N, 4))
         self.rows = 0
+        self._cols: dict[str, tuple] = {}
 
     def record_robot(self, k: int, name: str, truth, q_measured, qdot_est, q_d) -> None:
         """Row k of robot ``name``: the plant's truth and what its agent estimated."""
         self.record_robot_truth(k, name, truth, q_measured)
         self.record_robot_agent(k, name, truth.tau, qdot_est, q_d)
 
+    def _columns(self, name: str) -> tuple:
+        cols = self._cols.get(name)
+        if cols is None:  # the arrays of one robot, looked up once rather than every row
+            a = self.arrays
+            cols = self._cols[name] = tuple(a[f"{name}.{c}"] for c in (
+                "q", "qdot", "force_world", "force_normal", "ft_force", "tip_pos", "q_measured",
+                "tau", "qdot_est", "q_d"))
+        return cols
+
     def record_robot_truth(self, k: int, name: str, truth, q_measured) -> None:
         """The part of row k known before the torques: the state, forces and measurement."""
-        a = self.arrays
-        a[f"{name}.q"][k] = truth.q
-        a[f"{name}.qdot"][k] = truth.qdot
-        a[f"{name}.force_world"][k] = truth.force_world
-        a[f"{name}.force_normal"][k] = self.normals[name] @ truth.force_world
-        a[f"{name}.ft_force"][k] = truth.ft_force_sensor
-        a[f"{name}.tip_pos"][k] = truth.tip_pos
-        a[f"{name}.q_measured"][k] = q_measured
+        q, qdot, force, normal, ft, tip, q_meas = self._columns(name)[:7]
+        q[k] = truth.q
+        qdot[k] = truth.qdot
+        force[k] = truth.force_world
+        normal[k] = self.normals[name] @ truth.force_world
+        ft[k] = truth.ft_force_sensor
+        tip[k] = truth.tip_pos
+        q_meas[k] = q_measured
 
     def record_robot_agent(self, k: int, name: str, tau_applied, qdot_est, q_d) -> None:
         """The part of row k that comes with the torques: the torque applied [N m] and the
         agent's qdot_hat [rad/s] and q_d [rad] (None: not known, recorded as NaN)."""
-        a = self.arrays
-        a[f"{name}.tau"][k] = tau_applied
-        a[f"{name}.qdot_est"][k] = float("nan") if qdot_est is None else qdot_est
-        a[f"{name}.q_d"][k] = float("nan") if q_d is None else q_d
+        tau, est, desired = self._columns(name)[7:]
+        tau[k] = tau_applied
+        est[k] = float("nan") if qdot_est is None else qdot_est
+        desired[k] = float("nan") if q_d is None else q_d
 
     def record_object(self, k: int, pos, quat) -> None:
         self.arrays["object.pos"][k] = pos

@@ -131,7 +131,8 @@ class ZenohExchange:
             self.guards[TAU, r] = SequenceGuard(key)
             self.subs[r] = session.declare_subscriber(key)  # FIFO channel, drained in _collect
             self._wakes[r] = session.declare_publisher(key, allowed_destination=local)
-        self._waiting_since: float | None = None  # lockstep: perf_counter when the wait began
+        self._waiting_since: float | None = None  # perf_counter when the wait began
+        self._expected = 0.0  # real time: typical wait for a torque [s], a running mean
         self._closed = threading.Event()
         if mode == "lockstep":
             threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
@@ -239,7 +240,10 @@ class ZenohExchange:
                     raise ExchangeFault(f"no {missing} for step {k} within {self.timeout_s:g} s",
                                         role=f"agent/{min(want)}", kind="timeout", step=k)
                 if realtime:
-                    time.sleep(min(POLL_S, until - now))
+                    # Each poll is a wake-up, and wake-ups are what a step costs here: the first
+                    # sleep goes to just before the torques usually arrive, then short polls.
+                    first = self._expected - (now - self._waiting_since) - POLL_S
+                    time.sleep(min(max(first, POLL_S), until - now))
                 else:  # block on one missing robot; the watchdog or agent_gone wakes us
                     r = min(want)
                     self._take(k, r, self.subs[r].recv(), got, want)
@@ -274,6 +278,9 @@ class ZenohExchange:
         if msg.seq == k:
             got[TAU, r] = msg
             want.discard(r)
+            # A running estimate of how long after the states a torque comes in [s].
+            since = arrived - self._waiting_since
+            self._expected += 0.05 * (since - self._expected)
         elif self.mode == "realtime":
             self._hold_newer(r, msg)
 

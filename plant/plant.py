@@ -122,15 +122,18 @@ class Plant:
     def step(self) -> None:
         """Advance one control period: ``physics_substeps`` MuJoCo steps, warnings as errors."""
         m, d = self.model, self.data
+        warnings = d.warning
         for _ in range(self.substeps):
             t_before = float(d.time)
             mujoco.mj_step(m, d)
             # Checked after every substep: on a bad state MuJoCo resets the data (time back to
             # 0), so a later check would report the wrong time and simulate from the reset.
-            for w in _WARNINGS:
-                if d.warning[w].number > 0:
-                    raise SimulationError(t_before, f"MuJoCo warning {w.name} "
-                                          f"(info {d.warning[w].lastinfo})")
+            # One array read of every warning's count; the names only on the rare bad path.
+            if warnings.number.any():
+                for w in _WARNINGS:
+                    if d.warning[w].number > 0:
+                        raise SimulationError(t_before, f"MuJoCo warning {w.name} "
+                                              f"(info {d.warning[w].lastinfo})")
         self.steps += 1
 
     # -- truth ---------------------------------------------------------------------------
@@ -140,11 +143,16 @@ class Plant:
         total = np.zeros(3)
         tip, obj = self.idx.fingertip_geom[name], self.idx.object_geom
         d = self.data
-        for i in range(d.ncon):
+        if d.ncon == 0:
+            return total
+        # The fingertip-object pairs, found on the contact arrays at once rather than by a
+        # Python loop over every contact of the scene (the box on its stand has several).
+        g1_all, g2_all = d.contact.geom1, d.contact.geom2
+        pairs = np.flatnonzero(((g1_all == tip) & (g2_all == obj)) | ((g1_all == obj) & (g2_all == tip)))
+        for i in pairs:
+            i = int(i)
             c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if {g1, g2} != {tip, obj}:
-                continue
+            g1 = int(c.geom1)
             mujoco.mj_contactForce(self.model, d, i, self._contact_force)
             # The contact frame's first row is the normal, from geom1 toward geom2; the force
             # computed is the one geom1 applies on geom2.

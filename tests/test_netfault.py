@@ -105,16 +105,23 @@ def test_delay_in_lockstep_does_not_change_the_numbers(tmp_path):
     assert [k for k in a if not np.array_equal(a[k], b[k])] == []
 
 
-def realtime_until_held(tmp_path, scenario: str, timeout: float, *extra: str):
-    """``coop run`` in real time at T = 4 ms, torque due 3.9 ms into the step, 1 % loss and
-    2 +- 1 ms delay on the torques (seed 0), up to two attempts: (out, process, metrics) of the
-    first that completes with the object held; the test fails if both fail, with both reasons."""
+def realtime_until_held(tmp_path, scenario: str, timeout: float, *extra: str,
+                        timing=("--control-period", "0.004", "--deadline", "0.0039")):
+    """``coop run`` in real time (by default at T = 4 ms, torque due 3.9 ms into the step), 1 %
+    loss and 2 +- 1 ms delay on the torques (seed 0), up to two attempts: (out, process,
+    metrics) of the first that completes with the object held; the test fails if both fail,
+    with both reasons.
+
+    Why a second attempt: a real-time run measures the machine as much as the code, and on
+    2 shared cores a stall of another job can take tens of ms at once. A retry is printed
+    (pytest -s, or the captured output of a failure), so that retries are counted, not hidden.
+    """
     failures = []
     for attempt in range(2):
         out = tmp_path / f"rt{attempt}"
         p = subprocess.run(
             [sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--no-progress", "--no-dashboard",
-             "--out", str(out), "--mode", "realtime", "--control-period", "0.004", "--deadline", "0.0039",
+             "--out", str(out), "--mode", "realtime", *timing,
              *extra, "--net-loss", "0.01", "--net-delay-ms", "2", "--net-jitter-ms", "1",
              "--net-keys", "torque", "--net-seed", "0"],
             env=ENV, capture_output=True, text=True, timeout=timeout)
@@ -122,6 +129,7 @@ def realtime_until_held(tmp_path, scenario: str, timeout: float, *extra: str):
         if p.returncode == 0 and m.get("object_held") is True:
             return out, p, m
         failures.append((p.returncode, m.get("object_lost_s"), m.get("robots"), p.stderr[-1500:]))
+        print(f"realtime_until_held: attempt {attempt + 1} of {scenario} failed, retrying: {failures[-1][:2]}")
     pytest.fail(f"both real-time runs failed: {failures}")
 
 
@@ -140,6 +148,18 @@ def test_realtime_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
     assert m["mode"] == "realtime" and m["steps"] == 1500
     assert m["latency_us"]["p50"] > 2000  # the delay was applied (clean: about 1 ms)
     assert m["net_faults"]["kinds"] == ["torque"]
+    assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
+
+
+def test_realtime_at_1khz_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
+    """Issue 10's fault target, shortened: the short scenario in real time at the paper's
+    T = 1 ms with the paper's gains, torque due 0.9 ms into the step, 1 % loss and 2 +- 1 ms
+    delay on the torques: the run completes and the object is held. (The 90 s paper run of
+    the same settings is in BENCHMARKS.md.)"""
+    out, p, m = realtime_until_held(tmp_path, "short", 120, timing=("--deadline", "0.0009"))
+    assert m["mode"] == "realtime" and m["steps"] == 6000 and m["control_period_s"] == 0.001
+    assert m["latency_us"]["p50"] > 2000  # the 2 ms delay was applied to the torques
+    assert m["deadline_miss"]["deadline_s"] == 0.0009
     assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
 
 
