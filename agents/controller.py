@@ -11,7 +11,8 @@ Each :meth:`ControllerObserver.step` is one control period:
   3. in contact: J_phi, J_phi^+, Q and their rates along qdot_o (Property 5); in free motion
      Q = I and J_phi = 0, as the paper does before t = 15 s;
   4. qdot_r (5) and qddot_r_hat (7);
-  5. the torque (11), then the observer's update.
+  5. the torque (11), with the desired tangential force's feedforward J^T f_td if the scenario
+     asks for one (force.tangential, agents.law), then the observer's update.
 
 The constrained velocity pdot is estimated as J_phi qdot_o (it is not measured).
 """
@@ -31,6 +32,7 @@ from agents.timeline import Timeline
 from agents.velocity import make_velocity_source
 from coop import models
 from coop.desired_force import DesiredForce
+from coop.tangential_force import TangentialForce
 from coop.task_path import TaskPath
 
 
@@ -87,6 +89,11 @@ class ControllerObserver:
         self.force = DesiredForce(scenario.force_segments)
         self.timeline = Timeline(scenario, self.task_path, self.force, self.desired.R_base_world,
                                  self.desired.base_pos)
+        # The desired tangential force f_td (force.tangential), base frame, at every step of the
+        # timeline's grid; None for "zero", where the law is the paper's (11) bit for bit.
+        self.tangential = TangentialForce(scenario, robot_name)
+        self._f_t = (self.tangential.values(np.arange(self.timeline.n_steps + 1) * self.timeline.T)
+                     @ self.desired.R_base_world.T) if self.tangential.active else None
         self._prepared: tuple[float, object] | None = None
         self._pending: tuple[np.ndarray, int] | None = None  # a deferred observer update
         self.velocity_variant = velocity or scenario.velocity
@@ -115,6 +122,13 @@ class ControllerObserver:
             self._pending = None
             self.velocity.update(qddot_r, periods)
 
+    def tangential_force(self, t: float) -> np.ndarray | None:
+        """f_td(t) [N], base frame (coop.tangential_force), or None if force.tangential is "zero"."""
+        if self._f_t is None:
+            return None
+        k = self.timeline.index(t)
+        return self._f_t[k] if k is not None else self.desired.R_base_world @ self.tangential(t)
+
     def step(self, t: float, q: np.ndarray, qdot_true: np.ndarray | None = None,
              periods: int = 1, defer_update: bool = False) -> StepOutput:
         """One control period at time t [s] from the measured joint positions q [rad].
@@ -134,6 +148,7 @@ class ControllerObserver:
         d = self._desired(t)
         constrained = self.timeline.in_contact(t)
         Lam, beta = self.Lambda, self.beta
+        J = f_t = None
         if constrained:
             p_tip, J, Jdot = self.model.tip_jacobian_and_rate(q, e.qdot_o)
             o = orthogonalize(self.face.jacobian(J), self.face.jacobian(Jdot))
@@ -143,6 +158,7 @@ class ControllerObserver:
             pddot_d = np.array([-(n @ d.xddot_d)])
             pdot = o.J_phi @ e.qdot_o
             lambda_d = np.array([self.timeline.force(t)])
+            f_t = self.tangential_force(t)
         else:
             o = self._free
             delta_p = pdot_d = pddot_d = pdot = np.zeros(1)
@@ -150,7 +166,7 @@ class ControllerObserver:
         qdot_r = reference.qdot_r(o, d.qdot_d, e.q_hat, d.q_d, Lam, pdot_d, beta, delta_p)
         qddot_r = reference.qddot_r_hat(o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam,
                                         pddot_d, pdot, pdot_d, beta, delta_p)
-        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d)
+        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d, J, f_t)
         self._pending = (qddot_r, periods)
         if not defer_update:
             self.complete()

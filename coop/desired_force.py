@@ -14,7 +14,8 @@ is written as three segments, each one of
 
 (At t = 65 s the paper's sine and our ramp agree: 30 + 10 sin(6 pi) = 30.)
 lambda_d is a magnitude along each robot's push direction (the constraint normal); the
-tangential desired forces f_dy, f_dz are 0. Time t [s] is the scenario time.
+tangential desired forces f_dy, f_dz are those of coop.tangential_force (0 unless the scenario
+sets force.tangential). Time t [s] is the scenario time.
 """
 
 from __future__ import annotations

@@ -27,6 +27,11 @@ KNOWN_MODELS = ("a465", "a255")  # one kinematic/dynamic model per name under co
 #: Object shape -> the keys of [object] it needs besides mass_kg, center_on_stand_m and friction.
 OBJECT_SHAPES = {"box": ("half_size_m",), "prism": ("prism_vertices_xy_m", "half_height_m")}
 FORCE_KINDS = {"ramp": ("slope_N_per_s",), "sine": ("amplitude_N", "rate_rad_s")}
+#: ``force.tangential``: the desired tangential force of each finger (coop.tangential_force).
+#: "zero": f_dy = f_dz = 0, the paper and the default; "weight_share": m g / l upward (world z)
+#: while the object is lifted. The one list of allowed values; more may come (a measured mass,
+#: a non-uniform share over the l fingers).
+TANGENTIAL_FORCES = ("zero", "weight_share")
 Vec3 = tuple[float, float, float]
 
 
@@ -156,6 +161,8 @@ class Scenario:
     # step n + torque_delay_periods (a deterministic bus delay, applied by the plant loop, coop.torque_delay); before
     # the first one arrives the plant holds the torque of step 0. A whole number >= 0.
     torque_delay_periods: int = 0
+    # Optional, default "zero": the TOML ``force.tangential``, one of TANGENTIAL_FORCES.
+    force_tangential: str = "zero"
 
     @property
     def physics_timestep_s(self) -> float:
@@ -187,7 +194,7 @@ class Scenario:
 from coop.scenario_io import (load_scenario, scenario_from_dict, scenario_to_dict,  # noqa: E402
                               with_overrides)
 
-__all__ = ["VELOCITY_VARIANTS", "KNOWN_MODELS", "OBJECT_SHAPES", "FORCE_KINDS", "Vec3", "Sensing",
+__all__ = ["VELOCITY_VARIANTS", "KNOWN_MODELS", "OBJECT_SHAPES", "FORCE_KINDS", "TANGENTIAL_FORCES", "Vec3", "Sensing",
            "Difference", "Phase", "ForceSegment", "ObjectSpec", "PathSpec", "Gains", "ModelError",
            "RobotSpec", "Scenario", "load_scenario", "scenario_from_dict", "scenario_to_dict",
            "with_overrides"]

@@ -19,8 +19,8 @@ import numpy as np
 
 from coop import object_geometry
 from coop.errors import ConfigError
-from coop.scenario import (FORCE_KINDS, KNOWN_MODELS, OBJECT_SHAPES, VELOCITY_VARIANTS, ForceSegment,
-                           ModelError, ObjectSpec, PathSpec, Phase, RobotSpec, Scenario, Vec3)
+from coop.scenario import (FORCE_KINDS, KNOWN_MODELS, OBJECT_SHAPES, TANGENTIAL_FORCES, VELOCITY_VARIANTS,
+                           ForceSegment, ModelError, ObjectSpec, PathSpec, Phase, RobotSpec, Scenario, Vec3)
 
 # --- reading: every leaf is checked by its annotated type, and by these tables by name ---
 
@@ -117,9 +117,22 @@ def _phases(v: Any, duration: float) -> tuple[Phase, ...]:
     return tuple(out)
 
 
+_TANGENTIAL_DEFAULT = TANGENTIAL_FORCES[0]  # "zero", the paper
+
+
+def _tangential(v: Any) -> str:
+    """force.tangential, optional: one of TANGENTIAL_FORCES (checked here only)."""
+    if not (isinstance(v, str) and v in TANGENTIAL_FORCES):
+        raise ConfigError("force.tangential", v, f"use one of {', '.join(TANGENTIAL_FORCES)} "
+                          f"(the desired tangential force of each finger; {_TANGENTIAL_DEFAULT} if absent)")
+    return v
+
+
 def _force(v: Any, duration: float) -> tuple[ForceSegment, ...]:
     out: list[ForceSegment] = []
-    for i, s in enumerate(_array(_table(v, "force", ("segments",))["segments"], "force.segments", True)):
+    if isinstance(v, dict) and "tangential" not in v:  # optional, checked by _tangential
+        v = {**v, "tangential": _TANGENTIAL_DEFAULT}
+    for i, s in enumerate(_array(_table(v, "force", ("segments", "tangential"))["segments"], "force.segments", True)):
         f = f"force.segments[{i}]"
         if not isinstance(s, dict) or s.get("kind") not in FORCE_KINDS:
             raise ConfigError(f"{f}.kind", s.get("kind") if isinstance(s, dict) else s,
@@ -206,8 +219,10 @@ def scenario_from_dict(d: dict) -> Scenario:
                           f"write 0 or a value < {0.5 / period:g} Hz (the Nyquist frequency)")
     obj, robots = _object(d["object"]), _robots(d["robots"])
     _contacts(robots, obj)
-    return Scenario(**top, object=obj, phases=_phases(d["phases"], duration),
-                    force_segments=_force(d["force"], duration), path=_path(d["path"], duration), robots=robots)
+    segments = _force(d["force"], duration)  # checks that [force] is a table first
+    tangential = _tangential(d["force"].get("tangential", _TANGENTIAL_DEFAULT))
+    return Scenario(**top, object=obj, phases=_phases(d["phases"], duration), force_segments=segments,
+                    force_tangential=tangential, path=_path(d["path"], duration), robots=robots)
 
 
 def _plain(x: Any) -> Any:
@@ -219,7 +234,7 @@ def _plain(x: Any) -> Any:
 def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     """Plain dict in the TOML layout (tomli_w.dumps-able); scenario_from_dict inverts it.
 
-    The optional fields (torque_delay_periods, robots[i].model_error) are left out where they
+    The optional fields (torque_delay_periods, robots[i].model_error, force.tangential) are left out where they
     have their default value, as a hand-written file has, unless ``full``."""
     d = _plain(s)
     if not full:
@@ -233,7 +248,10 @@ def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     for seg in segs:  # write only the keys of the segment's kind, as a hand-written file has
         for k in {k for ks in FORCE_KINDS.values() for k in ks} - set(FORCE_KINDS[seg["kind"]]):
             del seg[k]
+    tangential = d.pop("force_tangential")
     d["force"] = {"segments": segs}
+    if full or tangential != _TANGENTIAL_DEFAULT:  # optional: a hand-written file leaves the default out
+        d["force"]["tangential"] = tangential
     obj = d["object"]  # only the keys of its shape, as a hand-written file has
     for k in {k for ks in OBJECT_SHAPES.values() for k in ks} - set(OBJECT_SHAPES[obj["shape"]]):
         del obj[k]
