@@ -4,6 +4,7 @@
     coop study gains    [--scenario paper] [--out studies]
     coop study delay    [--scenario paper] [--jobs 2] [--out studies]
     coop study mismatch [--scenario paper] [--jobs 2] [--out studies]
+    coop study mass     [--scenario short] [--jobs 1] [--out studies]
 
 A simulation study is a list of :class:`Variant` (a label, the table's parameter columns and the
 :func:`coop.scenario.with_overrides` changes). Each variant runs with :func:`coop.experiment.

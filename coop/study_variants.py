@@ -10,7 +10,11 @@ columns its table shows. A study is a function ``scenario -> list[Variant]``.
   periods x K_R scaled by {1, 0.5, 0.25} (every robot): how far lowering K_R moves the delay limit;
 - ``mismatch``: the agents' model of their arms (both arms alike): link masses and rotational
   inertias x {0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2} with the true D, then D x {0, 0.5, 2} with
-  the true masses (scenario ``robots[i].model_error``; the plant is never changed).
+  the true masses (scenario ``robots[i].model_error``; the plant is never changed);
+- ``mass``: the object's mass in MASSES_KG x force.tangential in {zero, weight_share} (issue
+  13): how far the weight, carried by friction, leaks into the normal force without the
+  weight-share feedforward, and what the feedforward leaves. The scenario's friction and
+  desired normal force are kept.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ DELAY_GAINS_PERIODS = (0, 1, 2, 3)
 K_R_SCALES = (1.0, 0.5, 0.25)
 MASS_SCALES = (0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2)
 DAMPING_SCALES = (0.0, 0.5, 2.0)
+MASSES_KG = (0.1, 0.2, 0.3, 0.5, 1.0)
 
 #: Metric columns per robot: (metrics.json key, column header with its unit, format).
 ROBOT_COLUMNS = (
@@ -152,9 +157,23 @@ def mismatch_variants(scenario) -> list[Variant]:
     return out
 
 
+def mass_variants(scenario) -> list[Variant]:
+    """object.mass_kg in MASSES_KG x force.tangential in TANGENTIAL_FORCES."""
+    from coop.scenario import TANGENTIAL_FORCES
+
+    return [Variant(f"m{m:g}kg-{t.replace('_', '-')}", {"mass [kg]": m, "force.tangential": t},
+                    {"object__mass_kg": m, "force.tangential": t})
+            for m in MASSES_KG for t in TANGENTIAL_FORCES]
+
+
+#: Robot and object columns of the mass study.
+MASS_ROBOT_COLUMNS = ROBUSTNESS_COLUMNS[:3]
+MASS_OBJECT_COLUMNS = LOSS_COLUMNS[:3]
+
 #: Simulation studies: name -> function(scenario) -> variants.
 STUDIES = {"velocity": velocity_variants, "gains-sweep": sweep_variants,
-           "delay": delay_variants, "delay-gains": delay_gains_variants, "mismatch": mismatch_variants}
+           "delay": delay_variants, "delay-gains": delay_gains_variants, "mismatch": mismatch_variants,
+           "mass": mass_variants}
 #: Table columns of a study, (robot columns, object columns); ROBOT_COLUMNS and none otherwise.
 COLUMNS = {"delay": (DELAY_ROBOT_COLUMNS, LOSS_COLUMNS), "delay-gains": (DELAY_ROBOT_COLUMNS, LOSS_COLUMNS),
-           "mismatch": (ROBUSTNESS_COLUMNS, LOSS_COLUMNS)}
+           "mismatch": (ROBUSTNESS_COLUMNS, LOSS_COLUMNS), "mass": (MASS_ROBOT_COLUMNS, MASS_OBJECT_COLUMNS)}
