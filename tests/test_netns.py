@@ -107,7 +107,9 @@ def test_lockstep_across_namespaces_equals_localhost(tmp_path):
     m = rundir.read_metrics(tmp_path / "ns")
     assert m["steps"] == 1000 and m["transport"] == "zenoh"
     got = re.search(r"received (\d+) truth, (\d+) a465.diag, (\d+) a255.diag", logs["dash"][1])
-    assert got and [int(x) for x in got.groups()] == [100, 1000, 1000], logs["dash"]
+    # A TruthMsg every 10 steps (--truth-every), and a DiagMsg every 10 steps (the agents'
+    # --diag-every default, the same stride, so that each truth pairs with its diagnostics).
+    assert got and [int(x) for x in got.groups()] == [100, 100, 100], logs["dash"]
     run_inproc(load_scenario(tmp_path / "ns" / rundir.SCENARIO), tmp_path / "inproc",
                stop_after_s=float(duration))
     a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(tmp_path / "ns")
