@@ -160,3 +160,47 @@ def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
     assert m["robots"]["a465"]["torque_clipped"] > 0  # the huge ones that won the race
     assert m["robots"]["a255"]["torque_clipped"] == 0
     assert all(isinstance(c, int) for c, _ in results)
+
+
+def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
+    """SIGSTOP, not SIGKILL: the agent's liveliness token stays (its lease is 10 s), so only
+    the plant's watchdog can see it. The plant waits for torques in ``recv()``, which has no
+    timeout; the watchdog wakes it once a reply is ``--timeout`` overdue (checked every
+    coop.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
+    run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5")
+    _wait_for_steps(port, run, 2500)  # t = 2.5 s: the lift, object squeezed
+    frozen_at = time.time()
+    agents["a465"].send_signal(signal.SIGSTOP)
+    try:
+        code, log = finish(plant, 30)
+    finally:
+        agents["a465"].send_signal(signal.SIGCONT)
+    finish(agents["a465"], 10)
+    finish(agents["a255"], 10)
+    assert code == 1, log
+    m = rundir.read_metrics(tmp_path)
+    (fault,) = m["faults"]
+    assert fault["role"] == "agent/a465" and fault["kind"] == "timeout", fault
+    delay_s = fault["detected_unix_s"] - frozen_at
+    print(f"\nSIGSTOP -> timeout fault after {delay_s * 1e3:.0f} ms (timeout 500 ms)")
+    # The timeout, plus at most one watchdog period and the step in flight when it froze.
+    assert 0.5 <= delay_s < 0.5 + 0.05 + 0.25, delay_s
+    assert m["end_reason"] == "fault" and m["safe_stop"]["hold_s"] == pytest.approx(1.0)
+
+
+def test_an_agent_whose_plant_never_appears_exits_1_with_one_sentence():
+    """A router is up but no plant joins the run: the agent's main thread blocks in recv() for
+    its states, and a timer ends the wait when no plant appeared within --startup-timeout.
+    (With no router at all, the session cannot open and the agent exits 2 with Zenoh's
+    reason, as any role does with a wrong endpoint.)"""
+    run, port = keys.new_run_id(), free_port()
+    argv = role_args(run, port, "agent", "--robot", "a465")
+    argv[argv.index("--startup-timeout") + 1] = "1.5"
+    with open_session(make_config(listen=[local_endpoint(port)])):  # a router, no plant
+        start = time.monotonic()
+        code, log = finish(coop(*argv), 30)
+        took = time.monotonic() - start
+    assert code == 1, log
+    assert f"no plant on run {run} after 1.5 s" in log, log
+    assert log.strip().count("\n") == 0, log  # one line, no traceback
+    assert took < 1.5 + 5.0, took  # start-up (imports, ~2 s on 2 cores) plus the timeout
