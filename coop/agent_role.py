@@ -51,8 +51,10 @@ def agent_keys(run: str, robot: str) -> dict[str, list[str]]:
 
 
 def own_part(scenario, robot: str):
-    """The scenario with only ``robot`` in it: the agent must not know the other robots."""
-    return dataclasses.replace(scenario, robots=(scenario.robot(robot),))
+    """The scenario with only ``robot`` in it: the agent must not know the other robots, only
+    how many fingers hold the object (l, for its share of the weight)."""
+    return dataclasses.replace(scenario, robots=(scenario.robot(robot),),
+                               fingers=scenario.finger_count)
 
 
 class AgentProcess(RunMember):

@@ -163,6 +163,15 @@ class Scenario:
     torque_delay_periods: int = 0
     # Optional, default "zero": the TOML ``force.tangential``, one of TANGENTIAL_FORCES.
     force_tangential: str = "zero"
+    # The number l of fingers that hold the object; 0: len(robots). Never in a TOML file: an
+    # agent's scenario holds its own robot only (coop.agent_role.own_part), and keeps here
+    # how many fingers share the object, as it keeps its own path.
+    fingers: int = 0
+
+    @property
+    def finger_count(self) -> int:
+        """l, the number of fingers holding the object."""
+        return self.fingers or len(self.robots)
 
     @property
     def physics_timestep_s(self) -> float:

@@ -237,6 +237,7 @@ def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     The optional fields (torque_delay_periods, robots[i].model_error, force.tangential) are left out where they
     have their default value, as a hand-written file has, unless ``full``."""
     d = _plain(s)
+    d.pop("fingers")  # not a file field: see Scenario.fingers
     if not full:
         for k, v in _TOP_DEFAULTS.items():
             if d[k] == v:

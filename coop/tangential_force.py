@@ -62,8 +62,9 @@ def weight_blend(scenario: Scenario, t: ArrayLike) -> np.ndarray:
 
 
 def weight_share_N(scenario: Scenario) -> float:
-    """m g / l [N]: one finger's share of the object's weight, l = the number of robots."""
-    return scenario.object.mass_kg * GRAVITY_M_S2 / len(scenario.robots)
+    """m g / l [N]: one finger's share of the object's weight, l = the number of fingers
+    (:attr:`Scenario.finger_count`: an agent's own part of the scenario keeps the run's l)."""
+    return scenario.object.mass_kg * GRAVITY_M_S2 / scenario.finger_count
 
 
 def _zero(scenario: Scenario, t: np.ndarray) -> np.ndarray:

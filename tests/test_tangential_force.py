@@ -8,6 +8,7 @@ beside each. Each run of the short scenarios takes 4-6 s on an idle core.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 
@@ -217,3 +218,42 @@ def test_three_fingers_carry_a_third_each(three, tmp_path):
     np.testing.assert_allclose(lifts, HEAVY_KG * 9.81 / 3, rtol=0.2)
     assert lifts.sum() == pytest.approx(HEAVY_KG * 9.81, abs=0.02)
     assert math.isclose(weight_share_N(s), HEAVY_KG * 9.81 / 3, rel_tol=1e-15)
+
+
+def test_an_agents_own_part_keeps_the_share_of_the_whole_grasp():
+    """Over the bus each agent builds its controller from a scenario that holds its own robot
+    only (coop.agent_role.own_part): its share must still be m g / l with the run's l, not
+    the whole weight (a bug a Zenoh run at 0.5 kg showed: force RMS 2.69 N instead of 0.09 N)."""
+    from coop.agent_role import own_part
+    from coop.scenario import load_scenario
+    from coop.scenarios import bundled
+    from coop.tangential_force import weight_share_N
+
+    for name, l in (("short", 2), ("three_short", 3)):
+        sc = load_scenario(bundled(name))
+        sc = dataclasses.replace(sc, object=dataclasses.replace(sc.object, mass_kg=0.5))
+        for r in sc.robot_names:
+            mine = own_part(sc, r)
+            assert len(mine.robots) == 1 and mine.finger_count == l
+            assert weight_share_N(mine) == weight_share_N(sc) == 0.5 * 9.81 / l
+
+
+def test_weight_share_over_zenoh_is_bit_identical_to_in_process(tmp_path):
+    """Plant and agents as processes over Zenoh, lockstep, 0.5 kg with weight_share: the same
+    truth as in process, bit for bit (each agent's share from its own part, l = 2)."""
+    import subprocess
+    import sys
+
+    from coop import rundir
+
+    args = ["--scenario", "short", "--no-dashboard", "--no-progress",
+            "--set", "object.mass_kg=0.5", "--set", "force.tangential=weight_share"]
+    for transport in ("inproc", "zenoh"):
+        subprocess.run([sys.executable, "-m", "coop.cli", "run", "--transport", transport, *args,
+                        "--out", str(tmp_path / transport)], check=True, capture_output=True,
+                       timeout=120)
+    a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(tmp_path / "zenoh")
+    assert [k for k in a if not np.array_equal(a[k], b[k], equal_nan=True)] == []
+    m = rundir.read_metrics(tmp_path / "zenoh")
+    for r in ("a465", "a255"):
+        assert m["robots"][r]["force_rms_err_N"] < 0.16  # measured 0.125 N (zero: 2.81 N)
