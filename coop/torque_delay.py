@@ -50,12 +50,13 @@ class DelayedExchange:
         self.exchange = exchange
         self.periods = periods
         self.delays: dict[str, TorqueDelay] = {}
+        self._overlap = takes_during(exchange)  # once: inspect.signature is no per-step cost
 
     def __call__(self, states: dict, truths: dict, during=None) -> dict:
         if during is None:
             replies = self.exchange(states, truths)
         else:
-            if takes_during(self.exchange):
+            if self._overlap:
                 replies = self.exchange(states, truths, during)
             else:
                 replies = self.exchange(states, truths)
