@@ -117,7 +117,7 @@ class AgentProcess(RunMember):
 
     def wait(self, startup_timeout_s: float) -> int:
         """Serve states until the run ends, or no plant appeared in ``startup_timeout_s``."""
-        timer = threading.Timer(startup_timeout_s, self._startup_check, (startup_timeout_s,))
+        timer = threading.Timer(startup_timeout_s, self.check_startup, (startup_timeout_s,))
         timer.daemon = True
         timer.start()
         try:
@@ -134,10 +134,6 @@ class AgentProcess(RunMember):
         finally:
             timer.cancel()
         return self.status
-
-    def _startup_check(self, startup_timeout_s: float) -> None:
-        if not self.plant_seen:
-            self.finish(1, f"no plant on run {self.run} after {startup_timeout_s:g} s")
 
     def _on_state(self, sample) -> None:
         try:

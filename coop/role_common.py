@@ -110,6 +110,11 @@ class RunMember:
         """Block until the run ends, or no plant appeared in ``startup_timeout_s``; the status."""
         deadline = time.monotonic() + startup_timeout_s
         while not self.done.wait(0.1):  # short waits keep Ctrl-C responsive
-            if not self.plant_seen and time.monotonic() > deadline:
-                self.finish(1, f"no plant on run {self.run} after {startup_timeout_s:g} s")
+            if time.monotonic() > deadline:
+                self.check_startup(startup_timeout_s)
         return self.status
+
+    def check_startup(self, startup_timeout_s: float) -> None:
+        """End the run with status 1 if no plant appeared within ``startup_timeout_s``."""
+        if not self.plant_seen:
+            self.finish(1, f"no plant on run {self.run} after {startup_timeout_s:g} s")
