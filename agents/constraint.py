@@ -23,6 +23,7 @@ velocity v (the paper's dot-hat Q(qdot_o)), from dJ_phi/dt = -n^T dJ/dt:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -48,9 +49,29 @@ class FaceConstraint:
         return -(self.normal @ J)[None, :]
 
 
+class Projection(Protocol):
+    """What (5) and (7) need of J_phi^+ and Q: their products with vectors (Property 5).
+
+    :class:`Orthogonalization` (any number of contacts), :class:`OneContact` and
+    :class:`FreeMotion` implement it.
+    """
+
+    J_phi: np.ndarray
+
+    def project(self, u: np.ndarray) -> np.ndarray: ...  # Q u
+    def project_rate(self, u: np.ndarray) -> np.ndarray: ...  # dQ/dt u
+    def pseudo(self, w: np.ndarray) -> np.ndarray: ...  # J_phi^+ w
+    def pseudo_rate(self, w: np.ndarray) -> np.ndarray: ...  # d(J_phi^+)/dt w
+
+
 @dataclass(frozen=True)
 class Orthogonalization:
-    """J_phi^+, Q and their time derivatives at one instant (Property 5)."""
+    """J_phi^+, Q and their time derivatives at one instant (Property 5).
+
+    The laws use them only applied to vectors, through :meth:`project` (Q u),
+    :meth:`project_rate` (dQ/dt u), :meth:`pseudo` (J_phi^+ u) and :meth:`pseudo_rate`
+    (d(J_phi^+)/dt u), so that the one-contact case (:class:`OneContact`) can do it on vectors.
+    """
 
     J_phi: np.ndarray
     J_plus: np.ndarray
@@ -58,20 +79,125 @@ class Orthogonalization:
     J_plus_dot: np.ndarray
     Q_dot: np.ndarray
 
+    def project(self, u: np.ndarray) -> np.ndarray:
+        """Q u: the part of the joint vector u that leaves the constraint unchanged."""
+        return self.Q @ u
+
+    def project_rate(self, u: np.ndarray) -> np.ndarray:
+        """dQ/dt u."""
+        return self.Q_dot @ u
+
+    def pseudo(self, w: np.ndarray) -> np.ndarray:
+        """J_phi^+ w, w in constraint space (m,)."""
+        return self.J_plus @ w
+
+    def pseudo_rate(self, w: np.ndarray) -> np.ndarray:
+        """d(J_phi^+)/dt w."""
+        return self.J_plus_dot @ w
+
+
+class OneContact:
+    """:class:`Orthogonalization` for one contact (m = 1), held as vectors: with
+    j = J_phi^T, a = j . j and jd = dJ_phi/dt^T,
+
+        J^+ = j / a = jp,   Q u = u - jp (j . u),   d(J^+)/dt = jd / a - j (2 jd . j) / a^2 = jpd,
+        dQ/dt u = -(jpd (j . u) + jp (jd . u)),
+
+    the formulas of :func:`orthogonalize` with A = a. Applied to vectors, they spare the n x n
+    products of the general path: every agent's step in contact takes this path. The matrices
+    (J_plus, Q, ...) are built on demand, for tests and diagnostics.
+    """
+
+    __slots__ = ("J_phi", "j", "jd", "jp", "jpd")
+
+    def __init__(self, J_phi: np.ndarray, J_phi_dot: np.ndarray):
+        j, jd = J_phi[0], J_phi_dot[0]
+        inv = 1.0 / (j @ j)
+        self.J_phi, self.j, self.jd = J_phi, j, jd
+        self.jp = j * inv
+        self.jpd = jd * inv - j * (2.0 * (jd @ j) * inv * inv)
+
+    def project(self, u: np.ndarray) -> np.ndarray:
+        return u - self.jp * (self.j @ u)
+
+    def project_rate(self, u: np.ndarray) -> np.ndarray:
+        return -(self.jpd * (self.j @ u) + self.jp * (self.jd @ u))
+
+    def pseudo(self, w: np.ndarray) -> np.ndarray:
+        return self.jp * w[0]
+
+    def pseudo_rate(self, w: np.ndarray) -> np.ndarray:
+        return self.jpd * w[0]
+
+    @property
+    def J_plus(self) -> np.ndarray:
+        return self.jp[:, None]
+
+    @property
+    def J_plus_dot(self) -> np.ndarray:
+        return self.jpd[:, None]
+
+    @property
+    def Q(self) -> np.ndarray:
+        return np.eye(self.j.shape[0]) - np.outer(self.jp, self.j)
+
+    @property
+    def Q_dot(self) -> np.ndarray:
+        return -(np.outer(self.jpd, self.j) + np.outer(self.jp, self.jd))
+
+
+class FreeMotion:
+    """:class:`Orthogonalization` of free motion, as in the paper before contact: Q = I and
+    J_phi = 0 (so J_phi^+ = 0 and both rates vanish)."""
+
+    __slots__ = ("J_phi", "_zeros")
+
+    def __init__(self, n: int, m: int = 1):
+        self.J_phi = np.zeros((m, n))
+        self._zeros = np.zeros(n)
+
+    def project(self, u: np.ndarray) -> np.ndarray:
+        return u
+
+    def project_rate(self, u: np.ndarray) -> np.ndarray:
+        return self._zeros
+
+    def pseudo(self, w: np.ndarray) -> np.ndarray:
+        return self._zeros
+
+    def pseudo_rate(self, w: np.ndarray) -> np.ndarray:
+        return self._zeros
+
+    @property
+    def J_plus(self) -> np.ndarray:
+        return self.J_phi.T.copy()
+
+    @property
+    def J_plus_dot(self) -> np.ndarray:
+        return self.J_phi.T.copy()
+
+    @property
+    def Q(self) -> np.ndarray:
+        return np.eye(self.J_phi.shape[1])
+
+    @property
+    def Q_dot(self) -> np.ndarray:
+        n = self.J_phi.shape[1]
+        return np.zeros((n, n))
+
 
 def pseudo_inverse(J_phi: np.ndarray) -> np.ndarray:
     """J_phi^+ = J_phi^T (J_phi J_phi^T)^-1, shape (n, m); J_phi has full row rank m."""
     return J_phi.T @ np.linalg.inv(J_phi @ J_phi.T)
 
 
-def orthogonalize(J_phi: np.ndarray, J_phi_dot: np.ndarray) -> Orthogonalization:
+def orthogonalize(J_phi: np.ndarray, J_phi_dot: np.ndarray) -> Projection:
     """J_phi^+, Q = I - J_phi^+ J_phi, and their derivatives along the velocity of J_phi_dot."""
     if J_phi.shape[0] == 1:
-        return _orthogonalize_one(J_phi, J_phi_dot)
+        return OneContact(J_phi, J_phi_dot)
     n = J_phi.shape[1]
     A = J_phi @ J_phi.T
-    # One contact (m = 1) is the common case: a scalar reciprocal beats a general inverse.
-    A_inv = 1.0 / A if A.shape == (1, 1) else np.linalg.inv(A)
+    A_inv = np.linalg.inv(A)
     J_plus = J_phi.T @ A_inv
     Q = np.eye(n) - J_plus @ J_phi
     A_dot = J_phi_dot @ J_phi.T + J_phi @ J_phi_dot.T
@@ -80,33 +206,6 @@ def orthogonalize(J_phi: np.ndarray, J_phi_dot: np.ndarray) -> Orthogonalization
     return Orthogonalization(J_phi, J_plus, Q, J_plus_dot, Q_dot)
 
 
-_EYE: dict[int, np.ndarray] = {}
-
-
-def _orthogonalize_one(J_phi: np.ndarray, J_phi_dot: np.ndarray) -> Orthogonalization:
-    """One contact (m = 1), the common case, with j = J_phi^T and a = j . j (a scalar):
-
-        J^+ = j / a,   Q = I - j j^T / a,   d(J^+)/dt = jd / a - j (2 jd . j) / a^2,
-        dQ/dt = -(d(J^+)/dt j^T + J^+ jd^T)
-
-    the formulas of :func:`orthogonalize` with A = a, written on vectors: a third of the
-    time of the general path, per step of every agent.
-    """
-    j, jd = J_phi[0], J_phi_dot[0]
-    n = j.shape[0]
-    eye = _EYE.get(n)
-    if eye is None:
-        eye = _EYE[n] = np.eye(n)
-    inv = 1.0 / (j @ j)
-    jp = j * inv
-    jpd = jd * inv - j * (2.0 * (jd @ j) * inv * inv)
-    Q = eye - np.outer(jp, j)
-    Q_dot = -(np.outer(jpd, j) + np.outer(jp, jd))
-    return Orthogonalization(J_phi, jp[:, None], Q, jpd[:, None], Q_dot)
-
-
-def free_motion(n: int, m: int = 1) -> Orthogonalization:
+def free_motion(n: int, m: int = 1) -> FreeMotion:
     """Free motion, as in the paper before contact: Q = I and J_phi = 0 (so J_phi^+ = 0)."""
-    zeros_mn = np.zeros((m, n))
-    return Orthogonalization(zeros_mn, zeros_mn.T.copy(), np.eye(n), zeros_mn.T.copy(),
-                             np.zeros((n, n)))
+    return FreeMotion(n, m)

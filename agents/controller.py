@@ -25,7 +25,7 @@ import numpy as np
 
 from agents import reference
 from agents.constraint import FaceConstraint, free_motion, orthogonalize
-from agents.desired import JointDesired
+from agents.desired import DesiredState, JointDesired
 from agents.law import control_torque
 from agents.robot_model import RobotModel
 from agents.timeline import Timeline
@@ -55,6 +55,23 @@ class StepOutput:
     lambda_d: np.ndarray
     x_d_world: np.ndarray
     constrained: bool
+
+
+@dataclass(frozen=True)
+class TimePart:
+    """What one step needs that depends on time alone: the desired trajectory, the contact
+    flag and, in contact, pdot_d, pddot_d (the constrained velocity and acceleration along
+    the path, p = phi(q) of (2)), lambda_d [N], phi(x_d) [m] and f_td [N] (base frame, or
+    None), and x_d in the world frame for the diagnostics."""
+
+    desired: DesiredState
+    constrained: bool
+    pdot_d: np.ndarray
+    pddot_d: np.ndarray
+    lambda_d: np.ndarray
+    phi_d: float
+    f_t: np.ndarray | None
+    x_d_world: np.ndarray
 
 
 def contact_face(scenario, robot_spec) -> FaceConstraint:
@@ -94,26 +111,35 @@ class ControllerObserver:
         self.tangential = TangentialForce(scenario, robot_name)
         self._f_t = (self.tangential.values(np.arange(self.timeline.n_steps + 1) * self.timeline.T)
                      @ self.desired.R_base_world.T) if self.tangential.active else None
-        self._prepared: tuple[float, object] | None = None
+        self._prepared: tuple[float, TimePart] | None = None
         self._pending: tuple[np.ndarray, int] | None = None  # a deferred observer update
         self.velocity_variant = velocity or scenario.velocity
         self.velocity = None  # made at the first measurement: q_hat(0) = q(0), at rest
         self._free = free_motion(self.model.n)
         self._z_prev = np.zeros(self.model.n)
+        self._zero1 = np.zeros(1)
 
     def prepare(self, t: float) -> None:
-        """Compute the desired trajectory of time t [s] ahead of the step that needs it.
+        """Compute what the step of time t [s] needs of time alone, ahead of that step.
 
         An agent on the bus calls this for the next step right after it sent its torque, so
         the inverse kinematics runs while the torque travels, not between state and torque.
         """
-        self._prepared = (t, self.desired.solve(t, *self.timeline.path(t)))
+        self._prepared = (t, self._time_part(t))
 
-    def _desired(self, t: float):
+    def _time_part(self, t: float) -> TimePart:
         ready = self._prepared
         if ready is not None and ready[0] == t:
             return ready[1]
-        return self.desired.solve(t, *self.timeline.path(t))
+        d = self.desired.solve(t, *self.timeline.path(t))
+        constrained = self.timeline.in_contact(t)
+        n = self.face.normal
+        x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos
+        if not constrained:
+            return TimePart(d, False, self._zero1, self._zero1, self._zero1, 0.0, None, x_d_world)
+        return TimePart(d, True, np.array([-(n @ d.xdot_d)]), np.array([-(n @ d.xddot_d)]),
+                        np.array([self.timeline.force(t)]), self.face.phi(d.x_d),
+                        self.tangential_force(t), x_d_world)
 
     def complete(self) -> None:
         """The observer's update (13)-(14) of the last step, if :meth:`step` deferred it."""
@@ -145,36 +171,31 @@ class ControllerObserver:
                 self.velocity_variant, q, self.Lambda, self.k_d, self.period_s,
                 self.scenario.difference.filter_cutoff_hz)
         e = self.velocity.estimate(q, qdot_true, periods)
-        d = self._desired(t)
-        constrained = self.timeline.in_contact(t)
+        w = self._time_part(t)
+        d = w.desired
         Lam, beta = self.Lambda, self.beta
-        J = f_t = None
-        if constrained:
+        J = None
+        if w.constrained:
             p_tip, J, Jdot = self.model.tip_jacobian_and_rate(q, e.qdot_o)
             o = orthogonalize(self.face.jacobian(J), self.face.jacobian(Jdot))
-            n = self.face.normal
-            delta_p = np.array([self.face.phi(p_tip) - self.face.phi(d.x_d)])
-            pdot_d = np.array([-(n @ d.xdot_d)])
-            pddot_d = np.array([-(n @ d.xddot_d)])
+            delta_p = np.array([self.face.phi(p_tip) - w.phi_d])
             pdot = o.J_phi @ e.qdot_o
-            lambda_d = np.array([self.timeline.force(t)])
-            f_t = self.tangential_force(t)
         else:
             o = self._free
-            delta_p = pdot_d = pddot_d = pdot = np.zeros(1)
-            lambda_d = np.zeros(1)
+            delta_p = pdot = self._zero1
+        pdot_d, pddot_d, lambda_d = w.pdot_d, w.pddot_d, w.lambda_d
         qdot_r = reference.qdot_r(o, d.qdot_d, e.q_hat, d.q_d, Lam, pdot_d, beta, delta_p)
         qddot_r = reference.qddot_r_hat(o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam,
                                         pddot_d, pdot, pdot_d, beta, delta_p)
-        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d, J, f_t)
+        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d,
+                             J, w.f_t)
         self._pending = (qddot_r, periods)
         if not defer_update:
             self.complete()
         r_hat = (e.z - self._z_prev) / (self.period_s * periods) + Lam * e.z
         self._z_prev = e.z
-        x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos
         return StepOutput(tau, e.q_hat, e.qdot_hat, e.qdot_o, e.z, e.qdot_hat - qdot_r, r_hat,
-                          d.q_d, lambda_d, x_d_world, constrained)
+                          d.q_d, lambda_d, w.x_d_world, w.constrained)
 
 
 def initial_joint_positions(scenario, robot_name: str) -> np.ndarray:

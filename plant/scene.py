@@ -24,10 +24,13 @@ from coop import models, object_geometry
 #: held box creep down. See PARAMETERS.md for the measured penetration at 40 N.
 FINGERTIP_SOLREF = (0.002, 1.0)
 FINGERTIP_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
-#: Friction multipliers of noslip_iterations and impratio (elliptic cones): a held object
-#: must not creep more than 2 mm in 50 s.
-NOSLIP_ITERATIONS = 20
-IMPRATIO = 10.0
+#: Elliptic cones with impratio 100 make friction 100 times stiffer than the normal, so a held
+#: object does not creep (2 mm in 50 s at most is the requirement) without MuJoCo's noslip
+#: pass. The noslip pass (20 iterations with impratio 10 before) cost 30 % of an in-process
+#: step and slipped more with heavy boxes: 1.0 kg on `short`, 0.35 mm against 0.006 mm now
+#: (BENCHMARKS.md, "The physics").
+NOSLIP_ITERATIONS = 0
+IMPRATIO = 100.0
 
 STAND_HALF_SIZE_XY_M = (0.05, 0.03)
 OBJECT_GEOM = "object"

@@ -38,7 +38,8 @@ TRACK_RUN_TOL_M = {"a465": 6.2e-5,   # measured 4.965e-05
 VELOCITY_TOL = {"a465": 8.6e-9,   # measured 6.88e-09
                 "a255": 1.5e-8}   # measured 1.186e-08
 #: The rigid face does not move while pushed: max displacement from 1.5 s [m]
-OBJECT_STILL_M = 2.2e-7  # measured 1.746e-07 (a465), 1.741e-07 (a255)
+OBJECT_STILL_M = {"a465": 2.2e-7,   # measured 1.786e-07
+                  "a255": 4.9e-7}   # measured 3.953e-07
 
 
 def single_arm_scenario(robot: str):
@@ -107,4 +108,4 @@ def test_observer_converges_and_object_stays(run):
     # the box settles about 0.1 mm into its stand in the first second, then does not move
     pos = truth["object.pos"][t >= CONTACT_S - 0.5]
     moved = np.linalg.norm(pos - pos[0], axis=1).max()
-    assert moved < OBJECT_STILL_M, moved
+    assert moved < OBJECT_STILL_M[name], moved
