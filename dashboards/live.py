@@ -63,6 +63,9 @@ class LiveDashboard:
         self.counts = {"truth": 0, **{f"{r}.diag": 0 for r in self.robots}}
         self.pending: dict[int, tuple[float, Sample]] = {}  # seq -> (arrival wall time, sample)
         self.diag: dict[str, dict[int, np.ndarray]] = {r: {} for r in self.robots}
+        # Newest seq decoded per robot: an agent answers in seq order, so once it is past a
+        # sample's seq, that sample's DiagMsg will never come (a real-time agent skipped the step).
+        self.newest_diag = {r: -1 for r in self.robots}
         self.last_sent_seq = -1
         self.newest_truth = -1
         self.stride = 1  # gap between the last two truth seqs [steps]
@@ -109,6 +112,7 @@ class LiveDashboard:
         if robot is not None:
             self.counts[f"{robot}.diag"] += 1
             self.diag[robot][msg.seq] = msg.qdot_hat
+            self.newest_diag[robot] = max(self.newest_diag[robot], msg.seq)
             return
         self.counts["truth"] += 1
         if msg.seq > self.newest_truth:
@@ -142,9 +146,11 @@ class LiveDashboard:
             for r in self.robots:
                 if r not in s.qdot_hat and seq in self.diag[r]:
                     s.qdot_hat[r] = self.diag[r][seq]
-            if len(s.qdot_hat) < len(self.robots) and not final and now - arrived < PAIR_WAIT_S:
+            missing = [r for r in self.robots if r not in s.qdot_hat]
+            if (missing and not final and now - arrived < PAIR_WAIT_S
+                    and any(self.newest_diag[r] < seq for r in missing)):
                 break  # keep the order: wait for this one's diagnostics
-            if len(s.qdot_hat) < len(self.robots):
+            if missing:
                 self.unpaired += 1
             self.lags_s.append(now - arrived)
             out.append(s)

@@ -168,6 +168,29 @@ def test_worker_pairs_diag_of_same_seq_and_counts_hostile_payloads():
     assert live.skipped == 2 * (49 - 10 - 3) + 1
 
 
+def test_a_step_an_agent_skipped_is_sent_without_waiting_for_its_diag():
+    """A real-time agent that skips to the newest state never sends the DiagMsg of the steps it
+    skipped: once its DiagMsg of a later step arrives, the sample goes out unpaired at the next
+    flush instead of after PAIR_WAIT_S (1 s), which made the live view lag 0.44 s (p50)."""
+    live, logger = _live()
+    cb = {r: live.diag_callback(r) for r in ROBOTS}
+    for k in (0, 10, 20):
+        live.on_truth(_Sample(_truth(k)))
+        for r in ROBOTS:
+            if not (k == 10 and r == ROBOTS[1]):  # the second robot skipped step 10
+                cb[r](_Sample(_diag(k, 0.5 + k)))
+    deadline = time.monotonic() + 5
+    while live.logged < 3 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    live.close()
+    samples = [s for b in logger.batches for s in b]
+    assert [s.seq for s in samples] == [0, 10, 20]
+    assert samples[1].qdot_hat == {ROBOTS[0]: samples[1].qdot_hat[ROBOTS[0]]}  # only the first
+    assert live.unpaired == 1
+    # sent at the first flushes (FLUSH_S = 0.1 s), not after the 1 s pairing wait
+    assert max(live.lags_s) < 0.5 * live_mod.PAIR_WAIT_S, live.lags_s
+
+
 def test_worker_drops_and_counts_when_the_queue_is_full(monkeypatch):
     monkeypatch.setattr(live_mod, "QUEUE_MAX", 5)
     live, logger = _live()
