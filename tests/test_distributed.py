@@ -182,10 +182,22 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     m = rundir.read_metrics(out)
     assert m["mode"] == "realtime"
     miss = m["deadline_miss"]
-    assert 0 <= miss["count"] <= m["steps"] * len(ROBOTS)
+    print(f"\nreal time at 4 ms: deadline misses {miss}, latency {m['latency_us']}")
+    assert m["steps"] == 1500 and miss["deadline_s"] == pytest.approx(0.002)  # default: T / 2
+    assert miss["count"] == sum(miss["per_robot"].values())
     assert miss["ratio"] == pytest.approx(miss["count"] / (m["steps"] * len(ROBOTS)))
+    # Every late reply was a miss first (counted when it came in, after its deadline).
+    assert all(0 <= miss["late"][r] <= miss["per_robot"][r] for r in ROBOTS), miss
+    # Measured 0.2 % and 2.3 % (two runs, 6 and 68 of 3000 replies): a wall-clock figure on
+    # shared cores, so the bound is loose; it guards against a systematic loss, e.g. agents
+    # that answer every state too late, or a hold that never takes the newest reply.
+    assert miss["ratio"] < 0.10, miss
+    # Measured p50 2021-2023 us, p99 2143-2159 us: the plant's poll lands near the deadline
+    # (tests/test_realtime_hold.py, the strict xfail on the running estimate), so these say
+    # that torques come in by the deadline, not how fast the bus is. A round trip with an
+    # agent's step cannot take under 100 us (lockstep: about 500 us, BENCHMARKS.md).
     lat = m["latency_us"]
-    assert 0 < lat["p50"] <= lat["p99"] <= lat["max"]
+    assert 100 < lat["p50"] < 2000 + 300 and lat["p99"] < 4000, lat  # T = 4000 us
     assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
     from coop import rt_priority
 

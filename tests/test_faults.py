@@ -7,6 +7,7 @@ and port. Measured figures are printed (run with ``-s`` to see them).
 from __future__ import annotations
 
 import os
+import re
 import signal
 import threading
 import time
@@ -58,7 +59,7 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     agents["a465"].send_signal(signal.SIGKILL)
     code, log = finish(plant, 30)
     other_code, other_log = finish(agents["a255"], 10)
-    finish(agents["a465"])
+    assert finish(agents["a465"])[0] == -signal.SIGKILL
     assert code == 1, log
     assert other_code == 1 and "the plant ended the run (fault" in other_log, other_log
     m = rundir.read_metrics(tmp_path)  # the run directory is kept, with the fault in it
@@ -69,10 +70,13 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     assert 0 <= latency_ms < 20 if mode == "realtime" else latency_ms < 100
     stop = m["safe_stop"]
     assert stop["hold_s"] == pytest.approx(1.0) and m["end_reason"] == "fault"
-    if mode == "realtime":
-        return  # on 2 shared cores real time may not hold the object at all (README)
-    # Held, not dropped nor flung: it moved less than 5 mm during the braked second.
-    assert stop["object_displacement_mm"] < 5.0 and stop["object_drop_mm"] < 5.0, stop
+    # Held, not dropped nor flung, during the braked second. Measured (killed at t = 2.5 s,
+    # in the lift): lockstep 0.26 mm; real time 0.24-0.25 mm (three runs; the kill lands a few
+    # ms apart from run to run, and the braked state with it). Bounds about 1.25x, real
+    # time's with room for that spread.
+    bound_mm = 0.33 if mode == "lockstep" else 0.4
+    assert stop["object_displacement_mm"] < bound_mm, stop
+    assert abs(stop["object_drop_mm"]) <= stop["object_displacement_mm"] + 1e-9, stop
     truth = rundir.read_truth(tmp_path)
     rows = round(fault["time_s"] / m["control_period_s"])
     assert truth["t"].shape[0] == rows + stop["steps"]
@@ -126,7 +130,7 @@ def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
         code, log = finish(p, 5)
         assert code == 1 and "plant went away" in log, log
     assert len(exits) == 3 and max(exits.values()) < 1.0, exits
-    finish(plant)
+    assert finish(plant)[0] == -signal.SIGKILL
 
 
 def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
@@ -159,7 +163,10 @@ def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
     assert m["bus_rejects"]["non_finite"] > 0  # the NaN ones never got past the decoder
     assert m["robots"]["a465"]["torque_clipped"] > 0  # the huge ones that won the race
     assert m["robots"]["a255"]["torque_clipped"] == 0
-    assert all(isinstance(c, int) for c, _ in results)
+    # The run completes: a clipped or rejected torque is no fault, and the agents end with
+    # the plant's "complete".
+    assert code == 0, log
+    assert [c for c, _ in results] == [0, 0], results
 
 
 def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
@@ -175,9 +182,14 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
         code, log = finish(plant, 30)
     finally:
         agents["a465"].send_signal(signal.SIGCONT)
-    finish(agents["a465"], 10)
-    finish(agents["a255"], 10)
+    frozen_code, frozen_log = finish(agents["a465"], 10)
+    other_code, other_log = finish(agents["a255"], 10)
     assert code == 1, log
+    # Both agents end with status 1: the other on the plant's fault end; the frozen one,
+    # resumed, on that end or on the plant's departure, whichever it reads first.
+    assert other_code == 1 and "the plant ended the run (fault" in other_log, other_log
+    assert frozen_code == 1 and ("the plant ended the run (fault" in frozen_log
+                                 or "plant went away" in frozen_log), frozen_log
     m = rundir.read_metrics(tmp_path)
     (fault,) = m["faults"]
     assert fault["role"] == "agent/a465" and fault["kind"] == "timeout", fault
@@ -204,3 +216,34 @@ def test_an_agent_whose_plant_never_appears_exits_1_with_one_sentence():
     assert f"no plant on run {run} after 1.5 s" in log, log
     assert log.strip().count("\n") == 0, log  # one line, no traceback
     assert took < 1.5 + 5.0, took  # start-up (imports, ~2 s on 2 cores) plus the timeout
+
+
+def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tmp_path):
+    """End to end of the real-time hold (the units are in tests/test_realtime_hold.py): agent
+    a465 is stopped (SIGSTOP) for 100 ms, less than SILENCE_S (250 ms), during the lift. The
+    plant holds its latest torque (about 25 periods of 4 ms, one run of identical torque rows
+    in truth.npz), no fault; once resumed, the agent finds the states of the pause queued and
+    skips to the newest one; the run completes."""
+    run, port, plant, agents, _ = _start(tmp_path, mode="realtime")
+    _wait_for_steps(port, run, round(2.5 / REALTIME_PERIOD_S))
+    agents["a465"].send_signal(signal.SIGSTOP)
+    time.sleep(0.1)
+    agents["a465"].send_signal(signal.SIGCONT)
+    code, log = finish(plant, 60)
+    results = {r: finish(a, 10) for r, a in agents.items()}
+    assert code == 0, log
+    assert [c for c, _ in results.values()] == [0, 0], results
+    m = rundir.read_metrics(tmp_path)
+    assert m["faults"] == [] and m["steps"] == 1500
+    skipped = int(re.search(r"\((\d+) stale states skipped\)", results["a465"][1]).group(1))
+    # From 0.5 s before the pause: the first 50 rows of a run are equal too, the arm at rest
+    # at its start (the same in lockstep).
+    tau = rundir.read_truth(tmp_path)["a465.tau"][round(2.0 / REALTIME_PERIOD_S):]
+    same = np.all(tau[1:] == tau[:-1], axis=1)  # a row equal to the one before: a held torque
+    longest = max(len(run_) for run_ in "".join("1" if s else "0" for s in same).split("0"))
+    miss = m["deadline_miss"]["per_robot"]
+    print(f"\nrealtime SIGSTOP 100 ms: a465 skipped {skipped} states, longest hold {longest} rows, "
+          f"misses {miss}, late {m['deadline_miss']['late']}, object held {m['object_held']}")
+    assert longest >= 20, longest  # 100 ms / 4 ms = 25 periods, less the wake-up of SIGCONT
+    assert miss["a465"] >= longest
+    assert skipped >= 15, skipped  # most of the ~25 states queued during the pause

@@ -7,7 +7,8 @@
 - :class:`coop.agent_role.AgentProcess` with ``latest_only`` (real time): it skips to the
   newest queued state, and the velocity sources integrate over the periods skipped.
 
-One finding is a strict xfail: a late *first* reply is dropped (see its reason).
+Two findings are strict xfails: a late *first* reply is dropped, and the plant's first
+poll drifts to the deadline when sleeps overshoot (see their reasons).
 
 The fakes, and what each stands in for:
 
@@ -215,6 +216,33 @@ def test_a_late_first_reply_replaces_the_zero_placeholder(clock):
     got = step(ex, 1)
     assert ex.late["a465"] == 1  # it did arrive, and was counted
     assert np.array_equal(got["a465"].tau, tau_of(0).tau), got["a465"]
+
+
+class OversleepingClock(FakeClock):
+    """A FakeClock whose sleep overshoots by 60 us, as Linux's does (timer slack and the
+    wake-up: 50-100 us measured on this VM, BENCHMARKS.md)."""
+
+    def sleep(self, dt: float) -> None:
+        self.now += max(float(dt), 1e-9) + 60e-6
+
+
+@pytest.mark.xfail(strict=True, raises=AssertionError, reason=
+                   "ZenohExchange._expected ratchets up to the deadline: it learns from the time a "
+                   "torque is *found*, which is after a first sleep aimed at _expected plus the "
+                   "oversleep, so each step raises it; the plant then polls at the deadline and "
+                   "latency_us reports the deadline (measured p50 2021 us at a 2 ms deadline)")
+def test_the_first_poll_tracks_the_arrival_of_the_torques(monkeypatch):
+    """Torques always arrive 200 us after the state. With an exact clock the latency the
+    plant records is 205 us; with a sleep that overshoots by 60 us it should stay within
+    that overshoot of the arrival, not drift to the deadline (500 us at T = 1 ms)."""
+    clock = OversleepingClock()
+    monkeypatch.setattr(zenoh_exchange, "time", clock)
+    ex = make_exchange(clock, lambda robot, k: [(200e-6, tau_of(k))])
+    for k in range(3000):
+        step(ex, k)
+    assert ex.miss == dict.fromkeys(ROBOTS, 0)
+    latency_us = np.median(ex.latency_s["a465"][-500:]) * 1e6
+    assert latency_us < 200 + 60 + 50, latency_us  # measured today: 500 us, the deadline
 
 
 def test_an_older_late_reply_never_replaces_a_newer_held_one(clock):
