@@ -1,0 +1,75 @@
+"""Ctrl-C on ``coop run`` (issue 12, section 2): a real process group, as a terminal has.
+
+The launcher runs in a session of its own (``start_new_session``), as a shell's foreground
+job does, and SIGINT goes to that whole group, as the terminal sends it on Ctrl-C. Its
+children (plant, agents, dashboard) are in sessions of their own (coop/launcher.py), so the
+SIGINT reaches them only through the launcher's forwarding. The run uses
+``--access-control``: the credentials are then a private temporary directory, named in every
+child's ``--zenoh-config``, which the launcher must remove.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+from coop import rundir
+from tests.test_distributed import coop, finish
+
+
+def children_of(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in open(f"/proc/{pid}/task/{pid}/children").read().split()]
+    except OSError:
+        return []
+
+
+def cmdline(pid: int) -> list[str]:
+    try:
+        return open(f"/proc/{pid}/cmdline", "rb").read().decode().split("\0")
+    except OSError:
+        return []
+
+
+def alive(pid: int) -> bool:
+    """Whether ``pid`` still exists (a zombie counts: it is not reaped yet)."""
+    return Path(f"/proc/{pid}").exists()
+
+
+def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path):
+    out = tmp_path / "run"
+    launcher = coop("run", "--scenario", "short", "--access-control", "--out", str(out),
+                    "--no-progress", "--viewer", "none", start_new_session=True)
+    assert os.getpgid(launcher.pid) == launcher.pid  # its own group, as a foreground job
+    deadline = time.monotonic() + 30
+    kids: list[int] = []
+    while len(kids) < 4 and time.monotonic() < deadline:  # plant, two agents, dashboard
+        time.sleep(0.2)
+        kids = children_of(launcher.pid)
+    assert len(kids) == 4, (kids, [cmdline(k) for k in kids])
+    roles = {cmdline(k)[3]: k for k in kids}  # [python, -m, coop.cli, ROLE, ...]
+    assert sorted(roles) == ["agent", "dashboard", "plant"], roles
+    configs = {Path(a) for k in kids for i, a in enumerate(cmdline(k))
+               if i and cmdline(k)[i - 1] == "--zenoh-config"}
+    (access_dir,) = {c.parent for c in configs}  # one private directory for the run
+    assert access_dir.is_dir() and access_dir.name.startswith("coop-access-"), access_dir
+    assert all(os.getpgid(k) == k for k in kids)  # each child leads a group of its own
+    time.sleep(4.0)  # the plant is stepping (it starts about 2 s after the launch)
+    assert launcher.poll() is None, "the run ended before the Ctrl-C"
+
+    sent = time.monotonic()
+    os.killpg(launcher.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
+    code, log = finish(launcher, 30)
+    took = time.monotonic() - sent
+    print(f"\nCtrl-C -> launcher exit {code} after {took:.2f} s")
+    assert code == 130, log
+    assert log.strip().splitlines()[-1] == "coop: interrupted; the children were stopped", log
+    assert [k for k in kids if alive(k)] == [], "a child outlived the launcher"
+    assert not access_dir.exists(), f"credentials left behind in {access_dir}"
+    # The children stopped on the forwarded SIGINT within the launcher's grace (5 s), not on
+    # its SIGKILL: the plant ended its run as "stopped" and wrote the run directory.
+    assert took < 5.0, took
+    m = rundir.read_metrics(out)
+    assert m["end_reason"] == "stopped" and 0 < m["steps"] < 6000, (m["end_reason"], m["steps"])
