@@ -90,6 +90,27 @@ def test_inproc_and_zenoh_lockstep_are_bit_identical(zenoh_short, tmp_path):
     assert different == []
 
 
+def test_two_runs_side_by_side_never_mix(zenoh_short, tmp_path):
+    """Two `coop run --scenario short` at the same time on the same host, each with its own
+    port and run directory (and, from the launcher, its own run id): each one's truth.npz is
+    bit-identical to the solo run of the module's fixture. A state or torque of one run
+    reaching the other would change its numbers, or stall its lockstep."""
+    out, code, log = zenoh_short
+    assert code == 0, log
+    ports = [free_port(), free_port()]
+    while ports[1] == ports[0]:
+        ports[1] = free_port()
+    runs = [coop("run", "--scenario", "short", "--port", str(port), "--out", str(tmp_path / f"run{i}"),
+                 "--no-progress", "--no-dashboard") for i, port in enumerate(ports)]
+    results = [finish(p, 180) for p in runs]
+    assert [c for c, _ in results] == [0, 0], results
+    solo = rundir.read_truth(out)
+    for i in range(2):
+        side = rundir.read_truth(tmp_path / f"run{i}")
+        assert side.keys() == solo.keys()
+        assert [k for k in solo if not np.array_equal(solo[k], side[k])] == [], i
+
+
 def test_agent_code_subscribes_to_its_own_data_key_only():
     run = keys.new_run_id()
     for robot, other in (("a465", "a255"), ("a255", "a465")):
