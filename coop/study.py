@@ -12,7 +12,8 @@ run_inproc` (lockstep, bit-identical to a Zenoh run) in a pool of ``jobs`` proce
 ``OUT/NAME/runs/LABEL/`` (metrics.json and scenario.toml; truth.npz is deleted once measured
 unless ``keep_truth``). Every figure of the table is one of metrics.json, computed from the
 recorded truth by :mod:`coop.metrics`. The study writes ``OUT/NAME/table.md``, ``table.csv``,
-``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table.
+``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table,
+and the README's tables copied from it (:mod:`coop.readme_tables`).
 A variant whose simulation fails (:class:`coop.errors.SimulationError`: a MuJoCo instability, or
 an agent's non-finite torque when its loop diverged) is still a row: its metrics cover the rows recorded up to the failure, with ``run_complete`` False.
 The variants and each study's columns are in :mod:`coop.study_variants`.
@@ -224,6 +225,9 @@ def write_study_files(name: str, scenario, variants: list[Variant], metrics: lis
             f"(lockstep), metrics from each run's truth (coop/metrics.py). Figure: "
             f"[{name}/figure.png]({Path(out).name}/{name}/figure.png).\n\n{md}")
     update_studies_md(studies_md, name, body)
+    from coop.readme_tables import update_readme
+
+    update_readme(Path(studies_md).parent / "README.md", Path(out), name)  # its copies of this table
     return {"dir": study_dir, "header": header, "rows": rows, "metrics": metrics}
 
 
