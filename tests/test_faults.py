@@ -72,9 +72,8 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     assert stop["hold_s"] == pytest.approx(1.0) and m["end_reason"] == "fault"
     # Held, not dropped nor flung, during the braked second. Measured (killed at t = 2.5 s,
     # in the lift): lockstep 0.25-0.26 mm; real time 0.24-0.25 mm (four runs, before and after
-    # main's physics change b144906; the kill lands a few
-    # ms apart from run to run, and the braked state with it). Bounds about 1.25x, real
-    # time's with room for that spread.
+    # main's physics change b144906; the kill lands a few ms apart from run to run, and the
+    # braked state with it). Bounds about 1.25x, real time's with room for that spread.
     bound_mm = 0.33 if mode == "lockstep" else 0.4
     assert stop["object_displacement_mm"] < bound_mm, stop
     assert abs(stop["object_drop_mm"]) <= stop["object_displacement_mm"] + 1e-9, stop
