@@ -60,6 +60,10 @@ SILENCE_S = 0.25
 FIRST_REPLY_S = 2.0
 #: Real time: sleep between two polls of the torque channels while waiting [s].
 POLL_S = 50e-6
+#: Real time: when a torque is already waiting at the first poll, the plant overslept its
+#: arrival by an unknown amount, so the typical wait is lowered by this fraction instead of
+#: learnt from the time it was found (which made it ratchet up to the deadline).
+EARLY_DECAY = 0.005
 #: Lockstep: how often the watchdog looks for a reply overdue by ``timeout_s`` [s]; the
 #: timeout is thus kept to within this.
 WATCHDOG_S = 0.05
@@ -133,6 +137,7 @@ class ZenohExchange:
             self._wakes[r] = session.declare_publisher(key, allowed_destination=local)
         self._waiting_since: float | None = None  # perf_counter when the wait began
         self._expected = 0.0  # real time: typical wait for a torque [s], a running mean
+        self._sleeps = 0  # real time: sleeps so far in the current wait
         self._closed = threading.Event()
         if mode == "lockstep":
             threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
@@ -209,9 +214,11 @@ class ZenohExchange:
                         role=f"agent/{r}", kind="deadline", step=k)
                 tau = self.held.get(r)
                 if tau is None:  # nothing valid yet: no torque rather than a guess
+                    # Not held: a late first reply (seq 0 too) replaces it when it comes.
                     tau = self._zero_torque(k, r)
+            else:
+                self.held[r] = tau
             replies[r] = (tau, None)
-            self.held[r] = tau
         return replies
 
     def _zero_torque(self, k: int, robot: str) -> TorqueMsg:
@@ -223,6 +230,7 @@ class ZenohExchange:
         got: dict = {}
         realtime = self.mode == "realtime"
         self._waiting_since = time.perf_counter()
+        self._sleeps = 0  # real time: sleeps so far in this wait
         try:
             while want:
                 for r in tuple(want):
@@ -244,6 +252,7 @@ class ZenohExchange:
                     # sleep goes to just before the torques usually arrive, then short polls.
                     first = self._expected - (now - self._waiting_since) - POLL_S
                     time.sleep(min(max(first, POLL_S), until - now))
+                    self._sleeps += 1
                 else:  # block on one missing robot; the watchdog or agent_gone wakes us
                     r = min(want)
                     self._take(k, r, self.subs[r].recv(), got, want)
@@ -278,9 +287,14 @@ class ZenohExchange:
         if msg.seq == k:
             got[TAU, r] = msg
             want.discard(r)
-            # A running estimate of how long after the states a torque comes in [s].
-            since = arrived - self._waiting_since
-            self._expected += 0.05 * (since - self._expected)
+            # A running estimate of how long after the states a torque comes in [s]. Found
+            # after an empty poll, it arrived within the last poll interval: learn from it.
+            # Found at once, or at the first wake, it may have waited: only lower the estimate.
+            if self._sleeps >= 2:
+                since = arrived - self._waiting_since
+                self._expected += 0.05 * (since - self._expected)
+            else:
+                self._expected *= 1.0 - EARLY_DECAY
         elif self.mode == "realtime":
             self._hold_newer(r, msg)
 

@@ -7,8 +7,8 @@
 - :class:`coop.agent_role.AgentProcess` with ``latest_only`` (real time): it skips to the
   newest queued state, and the velocity sources integrate over the periods skipped.
 
-Two findings are strict xfails: a late *first* reply is dropped, and the plant's first
-poll drifts to the deadline when sleeps overshoot (see their reasons).
+Two tests guard defects they found and that are fixed: a late *first* reply was dropped, and
+the plant's first poll drifted to the deadline when sleeps overshoot.
 
 The fakes, and what each stands in for:
 
@@ -204,9 +204,6 @@ def test_a_late_reply_is_used_if_it_is_the_newest(clock):
     assert ex.late["a255"] == 0 and ex.miss["a255"] == 0
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=
-                   "the zero placeholder of step 0 is held with seq 0, and _hold_newer takes a late "
-                   "reply only if its seq is greater: a late first reply (seq 0) is dropped")
 def test_a_late_first_reply_replaces_the_zero_placeholder(clock):
     """Reply 0 misses its deadline (a cold first step) and arrives during step 1, whose own
     reply never comes: it is the newest valid torque, so step 1 should apply it rather than
@@ -226,11 +223,6 @@ class OversleepingClock(FakeClock):
         self.now += max(float(dt), 1e-9) + 60e-6
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=
-                   "ZenohExchange._expected ratchets up to the deadline: it learns from the time a "
-                   "torque is *found*, which is after a first sleep aimed at _expected plus the "
-                   "oversleep, so each step raises it; the plant then polls at the deadline and "
-                   "latency_us reports the deadline (measured p50 2021 us at a 2 ms deadline)")
 def test_the_first_poll_tracks_the_arrival_of_the_torques(monkeypatch):
     """Torques always arrive 200 us after the state. With an exact clock the latency the
     plant records is 205 us; with a sleep that overshoots by 60 us it should stay within
@@ -242,7 +234,7 @@ def test_the_first_poll_tracks_the_arrival_of_the_torques(monkeypatch):
         step(ex, k)
     assert ex.miss == dict.fromkeys(ROBOTS, 0)
     latency_us = np.median(ex.latency_s["a465"][-500:]) * 1e6
-    assert latency_us < 200 + 60 + 50, latency_us  # measured today: 500 us, the deadline
+    assert latency_us < 260, latency_us  # measured 206 us (before the fix: 500 us, the deadline)
 
 
 def test_an_older_late_reply_never_replaces_a_newer_held_one(clock):
