@@ -31,9 +31,9 @@ from agents.robot_model import RobotModel
 from agents.timeline import Timeline
 from agents.velocity import make_velocity_source
 from coop import models
-from coop.desired_force import DesiredForce
-from coop.tangential_force import TangentialForce
-from coop.task_path import TaskPath
+from coop.scenario.desired_force import DesiredForce
+from coop.scenario.tangential_force import TangentialForce
+from coop.scenario.task_path import TaskPath
 
 
 @dataclass(frozen=True)
@@ -149,7 +149,7 @@ class ControllerObserver:
             self.velocity.update(qddot_r, periods)
 
     def tangential_force(self, t: float) -> np.ndarray | None:
-        """f_td(t) [N], base frame (coop.tangential_force), or None if force.tangential is "zero"."""
+        """f_td(t) [N], base frame (coop.scenario.tangential_force), or None if force.tangential is "zero"."""
         if self._f_t is None:
             return None
         k = self.timeline.index(t)

@@ -1,7 +1,7 @@
 """The desired joint trajectory q_d(t), qdot_d(t), qddot_d(t) of one arm.
 
 The scenario gives the fingertip's desired path x_d(t) in the world frame (C2 by construction,
-see :mod:`coop.task_path`). The agent moves it into its base frame and solves
+see :mod:`coop.scenario.task_path`). The agent moves it into its base frame and solves
 
     q_d     = IK(x_d)                          Newton's method, warm-started at the last q_d
     qdot_d  = J^-1 xdot_d

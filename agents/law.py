@@ -7,7 +7,7 @@ One RNEA call at (q, qdot_r, qddot_r_hat) gives H qddot_r_hat + C(q, qdot_r) qdo
 RNEA(q, v, a) = H(q) a + C(q, v) v + g(q). The force enters only as the feedforward of the
 desired force: no force is measured.
 
-The last term extends (11) to the tangential part of the desired force (coop.tangential_force).
+The last term extends (11) to the tangential part of the desired force (coop.scenario.tangential_force).
 With J = dp/dq the fingertip's 3 x n position Jacobian and n the face's inward normal (base
 frame), J_phi = -n^T J (agents.constraint), so the paper's term is
 

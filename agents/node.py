@@ -8,17 +8,21 @@ So the numbers cannot depend on the transport.
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from agents.controller import ControllerObserver
+from agents.controller import ControllerObserver, initial_joint_positions
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
 
 
 class AgentNode:
     """Robot ``robot_name``'s controller-observer behind the bus messages."""
 
-    def __init__(self, scenario, robot_name: str, velocity: str | None = None):
+    def __init__(self, scenario: Scenario, robot_name: str, velocity: str | None = None):
         self.name = robot_name
         self.controller = ControllerObserver(scenario, robot_name, velocity)
         self.n = self.controller.model.n
@@ -52,3 +56,9 @@ class AgentNode:
         state to torque."""
         self.controller.complete()
         self.controller.prepare(seq * self.controller.period_s)
+
+
+def initial_poses(scenario: Scenario) -> dict[str, np.ndarray]:
+    """Every robot's q_d(0) [rad]: where the plant places the arms, at rest, before the run
+    (handed to :class:`plant.loop.PlantLoop`, which knows no agent code)."""
+    return {r.name: initial_joint_positions(scenario, r.name) for r in scenario.robots}

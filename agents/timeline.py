@@ -1,7 +1,7 @@
 """The signals of one finger that depend on time alone, tabulated at the control steps.
 
-The desired fingertip path x_d(t), xdot_d(t), xddot_d(t) (:mod:`coop.task_path`, world frame,
-moved into the base frame here), the desired force lambda_d(t) (:mod:`coop.desired_force`)
+The desired fingertip path x_d(t), xdot_d(t), xddot_d(t) (:mod:`coop.scenario.task_path`, world frame,
+moved into the base frame here), the desired force lambda_d(t) (:mod:`coop.scenario.desired_force`)
 and whether the finger is in contact are pure functions of the scenario and of t. The
 controller asks for them at t_k = k T every step, so they are computed once, for every k,
 with the vectorised samplers (a few ms at start-up for the paper's 90 000 steps) instead of
@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from coop.desired_force import DesiredForce
-from coop.task_path import TaskPath
+from coop.scenario.desired_force import DesiredForce
+from coop.scenario.task_path import TaskPath
 
 
 class Timeline:

@@ -5,7 +5,7 @@ n = 3, to each of ``--clients`` client processes (the agents' places) on its own
 answers at once on its own reply key, and the router waits for every answer. One round is one
 lockstep step with no physics and no control law. Per round, p50 / p99 / p99.9 / max [µs].
 
-Variants (all but the handler settings are the project's own, from :mod:`coop.zenoh_session`):
+Variants (all but the handler settings are the project's own, from :mod:`coop.runtime.session`):
 
 - ``--plant queue``: Python callbacks push into a ``queue.SimpleQueue`` (the design before
   issue 10); ``recv``: one FIFO subscriber per reply key, ``recv()`` on the main thread;
@@ -15,9 +15,9 @@ Variants (all but the handler settings are the project's own, from :mod:`coop.ze
   (A fourth way, ``try_recv()`` with 20 µs sleeps, hung within seconds here: not measured.)
 - ``--client callback|recv``: the clients answer from a Python callback or from ``recv()``.
 - ``--tuned``: what the roles of ``coop run`` use: express publishers, fewer runtime threads
-  (:data:`coop.zenoh_session.LATENCY_RUNTIME`) and the CPUs kept out of deep idle states
-  (:mod:`coop.cpu_latency`); ``--low-latency`` adds Zenoh's low-latency transport, which
-  the roles leave off (see :func:`coop.zenoh_session.make_config`).
+  (:data:`coop.runtime.session.LATENCY_RUNTIME`) and the CPUs kept out of deep idle states
+  (:mod:`coop.runtime.cpu_latency`); ``--low-latency`` adds Zenoh's low-latency transport, which
+  the roles leave off (see :func:`coop.runtime.session.make_config`).
 
 Run: ``.venv/bin/python benchmarks/bench_floor.py [--rounds 5000] [--all]`` (``--all``: every
 variant, alternated, about 1 min).
@@ -37,8 +37,8 @@ import time
 import numpy as np
 import zenoh
 
-from coop import cpu_latency
-from coop.zenoh_session import (LATENCY_RUNTIME, free_port, local_endpoint, make_config,
+from coop.runtime import cpu_latency
+from coop.runtime.session import (LATENCY_RUNTIME, free_port, local_endpoint, make_config,
                                 open_session)
 
 PAYLOAD = bytes(48)

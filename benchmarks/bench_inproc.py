@@ -16,8 +16,8 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from coop.cli import resolve_scenario_path
-from coop.experiment import run_inproc
+from coop.scenarios import resolve_scenario_path
+from coop.launch.inproc import run_inproc
 from coop.scenario import load_scenario
 
 

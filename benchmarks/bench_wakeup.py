@@ -3,7 +3,7 @@
 One agent (the a465 of the paper scenario, in contact from step 30 000 on) computes steps
 back to back, then with a 0.5 ms sleep or wait before each step (as a control loop does
 between its periods), and then the same with the CPUs kept out of deep idle states through
-``/dev/cpu_dma_latency`` (:mod:`coop.cpu_latency`; root only). Figures: p50 of
+``/dev/cpu_dma_latency`` (:mod:`coop.runtime.cpu_latency`; root only). Figures: p50 of
 ``AgentNode.on_state`` plus ``prepare`` [µs] over 3000 steps, each mode in a process of its
 own (the PM QoS request lasts as long as the process).
 
@@ -27,7 +27,7 @@ def measure(mode: str, hold: bool, steps: int = 3000) -> float:
     """p50 [µs] of one step's compute after ``mode`` ("none", "spin", "sleep", "event")."""
     from agents.node import AgentNode
     from bus_schema import StateMsg
-    from coop import cpu_latency
+    from coop.runtime import cpu_latency
     from coop.scenarios import bundled
     from coop.scenario import load_scenario
     from plant.plant import Plant

@@ -9,6 +9,8 @@ same definitions without a session.
   behaviour in :mod:`bus_schema.base`).
 - :mod:`bus_schema.codec`: safe msgpack unpacking and validating field readers.
 - :mod:`bus_schema.errors`: :class:`BusSchemaError` and its rejection kinds.
+- :mod:`bus_schema.replies`: the replies to the plant's queries (pid, rejection counts).
+- :mod:`bus_schema.topology`: who publishes, subscribes to, queries and watches which key.
 - :mod:`bus_schema.guard`: :class:`SequenceGuard` and :class:`RejectCounter`.
 
 Receive loop sketch::
@@ -23,11 +25,12 @@ Receive loop sketch::
         ...
 """
 
-from . import keys
+from . import keys, topology
 from .codec import MAX_PAYLOAD_BYTES
-from .errors import REJECT_KINDS, BusSchemaError
+from .errors import REJECT_KINDS, BusSchemaError, ConfigError, CoopError
 from .guard import RejectCounter, SequenceGuard
 from .keys import BadNameError, check_name, new_run_id
+from .replies import PidReply, RejectsReply
 from .messages import (
     END_REASONS,
     MESSAGE_TYPES,
@@ -43,13 +46,17 @@ from .messages import (
 __all__ = [
     "BadNameError",
     "BusSchemaError",
+    "ConfigError",
+    "CoopError",
     "DiagMsg",
     "END_REASONS",
     "EndMsg",
     "MAX_PAYLOAD_BYTES",
     "MESSAGE_TYPES",
+    "PidReply",
     "REJECT_KINDS",
     "RejectCounter",
+    "RejectsReply",
     "RobotTruth",
     "SCHEMA_VERSION",
     "SequenceGuard",
@@ -58,5 +65,6 @@ __all__ = [
     "TruthMsg",
     "check_name",
     "keys",
+    "topology",
     "new_run_id",
 ]

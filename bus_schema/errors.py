@@ -1,4 +1,10 @@
-"""The one exception a bus payload or key can cause.
+"""The project's exception root, and the one exception a bus payload or key can cause.
+
+:class:`CoopError` and :class:`ConfigError` are the root of every error the project raises on
+purpose (re-exported by :mod:`coop.errors`, where the rest of the code imports them). They live
+here, in the lowest package, so that the bus's schema depends on nothing of the application
+while :class:`BusSchemaError` and :class:`bus_schema.keys.BadNameError` are still caught, like
+every other user-caused error, as one sentence by the command line.
 
 Every byte that arrives from Zenoh is untrusted: a peer from an older build, another
 experiment sharing the router, or plain corruption. Whatever is wrong, receivers see a
@@ -9,7 +15,27 @@ That keeps the receive loop to one ``except`` clause and lets
 
 from __future__ import annotations
 
-from coop.errors import CoopError
+
+
+class CoopError(Exception):
+    """Root of every error this project raises on purpose."""
+
+
+class ConfigError(CoopError):
+    """A scenario or command-line value is wrong.
+
+    Attributes:
+        field: dotted name of the offending field, e.g. ``robot[0].gains.K_R``.
+        value: the value that was found.
+        fix: one sentence that tells the user what to write instead.
+    """
+
+    def __init__(self, field: str, value: object, fix: str):
+        self.field = field
+        self.value = value
+        self.fix = fix
+        super().__init__(f"{field} = {value!r} is invalid: {fix}")
+
 
 #: Every value :attr:`BusSchemaError.kind` can take, in the order the checks run.
 REJECT_KINDS: tuple[str, ...] = (

@@ -11,8 +11,12 @@ key                                         direction                message
 ``coop/<run>/<robot>/diag``                 agent <robot> -> dash    DiagMsg
 ``coop/<run>/truth``                        plant -> dashboard       TruthMsg
 ``coop/<run>/end``                          plant -> everyone        EndMsg
+``coop/<run>/<robot>/pid``                  plant asks agent         PidReply
+``coop/<run>/<robot>/rejects``              plant asks agent         RejectsReply
 ``coop/<run>/alive/<role>``                 liveliness token         (none)
 ==========================================  =======================  ================
+
+Who publishes, subscribes to, queries and watches which key is :mod:`bus_schema.topology`.
 
 The state key carries joint positions only: the agents estimate velocities and forces
 with their observers, and ``truth`` (the only key with velocities and contact forces)
@@ -27,18 +31,19 @@ import re
 import secrets
 import time
 
-from coop.errors import ConfigError
-
-from .errors import BusSchemaError
+from .errors import BusSchemaError, ConfigError
 
 #: First chunk of every key, so a wildcard ``coop/**`` sees every experiment.
 PREFIX = "coop"
 
 # Kinds returned by parse(); the per-robot ones map to their key suffix.
 STATE, TORQUE, DIAG, TRUTH, END, ALIVE = "state", "torque", "diag", "truth", "end", "alive"
-PID = "pid"
-_ROBOT_SUFFIX = {STATE: "q", TORQUE: "tau", DIAG: "diag", PID: "pid"}
+PID, REJECTS = "pid", "rejects"
+_ROBOT_SUFFIX = {STATE: "q", TORQUE: "tau", DIAG: "diag", PID: "pid", REJECTS: "rejects"}
 _SUFFIX_KIND = {suffix: kind for kind, suffix in _ROBOT_SUFFIX.items()}
+
+#: The run of a key expression that matches every run id (access rules for any run).
+ANY_RUN = "*"
 
 #: Plain roles of liveliness tokens; agents use :func:`agent_role`.
 PLANT_ROLE, DASHBOARD_ROLE = "plant", "dashboard"
@@ -53,7 +58,7 @@ _RESERVED_ROBOT_NAMES = frozenset({ALIVE, TRUTH, END})
 class BadNameError(ConfigError, ValueError):
     """A run or robot name cannot be used as a key chunk.
 
-    Attributes are those of :class:`coop.errors.ConfigError`: ``field`` (``"run"`` or
+    Attributes are those of :class:`bus_schema.errors.ConfigError`: ``field`` (``"run"`` or
     ``"robot"``), ``value`` and ``fix``.
     """
 
@@ -98,10 +103,15 @@ def new_run_id() -> str:
     return check_name("run", f"{stamp}-{secrets.token_hex(4)}")
 
 
+def _run(run: str) -> str:
+    """``coop/<run>``; ``run`` may be :data:`ANY_RUN`, which makes a key expression for
+    every run (to subscribe to or to allow, never to publish on)."""
+    return f"{PREFIX}/{run if run == ANY_RUN else check_name('run', run)}"
+
+
 def _robot_key(run: str, robot: str, kind: str) -> str:
-    check_name("run", run)
-    check_name("robot", robot)
-    return f"{PREFIX}/{run}/{robot}/{_ROBOT_SUFFIX[kind]}"
+    head = _run(run)
+    return f"{head}/{check_name('robot', robot)}/{_ROBOT_SUFFIX[kind]}"
 
 
 def state(run: str, robot: str) -> str:
@@ -122,20 +132,26 @@ def diag(run: str, robot: str) -> str:
 def pid(run: str, robot: str) -> str:
     """Queryable of the agent of ``robot``, answering its process id: ``coop/<run>/<robot>/pid``.
 
-    The plant asks once it sees the agent's liveliness token, for metrics.json; the reply's
-    codec is in :mod:`coop.hello`.
+    The plant asks once it sees the agent's liveliness token, for metrics.json; the reply is
+    :class:`bus_schema.replies.PidReply`.
     """
     return _robot_key(run, robot, PID)
 
 
+def rejects(run: str, robot: str) -> str:
+    """Queryable of the agent of ``robot``, answering its rejection counts:
+    ``coop/<run>/<robot>/rejects`` (reply :class:`bus_schema.replies.RejectsReply`)."""
+    return _robot_key(run, robot, REJECTS)
+
+
 def truth(run: str) -> str:
     """Key of :class:`TruthMsg`, plant -> dashboard: ``coop/<run>/truth``."""
-    return f"{PREFIX}/{check_name('run', run)}/{TRUTH}"
+    return f"{_run(run)}/{TRUTH}"
 
 
 def end(run: str) -> str:
     """Key of :class:`EndMsg`, plant -> everyone: ``coop/<run>/end``."""
-    return f"{PREFIX}/{check_name('run', run)}/{END}"
+    return f"{_run(run)}/{END}"
 
 
 def agent_role(robot: str) -> str:
@@ -161,12 +177,12 @@ def alive(run: str, role: str) -> str:
         run: run id.
         role: ``"plant"``, ``"dashboard"`` or ``"agent/<robot>"`` (see :func:`agent_role`).
     """
-    return f"{PREFIX}/{check_name('run', run)}/{ALIVE}/{_check_role(role)}"
+    return f"{_run(run)}/{ALIVE}/{_check_role(role)}"
 
 
 def alive_all(run: str) -> str:
     """Key expression matching every liveliness token of a run: ``coop/<run>/alive/**``."""
-    return f"{PREFIX}/{check_name('run', run)}/{ALIVE}/**"
+    return f"{_run(run)}/{ALIVE}/**"
 
 
 def _chunks(run: str, key: str) -> list[str]:
@@ -198,7 +214,7 @@ def parse(run: str, key: str) -> tuple[str, str | None]:
 
     Returns:
         ``(kind, robot)`` with kind one of ``"state"``, ``"torque"``, ``"diag"``, ``"pid"``,
-        ``"truth"``, ``"end"``, ``"alive"``; ``robot`` is ``None`` for run-wide keys and
+        ``"rejects"``, ``"truth"``, ``"end"``, ``"alive"``; ``robot`` is ``None`` for run-wide keys and
         for liveliness keys of the plant or dashboard.
 
     Raises:

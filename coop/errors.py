@@ -3,29 +3,16 @@
 Every error that a user can cause (a wrong config, a wrong argument, a bad payload
 from the bus) is a subclass of :class:`CoopError`, and carries the offending values,
 so that the command line can print one sentence and exit without a traceback.
+
+:class:`CoopError` and :class:`ConfigError` are defined in :mod:`bus_schema.errors`, the
+lowest package, and re-exported here; :class:`SimulationError` is the plant's.
 """
 
 from __future__ import annotations
 
+from bus_schema.errors import ConfigError, CoopError
 
-class CoopError(Exception):
-    """Root of every error this project raises on purpose."""
-
-
-class ConfigError(CoopError):
-    """A scenario or command-line value is wrong.
-
-    Attributes:
-        field: dotted name of the offending field, e.g. ``robot[0].gains.K_R``.
-        value: the value that was found.
-        fix: one sentence that tells the user what to write instead.
-    """
-
-    def __init__(self, field: str, value: object, fix: str):
-        self.field = field
-        self.value = value
-        self.fix = fix
-        super().__init__(f"{field} = {value!r} is invalid: {fix}")
+__all__ = ["ConfigError", "CoopError", "SimulationError"]
 
 
 class SimulationError(CoopError):

@@ -82,7 +82,7 @@ class SceneGeometry:
     def log_static(self, rec, path_step_s: float = 0.01) -> None:
         """Shapes of every geom, the fixed geoms' poses, and each robot's desired path."""
         from coop import models
-        from coop.task_path import TaskPath
+        from coop.scenario.task_path import TaskPath
 
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for g, path in self.static_geoms + self.geoms:

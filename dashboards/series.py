@@ -66,8 +66,8 @@ class SeriesLogger:
 
     def __init__(self, rec, scenario, geometry=None):
         from coop import models
-        from coop.desired_force import DesiredForce
-        from coop.task_path import TaskPath
+        from coop.scenario.desired_force import DesiredForce
+        from coop.scenario.task_path import TaskPath
 
         self.rec, self.scenario, self.geometry = rec, scenario, geometry
         self.robots = tuple(scenario.robot_names)

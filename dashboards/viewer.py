@@ -14,28 +14,11 @@ from urllib.parse import quote
 
 import rerun as rr
 
-from coop.errors import ConfigError
-
-VIEWERS = ("spawn", "web", "none")
+from coop.options import VIEWERS, check_viewer, default_viewer  # noqa: F401 (the viewer choice is an option)
+from coop.runtime.session import free_port
 RRD_NAME = "recording.rrd"
 #: Memory the web viewer's gRPC server may buffer for late viewers (the file has everything).
 SERVER_MEMORY_LIMIT = "512MiB"
-
-
-def default_viewer() -> str:
-    """``spawn`` where a display exists (DISPLAY or WAYLAND_DISPLAY set), else ``none``."""
-    return "spawn" if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") else "none"
-
-
-def check_viewer(viewer: str | None) -> str:
-    """The viewer to use; ConfigError for a name not in VIEWERS or spawn without a display."""
-    viewer = viewer or default_viewer()
-    if viewer not in VIEWERS:
-        raise ConfigError("--viewer", viewer, f"use one of {', '.join(VIEWERS)}")
-    if viewer == "spawn" and default_viewer() != "spawn":
-        raise ConfigError("--viewer", viewer, "there is no display (DISPLAY is unset): "
-                                              "use --viewer web or --viewer none")
-    return viewer
 
 
 def _listening(port: int, wait_s: float = 3.0) -> bool:
@@ -60,8 +43,6 @@ def open_recording(run: str, out_dir: Path, viewer: str, blueprint, web_port: in
 
     Returns ``(rec, url)``: url is the web viewer's address (``web``), else None.
     """
-    from coop.zenoh_session import free_port
-
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream("coop", recording_id=run)

@@ -6,32 +6,42 @@ Each control period k, at t_k = k T:
   3. record the truth of row k, apply the torques and step the physics.
 
 A scenario's ``torque_delay_periods`` d delays the torques by d steps on the way in
-(:mod:`coop.torque_delay`), whatever the exchange.
+(:mod:`plant.torque_delay`), whatever the exchange.
 
 The exchange is the only thing that differs between in-process and Zenoh runs: an object
-with ``exchange(states: dict[str, StateMsg], truths) -> dict[str, (TorqueMsg, DiagMsg | None)]``.
+with ``exchange(states: dict[str, StateMsg], truths) -> dict[str, (TorqueMsg, DiagMsg | None)]``
+(:class:`plant.exchange.Exchange`).
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
 
-from agents.controller import initial_joint_positions
+import numpy as np
+
 from bus_schema import StateMsg
-from coop.recording import Recorder
-from coop.torque_delay import takes_during, with_torque_delay
+from coop.results.recording import Recorder
 from plant.encoders import Encoders
+from plant.exchange import Exchange
 from plant.plant import Plant
+from plant.torque_delay import takes_during, with_torque_delay
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
 
 
 class PlantLoop:
     """Owns the plant, the encoders and the recorder of one run."""
 
-    def __init__(self, scenario):
+    def __init__(self, scenario: Scenario, q0: Mapping[str, np.ndarray]):
+        """``q0``: robot name -> joint positions the arm starts at, at rest [rad] (the agents'
+        q_d(0), :func:`agents.node.initial_poses`: passed in, the plant knows no agent)."""
         self.scenario = scenario
         self.plant = Plant(scenario)
         for name in self.plant.robot_names:
-            self.plant.set_joint_positions(name, initial_joint_positions(scenario, name))
+            self.plant.set_joint_positions(name, q0[name])
         # One encoder set per robot, seeded apart, so adding a robot changes no other's noise.
         s = scenario.sensing
         self.encoders = {name: Encoders(s.encoder_counts_per_deg, s.noise_std_rad, s.seed + i)
@@ -41,7 +51,7 @@ class PlantLoop:
         self.compute_s = {name: [] for name in self.plant.robot_names}
         self.wall_s = 0.0
 
-    def run(self, exchange, progress=None, steps: int | None = None) -> None:
+    def run(self, exchange: Exchange, progress=None, steps: int | None = None) -> None:
         """Run ``steps`` control periods (the whole scenario by default).
 
         The exchange is called as ``exchange(states, truths, during)``: it sends the states,

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from coop import models, object_geometry
+from coop import models
+from coop.scenario import object_geometry
 
 #: Contact pair fingertip-object: solref = (time constant [s], damping ratio), and solimp.
 #: The time constant is a few physics steps: stiffer than MuJoCo's 0.02 s default, which let a

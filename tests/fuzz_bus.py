@@ -173,7 +173,7 @@ class HostileGenerator:
 def main(argv=None) -> int:
     import zenoh
 
-    from coop.zenoh_session import make_config, open_session
+    from coop.runtime.session import make_config, open_session
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--connect", required=True)

@@ -21,13 +21,13 @@ import numpy as np
 import pytest
 
 from bus_schema import StateMsg, TorqueMsg, keys
-from coop import rundir
-from coop.access import (DASHBOARD_USER, PLANT_USER, agent_user, client_config, users,
+from coop.results import rundir
+from coop.runtime.access import (DASHBOARD_USER, PLANT_USER, agent_user, client_config, users,
                          write_access_files)
-from coop.cli import resolve_scenario_path
+from coop.scenarios import resolve_scenario_path
 from coop.errors import ConfigError
 from coop.scenario import load_scenario
-from coop.zenoh_session import free_port, local_endpoint, make_config
+from coop.runtime.session import free_port, local_endpoint, make_config
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -194,7 +194,7 @@ def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
     message allowed that the run needs, and truth.npz bit-identical to the run without
     access control (the in-process run, which tests/test_distributed.py shows equal to the
     Zenoh run without it)."""
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
 
     out = tmp_path / "secure"
     p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short",
@@ -225,18 +225,17 @@ def test_coop_access_command(tmp_path):
 
 
 def test_unknown_user_is_a_config_error():
-    from coop.access import user_rules
+    from coop.runtime.access import user_rules
 
     with pytest.raises(ConfigError):
         user_rules("r1", ("a465",), "agent-a999")
 
 
 def test_agent_rules_name_exactly_the_keys_the_code_uses():
-    """A key renamed in bus_schema.keys or coop.faults must show up here, not as a silent
+    """A key renamed in bus_schema.keys or bus_schema.topology must show up here, not as a silent
     denial in a secure run."""
-    from coop.access import user_rules
-    from coop.agent_role import agent_keys
-    from coop.faults import rejects_key
+    from coop.runtime.access import user_rules
+    from agents.process import agent_keys
 
     run = keys.new_run_id()
     for robot in ("a465", "a255"):
@@ -244,5 +243,5 @@ def test_agent_rules_name_exactly_the_keys_the_code_uses():
                    for k in r["key_exprs"]}
         used = {k for ks in agent_keys(run, robot).values() for k in ks}
         used |= {keys.torque(run, robot), keys.diag(run, robot), keys.pid(run, robot),
-                 rejects_key(run, robot), keys.alive(run, keys.agent_role(robot))}
+                 keys.rejects(run, robot), keys.alive(run, keys.agent_role(robot))}
         assert allowed == used

@@ -1,4 +1,4 @@
-"""coop/cli.py: scenario overrides from the command line (no simulation)."""
+"""coop/cli/args.py and coop/scenario/overrides.py: scenario overrides from the command line (no simulation)."""
 
 from __future__ import annotations
 
@@ -6,14 +6,16 @@ import argparse
 
 import pytest
 
-from coop.cli import add_scenario_arguments, load_with_overrides, parse_set
+from coop.cli.args import add_scenario_arguments, scenario_options
+from coop.scenario.overrides import ScenarioOptions, load_with_overrides, parse_set
 from coop.errors import ConfigError
 
 
-def args(*argv: str) -> argparse.Namespace:
+def args(*argv: str) -> ScenarioOptions:
+    """The scenario flags, parsed as the CLI parses them."""
     p = argparse.ArgumentParser()
     add_scenario_arguments(p)
-    return p.parse_args(list(argv))
+    return scenario_options(p.parse_args(list(argv)))
 
 
 @pytest.mark.parametrize("item, expected", [

@@ -15,7 +15,7 @@ from agents.robot_model import RobotModel
 from coop import models
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
-from coop.task_path import TaskPath
+from coop.scenario.task_path import TaskPath
 
 N = 3  # joints per arm
 #: Shapes m x n of J_phi: the paper's single face (1 x 3) and, to show the algebra is general,

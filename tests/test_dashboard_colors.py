@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coop.cli import resolve_scenario_path
+from coop.scenarios import resolve_scenario_path
 from coop.scenario import load_scenario
 from dashboards.scene3d import SceneGeometry
 from dashboards.series import AXES, DESIRED_COLOR, MEASURED_COLOR, SeriesLogger, robot_color

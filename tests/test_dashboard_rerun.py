@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from bus_schema import DiagMsg, RobotTruth, TruthMsg
-from coop import rundir
+from coop.results import rundir
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 from dashboards import live as live_mod

@@ -20,7 +20,7 @@ from agents.robot_model import RobotModel
 from coop import models
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
-from coop.task_path import TaskPath
+from coop.scenario.task_path import TaskPath
 
 PAPER = load_scenario(bundled("paper"))
 SAMPLE_S = 0.01

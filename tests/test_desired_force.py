@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from coop.desired_force import DesiredForce
+from coop.scenario.desired_force import DesiredForce
 from coop.errors import ConfigError
 from coop.scenario import ForceSegment, load_scenario
 from coop.scenarios import bundled

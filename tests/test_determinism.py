@@ -13,8 +13,8 @@ import signal
 import numpy as np
 
 from bus_schema import keys
-from coop import rundir
-from coop.zenoh_session import free_port
+from coop.results import rundir
+from coop.runtime.session import free_port
 from tests.test_distributed import ROBOTS, coop, finish, role_args
 from tests.test_faults import _wait_for_steps
 

@@ -19,9 +19,9 @@ import numpy as np
 import pytest
 
 from bus_schema import keys
-from coop import rundir
-from coop.agent_role import agent_keys
-from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
+from coop.results import rundir
+from agents.process import agent_keys
+from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -78,7 +78,7 @@ def test_short_scenario_end_to_end_over_zenoh(zenoh_short):
 
 
 def test_inproc_and_zenoh_lockstep_are_bit_identical(zenoh_short, tmp_path):
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
 
     out, code, log = zenoh_short
@@ -220,7 +220,7 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     lat = m["latency_us"]
     assert 100 < lat["p50"] < 2000 + 300 and lat["p99"] < 4000, lat  # T = 4000 us
     assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
-    from coop import rt_priority
+    from coop.runtime import rt_priority
 
     if _fifo_allowed():  # the plant ran under SCHED_FIFO (coop/rt_priority.py), and the agents
         assert m["plant_rt_priority"] == rt_priority.DEFAULT_PRIORITY
@@ -237,7 +237,7 @@ def _fifo_allowed() -> bool:
 def test_a_torque_delay_is_the_same_over_zenoh_as_in_process(tmp_path):
     """scenario torque_delay_periods is applied by the plant loop, whatever the transport:
     lockstep over Zenoh equals in process bit for bit with d = 3 as with d = 0."""
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
 
     out = tmp_path / "zenoh"

@@ -37,7 +37,7 @@ from agents.controller import contact_face, initial_joint_positions
 from agents.law import control_torque
 from agents.robot_model import RobotModel
 from coop import models
-from coop.cli import resolve_scenario_path
+from coop.scenarios import resolve_scenario_path
 from coop.scenario import load_scenario
 
 MODELS = ("a465", "a255")

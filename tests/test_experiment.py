@@ -1,4 +1,4 @@
-"""`coop run --transport inproc` end to end (coop/cli.py, coop/experiment.py, coop/rundir.py):
+"""`coop run --transport inproc` end to end (coop/cli/, coop/launch/inproc.py, coop/results/):
 the run directory of issue 2, section 6, the closed-loop quality on the 6 s short scenario,
 determinism, and the command line's error handling.
 
@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coop import rundir
+from coop.results import rundir
 from coop.cli import main
-from coop.metrics import object_metrics, robot_metrics
+from coop.results.metrics import object_metrics, robot_metrics
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 
@@ -100,7 +100,7 @@ def test_truth_arrays_one_row_per_control_period(run_dir):
 
 
 def test_metrics_are_computed_from_truth(run_dir):
-    """metrics.json's figures equal coop.metrics applied to truth.npz (JSON floats round-trip)."""
+    """metrics.json's figures equal coop.results.metrics applied to truth.npz (JSON floats round-trip)."""
     m, truth = rundir.read_metrics(run_dir), rundir.read_truth(run_dir)
     sc = load_scenario(run_dir / rundir.SCENARIO)
     assert object_metrics(sc, truth) == {k: m[k] for k in ("object_held", "object_slip_mm")}
@@ -159,10 +159,10 @@ def test_oracle_is_refused_over_the_bus(tmp_path, capsys, monkeypatch):
     import types
 
     started = []
-    fake = types.ModuleType("coop.launcher")
+    fake = types.ModuleType("coop.launch.launcher")
     fake.run_distributed = lambda *a, **k: started.append(a) or 0
-    monkeypatch.setitem(sys.modules, "coop.launcher", fake)
-    monkeypatch.setattr("coop.launcher", fake, raising=False)
+    monkeypatch.setitem(sys.modules, "coop.launch.launcher", fake)
+    monkeypatch.setattr("coop.launch.launcher", fake, raising=False)
     status = main(["run", "--transport", "zenoh", "--velocity", "oracle", "--scenario", "short",
                    "--out", str(tmp_path / "out"), "--no-progress"])
     err = capsys.readouterr().err

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from bus_schema import StateMsg, TorqueMsg, keys
-from coop import rundir
-from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
+from coop.results import rundir
+from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 from tests.test_distributed import ROBOTS, coop, finish, role_args
 
 
@@ -173,7 +173,7 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     """SIGSTOP, not SIGKILL: the agent's liveliness token stays (its lease is 10 s), so only
     the plant's watchdog can see it. The plant waits for torques in ``recv()``, which has no
     timeout; the watchdog wakes it once a reply is ``--timeout`` overdue (checked every
-    coop.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
+    plant.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
     run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5")
     _wait_for_steps(port, run, 2500)  # t = 2.5 s: the lift, object squeezed
     frozen_at = time.time()

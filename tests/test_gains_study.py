@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from coop import models
-from coop.cli import resolve_scenario_path
-from coop.gains_study import (JOINT_SAMPLES, SEED, gains_rows, joint_space_inertia_eigs,
+from coop.scenarios import resolve_scenario_path
+from coop.analysis.gains_study import (JOINT_SAMPLES, SEED, gains_rows, joint_space_inertia_eigs,
                               theorem1_check)
 from coop.scenario import load_scenario
-from coop.scenario_io import scenario_from_dict, scenario_to_dict
+from coop.scenario.io import scenario_from_dict, scenario_to_dict
 
 #: min lambda_min(H(q)) over the JOINT_SAMPLES = 20000 seeded configurations [kg m^2] (measured;
 #: the path of short.toml and paper.toml gives larger ones: 0.26750 and 0.12110).

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from bus_schema import BusSchemaError, StateMsg, TorqueMsg, keys
-from coop import rundir
-from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
+from coop.results import rundir
+from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 from tests.test_distributed import ENV, REPO, ROBOTS, coop, finish, role_args
 from tests.fuzz_bus import CATEGORIES, HostileGenerator
 
@@ -58,10 +58,10 @@ def test_generator_is_seeded_and_covers_every_category():
 def test_wrong_key_is_counted_by_plant_and_agent():
     """Zenoh routes by key, so a wrong key cannot be produced over the bus; the check is
     exercised by handing the callbacks a sample on another key."""
-    from coop.agent_role import AgentProcess
+    from agents.process import AgentProcess
     from coop.scenario import load_scenario
-    from coop.cli import resolve_scenario_path
-    from coop.zenoh_exchange import ZenohExchange
+    from coop.scenarios import resolve_scenario_path
+    from plant.zenoh_exchange import ZenohExchange
 
     scenario = load_scenario(resolve_scenario_path("short"))
     run = keys.new_run_id()
@@ -81,7 +81,7 @@ def test_wrong_key_is_counted_by_plant_and_agent():
 
 
 def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
 
     run, port = keys.new_run_id(), free_port()

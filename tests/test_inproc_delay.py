@@ -13,8 +13,8 @@ import pytest
 
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
 from coop.errors import SimulationError
-from coop.inproc import InprocExchange
-from coop.torque_delay import TorqueDelay, with_torque_delay
+from coop.launch.inproc import InprocExchange
+from plant.torque_delay import TorqueDelay, with_torque_delay
 from coop.scenario import load_scenario, with_overrides
 from coop.scenarios import bundled
 
@@ -79,11 +79,12 @@ def test_a_non_finite_torque_ends_the_run_as_a_simulation_error():
 
 
 def test_the_plant_loop_applies_the_delay_to_any_exchange():
+    from agents.node import initial_poses
     from plant.loop import PlantLoop
 
     delay = 3
     scenario = with_overrides(SHORT, torque_delay_periods=delay)
-    loop = PlantLoop(scenario)
+    loop = PlantLoop(scenario, initial_poses(scenario))
     ex = InprocExchange(scenario)  # no delay of its own
     ex.agents = {name: FakeAgent() for name in SHORT.robot_names}
     loop.run(ex, steps=10)

@@ -15,7 +15,7 @@ import signal
 import time
 from pathlib import Path
 
-from coop import rundir
+from coop.results import rundir
 from tests.test_distributed import coop, finish
 
 

@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from coop import models
-from coop.desired_force import DesiredForce
-from coop.metrics import OFF_STAND_M, force_window, object_metrics, robot_metrics
+from coop.scenario.desired_force import DesiredForce
+from coop.results.metrics import OFF_STAND_M, force_window, object_metrics, robot_metrics
 from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict
 from coop.scenarios import bundled
-from coop.task_path import TaskPath
+from coop.scenario.task_path import TaskPath
 
 SHORT = load_scenario(bundled("short"))
 REL = 1e-9

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from test_metrics import SHORT, synthetic_truth
 
-from coop.metrics import OFF_STAND_M, loss_metrics, robot_metrics
+from coop.results.metrics import OFF_STAND_M, loss_metrics, robot_metrics
 
 
 def _truth():

@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coop import rundir
+from coop.results import rundir
 from coop.errors import ConfigError
-from coop.netfault import NetFaults
+from coop.runtime.netfault import NetFaults
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -90,7 +90,7 @@ def test_loss_in_lockstep_and_kinds_missing_are_refused(tmp_path):
 
 def test_delay_in_lockstep_does_not_change_the_numbers(tmp_path):
     """Lockstep waits for every message: a delayed one changes the wall time only."""
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
 
     out = tmp_path / "delayed"

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from bus_schema import keys
-from coop import rundir
+from coop.results import rundir
 
 REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -79,7 +79,7 @@ def in_ns(ns: str, *argv: str) -> subprocess.Popen:
 
 
 def test_lockstep_across_namespaces_equals_localhost(tmp_path):
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
 
     duration = "1.0"

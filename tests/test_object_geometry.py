@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coop import object_geometry as og
+from coop.scenario import object_geometry as og
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, scenario_from_dict, with_overrides
 from coop.scenarios import bundled

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 import pytest
 
-from coop.experiment import run_inproc
+from coop.launch.inproc import run_inproc
 from coop.scenario import load_scenario
-from coop.scenario_io import with_overrides
+from coop.scenario.io import with_overrides
 from coop.scenarios import bundled
 
 ROBOTS = ("a465", "a255")

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import pytest
 
-from coop.cli import resolve_scenario_path
-from coop.experiment import run_inproc
+from coop.scenarios import resolve_scenario_path
+from coop.launch.inproc import run_inproc
 from coop.scenario import load_scenario, with_overrides
 
 #: The observer run's figures, per robot: metric -> bound (~1.25x the measured value).

@@ -12,7 +12,7 @@ from coop import models
 from coop.errors import SimulationError
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
-from coop.task_path import TaskPath
+from coop.scenario.task_path import TaskPath
 from plant.plant import Plant
 
 SHORT = load_scenario(bundled("short"))

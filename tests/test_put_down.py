@@ -20,7 +20,7 @@ see README.md, "Known limitations".
 import numpy as np
 import pytest
 
-from coop import rundir
+from coop.results import rundir
 from coop.cli import main
 from coop.scenario import load_scenario
 from coop.scenarios import bundled

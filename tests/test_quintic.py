@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from coop.quintic import QuinticSegment, quintic_coefficients, quintic_hermite
+from coop.scenario.quintic import QuinticSegment, quintic_coefficients, quintic_hermite
 
 vec = st.lists(st.floats(-5.0, 5.0), min_size=3, max_size=3).map(np.array)
 

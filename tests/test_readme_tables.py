@@ -1,4 +1,4 @@
-"""The README's tables of figures are the studies' outputs (coop/readme_tables.py), not copies
+"""The README's tables of figures are the studies' outputs (coop/analysis/readme_tables.py), not copies
 made by hand: the committed README matches studies/*/table.csv, and the rewrite replaces
 exactly the marked section."""
 
@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from coop.errors import ConfigError
-from coop.readme_tables import README_TABLES, main, render, update_readme, updated
+from coop.analysis.readme_tables import README_TABLES, main, render, update_readme, updated
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -1,10 +1,10 @@
 """The real-time hold logic as units (issue 12, section 2): scripted replies on a fake clock.
 
-- :class:`coop.zenoh_exchange.ZenohExchange` in ``mode="realtime"``: zero torque before the
+- :class:`plant.zenoh_exchange.ZenohExchange` in ``mode="realtime"``: zero torque before the
   first valid reply, zero-order hold of the latest valid torque on a miss, a late reply used
   if it is the newest (and counted as late), the "deadline" fault after ``silence_s`` of
   silence, and after ``FIRST_REPLY_S`` when no reply ever came.
-- :class:`coop.agent_role.AgentProcess` with ``latest_only`` (real time): it skips to the
+- :class:`agents.process.AgentProcess` with ``latest_only`` (real time): it skips to the
   newest queued state, and the velocity sources integrate over the periods skipped.
 
 Two tests guard defects they found and that are fixed: a late *first* reply was dropped, and
@@ -12,7 +12,7 @@ the plant's first poll drifted to the deadline when sleeps overshoot.
 
 The fakes, and what each stands in for:
 
-- :class:`FakeClock` stands in for the wall clock of ``coop.zenoh_exchange`` (its module
+- :class:`FakeClock` stands in for the wall clock of ``plant.zenoh_exchange`` (its module
   ``time``: ``perf_counter``, ``sleep``, ``time``): a ``sleep`` advances it, nothing else does,
   so the timing of each scripted reply relative to the step's deadline is exact.
 - :class:`FakeSession` stands in for the plant's ``zenoh.Session``: its publishers record
@@ -37,11 +37,11 @@ import numpy as np
 import pytest
 
 from bus_schema import DiagMsg, StateMsg, TorqueMsg, keys
-from coop import zenoh_exchange
+from plant import zenoh_exchange
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
-from coop.scenario_io import with_overrides
-from coop.zenoh_exchange import FIRST_REPLY_S, ExchangeFault, ZenohExchange
+from coop.scenario.io import with_overrides
+from plant.zenoh_exchange import FIRST_REPLY_S, ExchangeFault, ZenohExchange
 
 SHORT = load_scenario(bundled("short"))
 ROBOTS = tuple(SHORT.robot_names)  # ("a465", "a255")
@@ -51,7 +51,7 @@ N = 3
 
 
 class FakeClock:
-    """Stands in for the module ``time`` of coop.zenoh_exchange (see the module docstring)."""
+    """Stands in for the module ``time`` of plant.zenoh_exchange (see the module docstring)."""
 
     def __init__(self):
         self.now = 100.0
@@ -315,8 +315,8 @@ def states_for(scenario, robot: str, seqs):
 
 def run_agent(scenario, robot, batches_of_seqs, monkeypatch):
     """An AgentProcess (real-time: latest_only) served the scripted states; what it published."""
-    from coop.agent_role import AgentProcess
-    from coop.zenoh_session import free_port, local_endpoint, make_config, open_session
+    from agents.process import AgentProcess
+    from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 
     run = keys.new_run_id()
     seqs = sorted({k for b in batches_of_seqs for k in b})
@@ -340,7 +340,7 @@ def test_the_agent_skips_to_the_newest_state_and_the_observer_integrates_over_th
     and from one that integrated state 4 over a single period."""
     from agents.node import AgentNode
     from agents.observer import Observer
-    from coop.agent_role import own_part
+    from agents.process import own_part
 
     robot = "a465"
     calls = []

@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coop import report, rundir
-from coop.experiment import run_inproc
+from coop.analysis import report
+from coop.results import rundir
+from coop.launch.inproc import run_inproc
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 

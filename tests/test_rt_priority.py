@@ -1,4 +1,4 @@
-"""coop/rt_priority.py: which priority the flags ask for, and that it takes effect.
+"""coop/runtime/rt_priority.py: which priority the flags ask for, and that it takes effect.
 
 The scheduling change is made in a child process, never in the test process itself. Where the
 machine can grant SCHED_FIFO (root on Linux, and the kernel lets this process take it: checked
@@ -7,37 +7,32 @@ child that has dropped root (uid/gid 65534, RLIMIT_RTPRIO 0), so both run on thi
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
 
 import pytest
 
-from coop import rt_priority
+from coop.runtime import rt_priority
 from coop.errors import ConfigError
 
 
-def ns(**kw) -> argparse.Namespace:
-    return argparse.Namespace(**kw)
-
-
 def test_default_is_fifo_in_realtime_only():
-    assert rt_priority.requested(ns(mode="realtime", rt_priority=None)) == rt_priority.DEFAULT_PRIORITY
-    assert rt_priority.requested(ns(mode="lockstep", rt_priority=None)) == 0
-    assert rt_priority.requested(ns(mode="realtime", rt_priority=0)) == 0
-    assert rt_priority.requested(ns(mode="lockstep", rt_priority=7)) == 7
+    assert rt_priority.requested("realtime", None) == rt_priority.DEFAULT_PRIORITY
+    assert rt_priority.requested("lockstep", None) == 0
+    assert rt_priority.requested("realtime", 0) == 0
+    assert rt_priority.requested("lockstep", 7) == 7
 
 
 @pytest.mark.parametrize("bad", [-1, 100, 1000])
 def test_out_of_range_is_a_config_error(bad):
     with pytest.raises(ConfigError) as err:
-        rt_priority.requested(ns(mode="realtime", rt_priority=bad))
+        rt_priority.requested("realtime", bad)
     assert err.value.field == "--rt-priority"
 
 
-IMPORT = "import argparse, os, resource; from coop import rt_priority as r; "
-APPLY = ("got = r.apply(argparse.Namespace(mode='realtime', rt_priority=5), 'test'); "
+IMPORT = "import os, resource; from coop.runtime import rt_priority as r; "
+APPLY = ("got = r.apply(r.requested('realtime', 5), 'test'); "
          "print(got, r.current())")
 #: Drop root in the child after the imports (nobody may not read the interpreter's library)
 #: and before the call: no right to SCHED_FIFO any more.

@@ -16,9 +16,10 @@ written beside it, per robot.
 import numpy as np
 import pytest
 
-from coop.inproc import InprocExchange
+from coop.launch.inproc import InprocExchange
 from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict
 from coop.scenarios import bundled
+from agents.node import initial_poses
 from plant.loop import PlantLoop
 
 DURATION_S = 5.0
@@ -63,7 +64,7 @@ def single_arm_scenario(robot: str):
 @pytest.fixture(scope="module", params=["a465", "a255"])
 def run(request):
     sc = single_arm_scenario(request.param)
-    loop = PlantLoop(sc)
+    loop = PlantLoop(sc, initial_poses(sc))
     loop.run(InprocExchange(sc))
     return request.param, sc, loop.recorder.truth(), loop.plant.counters[request.param]
 

@@ -16,7 +16,7 @@ from coop.cli import main
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, with_overrides
 from coop.scenarios import bundled
-from coop.study import STUDIES, Variant, run_study, run_variants, table_rows, update_studies_md
+from coop.analysis.study import STUDIES, Variant, run_study, run_variants, table_rows, update_studies_md
 
 SHORT = load_scenario(bundled("short"))
 
@@ -142,7 +142,7 @@ def test_mismatch_grid_changes_only_the_agents_belief():
 
 
 def test_table_cells_of_a_lost_object_and_missing_figures():
-    from coop.study_variants import LOSS_COLUMNS, ROBUSTNESS_COLUMNS
+    from coop.analysis.study_variants import LOSS_COLUMNS, ROBUSTNESS_COLUMNS
 
     v = [Variant("a", {"p": 1})]
     robot = {key: None for key, _, _ in ROBUSTNESS_COLUMNS}

@@ -19,11 +19,11 @@ from agents.controller import ControllerObserver
 from agents.law import control_torque, tangential_feedforward
 from agents.robot_model import RobotModel
 from coop.errors import ConfigError
-from coop.experiment import run_inproc
-from coop.rundir import read_truth
+from coop.launch.inproc import run_inproc
+from coop.results.rundir import read_truth
 from coop.scenario import TANGENTIAL_FORCES, load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
 from coop.scenarios import bundled
-from coop.tangential_force import GRAVITY_M_S2, TangentialForce, weight_blend, weight_share_N
+from coop.scenario.tangential_force import GRAVITY_M_S2, TangentialForce, weight_blend, weight_share_N
 
 HEAVY_KG = 0.5  # the issue's heavier box; the short scenario's friction (mu = 1) holds it
 
@@ -222,12 +222,12 @@ def test_three_fingers_carry_a_third_each(three, tmp_path):
 
 def test_an_agents_own_part_keeps_the_share_of_the_whole_grasp():
     """Over the bus each agent builds its controller from a scenario that holds its own robot
-    only (coop.agent_role.own_part): its share must still be m g / l with the run's l, not
+    only (agents.process.own_part): its share must still be m g / l with the run's l, not
     the whole weight (a bug a Zenoh run at 0.5 kg showed: force RMS 2.69 N instead of 0.09 N)."""
-    from coop.agent_role import own_part
+    from agents.process import own_part
     from coop.scenario import load_scenario
     from coop.scenarios import bundled
-    from coop.tangential_force import weight_share_N
+    from coop.scenario.tangential_force import weight_share_N
 
     for name, l in (("short", 2), ("three_short", 3)):
         sc = load_scenario(bundled(name))
@@ -244,7 +244,7 @@ def test_weight_share_over_zenoh_is_bit_identical_to_in_process(tmp_path):
     import subprocess
     import sys
 
-    from coop import rundir
+    from coop.results import rundir
 
     args = ["--scenario", "short", "--no-dashboard", "--no-progress",
             "--set", "object.mass_kg=0.5", "--set", "force.tangential=weight_share"]

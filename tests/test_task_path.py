@@ -9,7 +9,7 @@ import pytest
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, scenario_from_dict, with_overrides
 from coop.scenarios import bundled
-from coop.task_path import TaskPath
+from coop.scenario.task_path import TaskPath
 
 RADIUS = 0.0125  # a fingertip sphere radius [m]; any value >= 0 works
 PAPER = load_scenario(bundled("paper"))

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coop import rundir
+from coop.results import rundir
 from coop.scenarios import bundled
 from tests.test_dashboard_rerun import read_rrd
 
@@ -63,7 +63,7 @@ def test_the_three_contact_forces_carry_the_weight_and_balance(three_run):
 
 
 def test_three_robots_over_zenoh_equal_in_process_bit_for_bit(three_run, tmp_path):
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
 
     run_inproc(load_scenario(three_run / rundir.SCENARIO), tmp_path)
@@ -85,7 +85,7 @@ def test_the_dashboard_records_all_three_robots_and_the_prism(three_run):
 
 def test_four_fingers_hold_the_square_prism_in_process(tmp_path):
     """l = 4 (four_short.toml, the scaling benchmark's 4-agent case) holds too."""
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
 
     m = run_inproc(load_scenario(bundled("four_short")), tmp_path)

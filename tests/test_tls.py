@@ -23,13 +23,13 @@ import numpy as np
 import pytest
 
 from bus_schema import StateMsg, keys
-from coop import rundir
-from coop.access import PLANT_USER, agent_user, client_config, write_access_files
-from coop.cli import resolve_scenario_path
+from coop.results import rundir
+from coop.runtime.access import PLANT_USER, agent_user, client_config, write_access_files
+from coop.scenarios import resolve_scenario_path
 from coop.errors import ConfigError
 from coop.scenario import load_scenario
-from coop.tls import DEFAULT_HOSTS, write_ca
-from coop.zenoh_session import free_port, local_endpoint, make_config
+from coop.runtime.tls import DEFAULT_HOSTS, write_ca
+from coop.runtime.session import free_port, local_endpoint, make_config
 from tests.test_access_control import Counter  # counts samples, thread-safe
 
 REPO = Path(__file__).resolve().parents[1]
@@ -284,7 +284,7 @@ def test_bad_tls_files_stop_with_one_sentence(tmp_path, scenario):
 def test_a_lockstep_run_over_tls_equals_the_in_process_run(tmp_path):
     """`coop run --tls` (short, lockstep, 1 s): every role over tls/ with credentials and
     access control, and truth.npz bit-identical to the in-process run of the same second."""
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
 
     out = tmp_path / "tls"
     p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--tls",

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coop.zenoh_session import free_port
+from coop.runtime.session import free_port
 from dashboards.series import MEASURED_COLOR
 
 REPO = Path(__file__).resolve().parents[1]

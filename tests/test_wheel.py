@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pytest
 
-from coop import rundir
+from coop.results import rundir
 
 REPO = Path(__file__).resolve().parents[1]
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())

@@ -1,0 +1,207 @@
+"""``coop study NAME``: a named grid of scenario variants, run in process in parallel, tabulated.
+
+    coop study velocity [--scenario paper] [--jobs 2] [--out studies]
+    coop study gains    [--scenario paper] [--out studies]
+    coop study delay    [--scenario paper] [--jobs 2] [--out studies]
+    coop study mismatch [--scenario paper] [--jobs 2] [--out studies]
+    coop study mass     [--scenario short] [--jobs 1] [--out studies]
+
+A simulation study is a list of :class:`Variant` (a label, the table's parameter columns and the
+:func:`coop.scenario.with_overrides` changes). Each variant runs with :func:`coop.launch.inproc.
+run_inproc` (lockstep, bit-identical to a Zenoh run) in a pool of ``jobs`` processes, into
+``OUT/NAME/runs/LABEL/`` (metrics.json and scenario.toml; truth.npz is deleted once measured
+unless ``keep_truth``). Every figure of the table is one of metrics.json, computed from the
+recorded truth by :mod:`coop.results.metrics`. The study writes ``OUT/NAME/table.md``, ``table.csv``,
+``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table,
+and the README's tables copied from it (:mod:`coop.analysis.readme_tables`).
+A variant whose simulation fails (:class:`coop.errors.SimulationError`: a MuJoCo instability, or
+an agent's non-finite torque when its loop diverged) is still a row: its metrics cover the rows recorded up to the failure, with ``run_complete`` False.
+The variants and each study's columns are in :mod:`coop.analysis.study_variants`.
+
+The ``gains`` study is numeric (no simulation): see :mod:`coop.analysis.gains_study`.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import re
+import shutil
+from pathlib import Path
+
+from coop.analysis.gains_study import gains_study
+from coop.analysis.readme_tables import update_readme
+# The variants and the table columns of each study live in coop.analysis.study_variants.
+from coop.analysis.study_variants import (COLUMNS, NUMERIC_STUDIES, ROBOT_COLUMNS, STUDIES, Variant,  # noqa: F401 (re-exported)
+                                          delay_variants, mismatch_variants, sweep_variants,
+                                          velocity_variants)
+from coop.analysis.tables import markdown_table, write_table  # noqa: F401 (re-exported)
+from coop.errors import ConfigError, SimulationError
+from coop.launch.inproc import run_inproc
+from coop.results import rundir
+from coop.scenario import with_overrides
+
+def _run_one(job):
+    """Worker: run one variant in process; returns (label, metrics dict)."""
+    scenario, variant, out_dir, keep_truth = job
+    sc = with_overrides(scenario, **variant.overrides) if variant.overrides else scenario
+    try:
+        metrics = run_inproc(sc, out_dir)
+    except SimulationError:
+        # An unstable variant is a result, not a crash: run_inproc wrote metrics.json from the
+        # rows up to the failure (run_complete False, the fault in "faults").
+        metrics = rundir.read_metrics(out_dir)
+    if not keep_truth:
+        (Path(out_dir) / "truth.npz").unlink(missing_ok=True)
+    return variant.label, metrics
+
+
+def run_variants(scenario, variants: list[Variant], out_dir: Path, jobs: int = 2,
+                 keep_truth: bool = False, progress: bool = True) -> list[dict]:
+    """Run every variant (``jobs`` processes, a tqdm bar over variants); metrics in variant order."""
+    if not isinstance(jobs, int) or jobs < 1:
+        raise ConfigError("--jobs", jobs, "give a positive whole number of processes")
+    labels = [v.label for v in variants]
+    if len(set(labels)) != len(labels):
+        raise ConfigError("variants", labels, "give every variant of a study its own label")
+    from tqdm import tqdm
+
+    work = [(scenario, v, Path(out_dir) / "runs" / v.label, keep_truth) for v in variants]
+    results = {}
+    bar = tqdm(total=len(work), unit="run", desc=Path(out_dir).name, disable=not progress)
+    if jobs == 1 or len(work) == 1:
+        for job in work:
+            label, m = _run_one(job)
+            results[label] = m
+            bar.update()
+    else:
+        with multiprocessing.get_context("spawn").Pool(min(jobs, len(work))) as pool:
+            for label, m in pool.imap_unordered(_run_one, work):
+                results[label] = m
+                bar.update()
+    bar.close()
+    return [results[v.label] for v in variants]
+
+
+def _cell(fmt: str, value) -> str:
+    return "-" if value is None else fmt.format(value)  # None: e.g. an object never lost
+
+
+def table_rows(scenario, variants: list[Variant], metrics: list[dict], robot_columns=ROBOT_COLUMNS,
+               object_columns=()) -> tuple[list[str], list[list[str]]]:
+    """Header and rows: the parameter columns, per robot ``robot_columns``, then
+    ``object_columns`` (top-level metrics.json keys), then object_held."""
+    header = list(variants[0].params)
+    for r in scenario.robot_names:
+        header += [f"{r} {h}" for _, h, _ in robot_columns]
+    header += [h for _, h, _ in object_columns] + ["object_held"]
+    rows = []
+    for v, m in zip(variants, metrics):
+        row = [str(v.params[k]) for k in variants[0].params]
+        for r in scenario.robot_names:
+            row += [_cell(fmt, m["robots"][r][key]) for key, _, fmt in robot_columns]
+        row += [_cell(fmt, m.get(key)) for key, _, fmt in object_columns]
+        row.append(str(m["object_held"]))
+        rows.append(row)
+    return header, rows
+
+
+def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: list[dict],
+                 robot_columns=ROBOT_COLUMNS) -> None:
+    """figure.png: one panel per robot column metric, one bar per variant and robot (log y)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    names = scenario.robot_names
+    x = np.arange(len(variants))
+    width = 0.8 / len(names)
+    fig, axes = plt.subplots(len(robot_columns), 1, figsize=(max(8, 0.55 * len(variants) + 3), 11), sharex=True)
+    for ax, (key, head, _) in zip(axes, robot_columns):
+        for j, r in enumerate(names):
+            vals = [np.nan if m["robots"][r][key] is None else m["robots"][r][key] for m in metrics]
+            ax.bar(x + (j - (len(names) - 1) / 2) * width, vals, width, label=r)
+        ax.set_ylabel(head, fontsize=8)
+        shown = [m["robots"][r][key] for m in metrics for r in names]
+        shown = [v for v in shown if v is not None and np.isfinite(v)]  # a stopped run has none
+        if shown and all(v > 0 for v in shown):
+            ax.set_yscale("log")
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0].legend()
+    axes[-1].set_xticks(x, [" / ".join(str(p) for p in v.params.values()) for v in variants],
+                        rotation=60, ha="right", fontsize=7)
+    axes[-1].set_xlabel(" / ".join(variants[0].params), fontsize=8)
+    fig.suptitle(f"study {study_dir.name} ({scenario.name} scenario)")
+    fig.tight_layout()
+    fig.savefig(study_dir / "figure.png", dpi=110)
+    plt.close(fig)
+
+
+#: The hand-written heading that closes STUDIES.md: new study sections go above it.
+CONCLUSIONS = "## Conclusions"
+
+
+def update_studies_md(path: Path, name: str, body: str) -> None:
+    """Replace (or append) the section of study ``name`` in STUDIES.md, between its markers.
+
+    A hand-written block between ``<!-- findings:NAME -->`` and ``<!-- /findings:NAME -->``
+    inside the old section is kept, at the end of the new one."""
+    start, end = f"<!-- study:{name} -->", f"<!-- /study:{name} -->"
+    text = path.read_text() if path.exists() else "# Studies\n\nMade by `coop study NAME` (coop/study.py).\n\n"
+    pattern = re.compile(re.escape(start) + r".*?" + re.escape(end) + r"\n?", re.S)
+    old = pattern.search(text)
+    kept = re.search(rf"<!-- findings:{re.escape(name)} -->.*?<!-- /findings:{re.escape(name)} -->",
+                     old.group(0), re.S) if old else None
+    body = body.rstrip() + (f"\n\n{kept.group(0)}" if kept else "")
+    section = f"{start}\n## {name}\n\n{body}\n{end}\n"
+    if old:
+        text = pattern.sub(lambda _: section, text)
+    elif CONCLUSIONS in text:  # a new study goes before the hand-written conclusions
+        i = text.index(CONCLUSIONS)
+        text = text[:i] + section + "\n" + text[i:]
+    else:
+        text = text.rstrip("\n") + "\n\n" + section
+    path.write_text(text)
+
+
+def run_study(name: str, scenario, out: Path, jobs: int = 2, command: str | None = None,
+              variants: list[Variant] | None = None, keep_truth: bool = False,
+              progress: bool = True, studies_md: Path | None = None) -> dict:
+    """Run study ``name`` (or the given ``variants``) and write its files; returns a summary
+    {"dir", "header", "rows", "metrics"}. STUDIES.md defaults to next to ``out``."""
+    out = Path(out)
+    study_dir = out / name
+    command = command or f"coop study {name} --scenario {scenario.name} --jobs {jobs} --out {out}"
+    studies_md = studies_md or out.resolve().parent / "STUDIES.md"
+    if name in NUMERIC_STUDIES and variants is None:
+        md = gains_study(scenario, study_dir)
+        update_studies_md(studies_md, name, f"```bash\n{command}\n```\n\n{md}")
+        return {"dir": study_dir, "markdown": md}
+    if variants is None:
+        if name not in STUDIES:
+            raise ConfigError("study", name, f"give one of {sorted(STUDIES) + list(NUMERIC_STUDIES)}")
+        variants = STUDIES[name](scenario)
+    if not variants:
+        raise ConfigError("variants", variants, "give a study at least one variant")
+    if study_dir.exists():
+        shutil.rmtree(study_dir / "runs", ignore_errors=True)
+    metrics = run_variants(scenario, variants, study_dir, jobs=jobs, keep_truth=keep_truth, progress=progress)
+    return write_study_files(name, scenario, variants, metrics, out, command, studies_md)
+
+
+def write_study_files(name: str, scenario, variants: list[Variant], metrics: list[dict], out: Path,
+                      command: str, studies_md: Path) -> dict:
+    """table.md, table.csv, figure.png and the STUDIES.md section of a study whose runs are
+    done (``metrics`` in variant order, e.g. read back from OUT/NAME/runs/*/metrics.json)."""
+    study_dir = Path(out) / name
+    robot_columns, object_columns = COLUMNS.get(name, (ROBOT_COLUMNS, ()))
+    header, rows = table_rows(scenario, variants, metrics, robot_columns, object_columns)
+    md = write_table(study_dir, header, rows)
+    write_figure(study_dir, scenario, variants, metrics, robot_columns)
+    body = (f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {len(variants)} runs in process "
+            f"(lockstep), metrics from each run's truth (coop/metrics.py). Figure: "
+            f"[{name}/figure.png]({Path(out).name}/{name}/figure.png).\n\n{md}")
+    update_studies_md(studies_md, name, body)
+    update_readme(Path(studies_md).parent / "README.md", Path(out), name)  # its copies of this table
+    return {"dir": study_dir, "header": header, "rows": rows, "metrics": metrics}

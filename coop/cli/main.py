@@ -1,0 +1,205 @@
+"""The ``coop`` command.
+
+    coop run [--scenario paper] [--transport inproc] [--velocity observer] [--out DIR] ...
+    coop plant --run RUN_ID --scenario S --out DIR --listen tcp/0.0.0.0:7447 [--mode realtime]
+    coop agent --run RUN_ID --scenario S --robot a465 --connect tcp/PLANT_HOST:7447
+    coop dashboard --run RUN_ID --scenario S --connect tcp/PLANT_HOST:7447
+    coop --version          (also ``python -m coop ...``, see coop/__main__.py)
+
+``coop run --transport zenoh`` (the default) starts the three roles as processes on this
+host (:mod:`coop.launch.launcher`); each role can also be started by hand, on any host. Each
+command turns its flags into typed options once (:mod:`coop.cli.args`) and hands them to its
+entry point: :func:`plant.process.main`, :func:`agents.process.main`,
+:func:`dashboards.process.main`, the launcher or the in-process runner.
+
+A wrong argument or scenario value stops the program with one sentence naming the field and
+the fix (exit status 2); it never ends in a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from pathlib import Path
+
+from coop.analysis.study_variants import NUMERIC_STUDIES, STUDIES
+from coop.cli import args as flags
+from coop.cli.access import add_security_parsers
+from coop.errors import ConfigError, CoopError
+from coop.results.rundir import default_out_dir
+from coop.scenario.overrides import load_with_overrides
+from coop.scenarios import resolve_scenario_path
+
+# Each command imports what it runs only when it runs: `coop --version`, `coop access` and
+# `coop run --transport inproc` never load Zenoh, and the first two neither MuJoCo nor
+# Pinocchio nor Rerun (the imports inside the cmd_* functions below).
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    options = flags.run_options(args)
+    scenario = load_with_overrides(options.scenario)
+    out = Path(options.out) if options.out else default_out_dir(scenario.name)
+    options.validate(scenario)
+    if options.transport != "inproc":
+        from coop.launch import launcher  # heavy: the distributed runtime, zenoh
+
+        return launcher.run_distributed(scenario, out, options)
+    from coop.launch.inproc import run_inproc  # heavy: MuJoCo and Pinocchio
+    from coop.launch.progress import Progress, print_summary
+
+    progress = Progress(scenario, enabled=not options.no_progress)
+    try:
+        metrics = run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
+    finally:
+        progress.close()
+    print_summary(metrics, out)
+    return 0
+
+
+def cmd_plant(args: argparse.Namespace) -> int:
+    from agents.node import initial_poses  # heavy: Pinocchio (the agents' q_d(0))
+    from plant import process  # heavy: MuJoCo and zenoh
+
+    return process.main(flags.plant_options(args), initial_poses)
+
+
+def cmd_agent(args: argparse.Namespace) -> int:
+    from agents import process  # heavy: Pinocchio and zenoh
+
+    return process.main(flags.agent_options(args))
+
+
+def cmd_dashboard(args: argparse.Namespace) -> int:
+    from dashboards import process  # heavy: Rerun, MuJoCo and zenoh
+
+    return process.main(flags.dashboard_options(args))
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from coop.analysis.report import write_report  # heavy: matplotlib
+
+    fig, md = write_report(Path(args.dir))
+    print(f"wrote {fig} and {md}", file=sys.stdout)
+    return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from coop.analysis import study  # heavy: MuJoCo, Pinocchio and matplotlib
+    from coop.scenario import load_scenario
+
+    known = sorted(STUDIES) + list(NUMERIC_STUDIES)
+    if args.name not in known:
+        raise ConfigError("study", args.name, f"give one of {known}")
+    if args.jobs < 1:
+        raise ConfigError("--jobs", args.jobs, "give a positive whole number of processes")
+    scenario = load_scenario(resolve_scenario_path(args.scenario))
+    command = f"coop study {args.name} --scenario {args.scenario} --jobs {args.jobs} --out {args.out}"
+    res = study.run_study(args.name, scenario, Path(args.out), jobs=args.jobs, command=command,
+                          keep_truth=args.keep_truth)
+    print(f"wrote {res['dir']}/table.md")
+    return 0
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: print coop.cli.versions.version_text() to stdout and exit; the versions are
+    looked up only when asked for."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, nargs=0,
+                         help="print the versions of coop-control, zenoh, mujoco, pin and rerun, and exit")
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from coop.cli.versions import version_text
+
+        print(version_text())
+        parser.exit()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="coop", description=(
+        "Decentralized control of cooperative robots without velocity-force measurements."))
+    parser.add_argument("--version", action=_VersionAction)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run an experiment and write its run directory")
+    flags.add_scenario_arguments(run)
+    run.add_argument("--transport", choices=("inproc", "zenoh"), default="zenoh",
+                     help="inproc: one process; zenoh (default): plant, agents and dashboard "
+                          "as processes")
+    run.add_argument("--mode", choices=flags.MODES, default="lockstep",
+                     help="lockstep: the plant waits for every torque; realtime: wall clock")
+    run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    flags.add_timing_arguments(run)
+    flags.add_realtime_arguments(run)
+    run.add_argument("--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)")
+    run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
+    flags.add_viewer_argument(run)
+    run.set_defaults(func=cmd_run)
+    add_role_parsers(sub)
+    add_security_parsers(sub)  # `coop access`, run's --access-control, the --net-* flags
+    return parser
+
+
+def add_role_parsers(sub) -> None:
+    """`coop plant`, `coop agent` and `coop dashboard`: one process each (see coop.launch.launcher)."""
+    plant = sub.add_parser("plant", help="the simulation; writes the run directory")
+    flags.add_scenario_arguments(plant)
+    flags.add_role_arguments(plant)
+    plant.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
+    plant.add_argument("--mode", choices=flags.MODES, default="lockstep",
+                       help="lockstep: wait for every torque; realtime: wall clock, zero-order hold")
+    flags.add_timing_arguments(plant)
+    flags.add_realtime_arguments(plant)
+    plant.set_defaults(func=cmd_plant)
+
+    agent = sub.add_parser("agent", help="one robot's controller-observer")
+    flags.add_scenario_arguments(agent)
+    flags.add_role_arguments(agent)
+    agent.add_argument("--robot", required=True, help="name of the robot in the scenario, e.g. a465")
+    agent.add_argument("--mode", choices=flags.MODES, default="lockstep",
+                       help="realtime: compute on the newest state only, skipping stale ones")
+    agent.add_argument("--diag-every", type=int, default=10, metavar="STEPS",
+                       help="publish a DiagMsg for the dashboard every STEPS steps (default 10, "
+                            "the plant's --truth-every, with which they pair)")
+    flags.add_realtime_arguments(agent)
+    agent.set_defaults(func=cmd_agent)
+
+    dash = sub.add_parser("dashboard", help="watches the truth and the diagnostics")
+    flags.add_scenario_arguments(dash)
+    flags.add_role_arguments(dash)
+    flags.add_dashboard_arguments(dash)
+    dash.set_defaults(func=cmd_dashboard)
+
+    report = sub.add_parser("report", help="figure1.png and report.md of a run directory")
+    report.add_argument("dir", metavar="DIR", help="run directory (with truth.npz and metrics.json)")
+    report.set_defaults(func=cmd_report)
+
+    study = sub.add_parser("study", help="run a named grid of scenario variants; tables and figure")
+    study.add_argument("name", help=f"one of {sorted(STUDIES) + list(NUMERIC_STUDIES)}")
+    study.add_argument("--scenario", default="paper", help="scenario name or TOML file (default: paper)")
+    study.add_argument("--jobs", type=int, default=2, help="parallel processes (default: 2)")
+    study.add_argument("--out", default="studies", help="directory of the studies (default: studies)")
+    study.add_argument("--keep-truth", action="store_true", help="keep each run's truth.npz")
+    study.set_defaults(func=cmd_study)
+
+
+def main(argv: list[str] | None = None) -> int:
+    logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)  # inside: --version prints while parsing
+        return args.func(args)
+    except CoopError as error:
+        print(f"coop: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("coop: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # The reader of our stdout went away (`coop --version | head -1`): stop quietly, as
+        # the Python docs advise, without a second error when the interpreter flushes stdout.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141

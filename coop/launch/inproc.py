@@ -1,0 +1,81 @@
+"""``coop run --transport inproc``: plant and agents in one process, through the bus's messages.
+
+Every message is encoded and decoded exactly as over Zenoh, so the in-process run exercises
+the same schema, and the same bytes reach the same handlers. Only the oracle velocity variant
+needs something the bus never carries (the true joint velocity), and it exists only here.
+
+A non-finite torque from an agent (a diverged closed loop) raises
+:class:`coop.errors.SimulationError`, so the run stops there like a MuJoCo instability.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from agents.node import AgentNode, initial_poses
+from bus_schema import StateMsg, TorqueMsg, keys
+from coop.errors import SimulationError
+from coop.results.faults import fault_record
+from coop.results.summary import finish, stop_steps, summarize
+from plant.loop import PlantLoop
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
+
+
+class InprocExchange:
+    """Hands each StateMsg to its robot's AgentNode and returns its replies."""
+
+    def __init__(self, scenario: Scenario, velocity: str | None = None, run: str = "inproc"):
+        self.run = run
+        self.velocity = velocity or scenario.velocity
+        self.agents = {r.name: AgentNode(scenario, r.name, self.velocity) for r in scenario.robots}
+
+    def __call__(self, states: dict, truths: dict) -> dict:
+        replies = {}
+        for name, state in states.items():
+            agent = self.agents[name]
+            msg = StateMsg.decode(state.encode(), key=keys.state(self.run, name), n=agent.n)
+            qdot_true = truths[name].qdot if self.velocity == "oracle" else None
+            torque, diag = agent.on_state(msg, qdot_true, diag=False)  # no dashboard in process
+            if not np.all(np.isfinite(torque.tau)):
+                # The bus would reject it (and a lockstep Zenoh run time out); in process the
+                # diverged closed loop ends the run as an unstable simulation, recorded so far.
+                raise SimulationError(msg.sim_time_s, f"the agent of {name} computed a non-finite "
+                                      f"torque at step {msg.seq} (the closed loop diverged)")
+            torque = TorqueMsg.decode(torque.encode(), key=keys.torque(self.run, name), n=agent.n)
+            # The diagnostics feed no control path: they are handed over as they are.
+            replies[name] = (torque, diag)
+        return replies
+
+
+def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: float | None = None) -> dict:
+    """The scenario with plant and agents in this process; returns metrics.json's dict."""
+    steps = stop_steps(scenario, stop_after_s)
+    start = time.perf_counter()
+    loop = PlantLoop(scenario, initial_poses(scenario))
+    exchange = InprocExchange(scenario)
+    faults: list = []
+    try:
+        loop.run(exchange, progress=progress, steps=steps)
+    except SimulationError as error:
+        # Recorded in metrics.json (written below with the rows up to the failure), then raised.
+        faults.append(fault_record(keys.PLANT_ROLE, "simulation", error.time_s, str(error),
+                                   step=int(error.time_s / scenario.control_period_s + 1e-9)))
+        raise
+    finally:
+        truth = loop.recorder.truth()
+        wall_s = time.perf_counter() - start
+        pid = os.getpid()
+        metrics = summarize(scenario, truth, transport="inproc", mode="lockstep",
+                            velocity=exchange.velocity, wall_s=wall_s, plant_pid=pid,
+                            robot_pids={n: pid for n in scenario.robot_names}, faults=faults,
+                            compute_s=loop.compute_s, torque_counters=loop.plant.counters,
+                            extra={"loop_wall_s": loop.wall_s})
+        finish(out_dir, scenario, truth, metrics)
+    return metrics

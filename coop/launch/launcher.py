@@ -1,0 +1,173 @@
+"""``coop run --transport zenoh``: plant, one agent per robot and the dashboard as processes.
+
+The launcher
+  - writes the resolved scenario to ``<out>/scenario.toml`` and hands that file to every
+    child, so command-line overrides reach all of them identically;
+  - picks a free TCP port on 127.0.0.1 and a fresh run id; the plant listens (router), the
+    others connect (clients);
+  - starts each child in its own process group (``sys.executable -m coop.cli <role> ...``, :mod:`coop.launch.commands`),
+    so that a Ctrl-C in the terminal reaches the launcher only, which forwards SIGINT to its
+    children and to nothing else;
+  - shows the progress bar from the plant's TruthMsg (sim time, real-time factor, phase);
+  - waits for every child, and fails with one sentence if any of them failed;
+  - writes the children's real pids (``Popen.pid``) into metrics.json: "plant_pid", each
+    robot's "pid", and "dashboard_pid".
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from bus_schema import BusSchemaError, TruthMsg, keys
+from coop.errors import CoopError
+from coop.launch.commands import role_commands, secure_role_commands
+from coop.launch.progress import Progress, print_summary
+from coop.options import RunOptions
+from coop.results import rundir
+from coop.results.faults import describe_fault
+from coop.runtime.session import free_port, local_endpoint, make_config, open_session
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
+
+#: After the plant exits, how long the others may take to leave before being stopped [s].
+GRACE_S = 5.0
+#: Polling period of the children and of the progress bar [s].
+POLL_S = 0.1
+
+
+class ChildFailed(CoopError):
+    """A role process exited with a non-zero status."""
+
+
+def _spawn(cmds: dict) -> dict[str, subprocess.Popen]:
+    """Start every role in a session of its own (Ctrl-C reaches the launcher only).
+
+    The commands start with ``sys.executable`` and the children inherit the environment and
+    the working directory unchanged, so they import coop from the launcher's installation (a
+    wheel or an editable install), never from a path into a checkout. As with any
+    ``python -m``, a ``coop/`` folder in the working directory would come first.
+    """
+    return {name: subprocess.Popen(cmd, start_new_session=True) for name, cmd in cmds.items()}
+
+
+def _signal_all(procs: dict, sig: int) -> None:
+    for p in procs.values():
+        if p.poll() is None:
+            try:
+                p.send_signal(sig)  # by Popen object: only the processes we started
+            except ProcessLookupError:
+                pass
+
+
+def _wait_all(procs: dict, timeout_s: float) -> None:
+    deadline = time.monotonic() + timeout_s
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            pass
+
+
+class _TruthWatcher:
+    """Latest (seq, sim time) of the run's TruthMsg, for the progress bar."""
+
+    def __init__(self, session, run: str, robots):
+        self.latest: tuple[int, float] | None = None
+        key = keys.truth(run)
+
+        def on_truth(sample) -> None:
+            try:
+                msg = TruthMsg.decode(sample.payload.to_bytes(), key=key, robots=robots)
+            except BusSchemaError:
+                return  # the bar just skips a bad sample; the dashboard counts them
+            self.latest = (msg.seq, msg.sim_time_s)
+
+        self.sub = session.declare_subscriber(key, on_truth)
+
+
+def _dashboard_counters(out: Path) -> dict:
+    """"dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired" and
+    "dashboard_lag_s" (p50/p99/max [s] from a truth's arrival to its send to Rerun) from
+    ``out/dashboard.json``; None if the dashboard wrote no such file."""
+    try:
+        stats = json.loads((out / "dashboard.json").read_text())
+        return {"dashboard_dropped": int(stats["dropped"]), "dashboard_unpaired": int(stats["unpaired"]),
+                "dashboard_lag_s": stats.get("lag_s")}
+    except (OSError, ValueError, KeyError, TypeError):
+        return {"dashboard_dropped": None, "dashboard_unpaired": None, "dashboard_lag_s": None}
+
+
+def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
+    """Run ``scenario`` as separate processes over Zenoh; returns the exit status.
+
+    ``options`` were validated against ``scenario`` (:meth:`RunOptions.validate`).
+    """
+    net = options.net.faults(options.mode)
+    out = Path(out).resolve()
+    rundir.write_scenario(out, scenario)
+    run = keys.new_run_id()
+    endpoint = local_endpoint(options.port or free_port(), "tls" if options.tls else "tcp")
+    cmds = role_commands(out / rundir.SCENARIO, out, run, endpoint, scenario.robot_names, options, net)
+    cmds, access = secure_role_commands(cmds, scenario, run, options)  # --access-control, --tls
+    procs = _spawn(cmds)
+    progress = None
+    status, failed = 0, []
+    try:
+        with open_session(make_config(access.launcher_config if access else None,
+                                      connect=[endpoint], connect_timeout_s=30.0)) as session:
+            watcher = _TruthWatcher(session, run, scenario.robot_names)
+            plant_done_at = None
+            while any(p.poll() is None for p in procs.values()):
+                if watcher.latest is not None:
+                    if progress is None:  # start the RTF clock when the sim clock starts
+                        progress = Progress(scenario, enabled=not options.no_progress)
+                    k, t = watcher.latest
+                    progress(k - k % progress.every, t)
+                if procs["plant"].poll() is not None:
+                    plant_done_at = plant_done_at or time.monotonic()
+                    late = time.monotonic() - plant_done_at
+                    if late > 2 * GRACE_S:
+                        _signal_all(procs, signal.SIGKILL)  # it ignored the SIGTERM too
+                    elif late > GRACE_S:
+                        _signal_all(procs, signal.SIGTERM)  # a role that missed the end
+                time.sleep(POLL_S)
+    except KeyboardInterrupt:
+        _signal_all(procs, signal.SIGINT)
+        _wait_all(procs, GRACE_S)
+        _signal_all(procs, signal.SIGKILL)
+        status = 130
+    finally:
+        if progress is not None:
+            progress.close()
+        _wait_all(procs, GRACE_S)
+        _signal_all(procs, signal.SIGKILL)  # nothing the launcher started outlives it
+        _wait_all(procs, GRACE_S)
+        if access is not None:
+            access.remove()  # the credentials were for this run only
+    failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode != 0]
+    if status == 130:
+        print("coop: interrupted; the children were stopped", file=sys.stderr)
+        return 130
+    if failed:
+        print(describe_fault(out) or f"coop: error: {', '.join(failed)} failed; see the messages "
+              f"above (run directory: {out})", file=sys.stderr)
+        return 1
+    metrics = rundir.read_metrics(out)
+    metrics["plant_pid"] = procs["plant"].pid
+    for r in scenario.robot_names:
+        metrics["robots"][r]["pid"] = procs[f"agent {r}"].pid
+    if "dashboard" in procs:
+        metrics["dashboard_pid"] = procs["dashboard"].pid
+        metrics.update(_dashboard_counters(out))
+    metrics["launcher_pid"] = os.getpid()
+    rundir.write_metrics(out, metrics)
+    print_summary(metrics, out)
+    return 0

@@ -1,0 +1,211 @@
+"""What each command asks for, as frozen dataclasses: parsed once by the CLI, checked once here.
+
+The ``coop`` command (:mod:`coop.cli`) turns its flags into one of these and nothing below
+it sees a flag: the launcher takes a :class:`RunOptions`, and each process's entry point its
+own options (:func:`plant.process.main`, :func:`agents.process.main`,
+:func:`dashboards.process.main`). Each ``validate(scenario)`` holds every check that needs
+more than one flag or the scenario, and stops with one :class:`~coop.errors.ConfigError`
+naming the flag and the fix; as dm_control's ``rl/control.py`` refuses incompatible timing
+arguments in one place, the oracle check is :func:`check_bus_velocity`, and nowhere else.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+from bus_schema import keys
+from coop.errors import ConfigError
+from coop.runtime import rt_priority
+from coop.runtime.cpu_latency import DEFAULT_US
+from coop.runtime.netfault import NetFaults, NetOptions
+from coop.runtime.session import Endpoints
+from coop.scenario.overrides import ScenarioOptions
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
+
+#: Default wait for the other roles to appear on the bus [s].
+STARTUP_TIMEOUT_S = 30.0
+#: The dashboard's viewers (:mod:`dashboards.viewer`).
+VIEWERS = ("spawn", "web", "none")
+
+
+def check_bus_velocity(scenario: Scenario) -> None:
+    """The oracle needs the simulator's true velocity, which never goes over the bus."""
+    if scenario.velocity == "oracle":
+        raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc: "
+                                                  "the true velocity never goes over the bus")
+
+
+def default_viewer() -> str:
+    """``spawn`` where a display exists (DISPLAY or WAYLAND_DISPLAY set), else ``none``."""
+    return "spawn" if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") else "none"
+
+
+def check_viewer(viewer: str | None) -> str:
+    """The viewer to use; ConfigError for a name not in VIEWERS or spawn without a display."""
+    viewer = viewer or default_viewer()
+    if viewer not in VIEWERS:
+        raise ConfigError("--viewer", viewer, f"use one of {', '.join(VIEWERS)}")
+    if viewer == "spawn" and default_viewer() != "spawn":
+        raise ConfigError("--viewer", viewer, "there is no display (DISPLAY is unset): "
+                                              "use --viewer web or --viewer none")
+    return viewer
+
+
+@dataclass(frozen=True, kw_only=True)
+class Timing:
+    """The plant's exchange settings and the real-time ones, shared by run and plant.
+
+    Attributes:
+        mode: "lockstep" (the plant waits for every torque) or "realtime" (wall clock).
+        timeout: lockstep: a torque missing after this long is a fault [s].
+        deadline: realtime: torque k is due this long after step k starts [s]; None: T / 2.
+        truth_every: publish the truth every this many steps (0: never).
+        duration: stop after this much sim time [s]; None: the whole scenario.
+        rt_priority: SCHED_FIFO priority; None: the default of ``mode``.
+        cpu_dma_latency: CPU wake-up latency bound [µs]; None: left to the OS.
+    """
+
+    mode: str = "lockstep"
+    timeout: float = 1.0
+    deadline: float | None = None
+    truth_every: int = 10
+    duration: float | None = None
+    rt_priority: int | None = None
+    cpu_dma_latency: int | None = DEFAULT_US
+
+    @property
+    def priority(self) -> int:
+        """The SCHED_FIFO priority asked for (0: normal scheduling)."""
+        return rt_priority.requested(self.mode, self.rt_priority)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RunOptions(Timing):
+    """``coop run``: one experiment, in process or as processes over Zenoh."""
+
+    scenario: ScenarioOptions = field(default_factory=ScenarioOptions)
+    transport: str = "zenoh"
+    out: str | None = None
+    no_progress: bool = False
+    port: int | None = None
+    no_dashboard: bool = False
+    viewer: str | None = None
+    access_control: bool = False
+    tls: bool = False
+    net: NetOptions = field(default_factory=NetOptions)
+
+    def validate(self, scenario: Scenario) -> NetFaults | None:
+        """Every check of ``coop run`` that needs more than one flag; the network faults."""
+        if self.transport != "inproc":
+            check_bus_velocity(scenario)
+        if self.viewer and (self.transport == "inproc" or self.no_dashboard):
+            raise ConfigError("--viewer", self.viewer, "the viewer is the dashboard's: it needs "
+                                                       "--transport zenoh and no --no-dashboard")
+        _ = self.priority  # a bad --rt-priority stops here, before any process starts
+        if self.transport != "inproc":
+            if not self.no_dashboard and self.viewer:
+                check_viewer(self.viewer)
+            return self.net.faults(self.mode)
+        if self.mode != "lockstep":
+            raise ConfigError("--mode", self.mode, "real time needs --transport zenoh")
+        if self.net.requested:
+            raise ConfigError("--net-loss/--net-delay-ms/--net-jitter-ms", "set", "network faults are "
+                              "injected in the bus layer: they need --transport zenoh")
+        if self.access_control or self.tls:
+            raise ConfigError("--access-control/--tls", True, "access control and TLS are the "
+                                                              "bus's: they need --transport zenoh")
+        return None
+
+
+@dataclass(frozen=True, kw_only=True)
+class RoleOptions:
+    """What every process of a distributed run takes (``coop plant|agent|dashboard``).
+
+    Attributes:
+        scenario: the scenario and its overrides.
+        run: run id shared by every role of one experiment (the key namespace).
+        startup_timeout: give up if the other roles are not on the bus after this long [s].
+        endpoints: how to reach the bus.
+    """
+
+    scenario: ScenarioOptions = field(default_factory=ScenarioOptions)
+    run: str
+    startup_timeout: float = STARTUP_TIMEOUT_S
+    endpoints: Endpoints = field(default_factory=Endpoints)
+
+    def validate(self, scenario: Scenario) -> None:
+        keys.check_name("run", self.run)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PlantOptions(Timing, RoleOptions):
+    """``coop plant``: the simulation, which writes the run directory ``out``."""
+
+    out: str | None = None
+    net: NetOptions = field(default_factory=NetOptions)
+
+    def validate(self, scenario: Scenario) -> NetFaults | None:
+        """The plant's checks; returns its network faults (None: off)."""
+        check_bus_velocity(scenario)
+        if self.timeout <= 0:
+            raise ConfigError("--timeout", self.timeout, "give a positive number of seconds")
+        if self.truth_every < 0:
+            raise ConfigError("--truth-every", self.truth_every, "give 0 (never) or a step count")
+        super().validate(scenario)
+        return self.net.faults(self.mode)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AgentOptions(RoleOptions):
+    """``coop agent``: one robot's controller-observer.
+
+    Attributes:
+        robot: the robot's name in the scenario.
+        mode: "realtime": compute on the newest state only, skipping stale ones.
+        diag_every: publish a DiagMsg every this many steps.
+    """
+
+    robot: str
+    mode: str = "lockstep"
+    diag_every: int = 10
+    rt_priority: int | None = None
+    cpu_dma_latency: int | None = DEFAULT_US
+    net: NetOptions = field(default_factory=NetOptions)
+
+    def validate(self, scenario: Scenario) -> NetFaults | None:
+        """The agent's checks, all before any session opens; returns its network faults."""
+        super().validate(scenario)
+        scenario.robot(keys.check_name("robot", self.robot))  # ConfigError naming the valid robots
+        if self.diag_every < 1:
+            raise ConfigError("--diag-every", self.diag_every, "give a step count >= 1")
+        check_bus_velocity(scenario)
+        return self.net.faults(self.mode)
+
+
+@dataclass(frozen=True, kw_only=True)
+class DashboardOptions(RoleOptions):
+    """``coop dashboard``: watches the run and records it with Rerun.
+
+    Attributes:
+        out: directory of recording.rrd and dashboard.json.
+        viewer: "spawn", "web" or "none"; None: spawn where a display exists.
+        web_port: --viewer web: HTTP port of the web viewer; None: a free one.
+        linger: --viewer web: keep serving this long after the end of the run [s].
+    """
+
+    out: str | None = None
+    viewer: str | None = None
+    web_port: int | None = None
+    linger: float = 0.0
+
+    def validate(self, scenario: Scenario) -> str:  # type: ignore[override]
+        """The dashboard's checks; returns the viewer to use."""
+        super().validate(scenario)
+        viewer = check_viewer(self.viewer)
+        if self.linger < 0:
+            raise ConfigError("--linger", self.linger, "give 0 or a positive number of seconds")
+        return viewer

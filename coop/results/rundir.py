@@ -1,0 +1,55 @@
+"""The run directory every later part reads: metrics.json, truth.npz and scenario.toml."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+from coop.scenario import scenario_to_dict
+
+METRICS = "metrics.json"
+TRUTH = "truth.npz"
+SCENARIO = "scenario.toml"
+
+
+def default_out_dir(scenario_name: str) -> Path:
+    """``runs/<scenario>-<time>``: the run directory when no ``--out`` is given."""
+    return Path("runs") / f"{scenario_name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _json_safe(value):
+    """NaN and inf are not JSON: write them as null."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def write_scenario(out_dir: Path, scenario) -> None:
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    (Path(out_dir) / SCENARIO).write_text(tomli_w.dumps(scenario_to_dict(scenario)))
+
+
+def write_truth(out_dir: Path, truth: dict[str, np.ndarray]) -> None:
+    np.savez_compressed(Path(out_dir) / TRUTH, **truth)
+
+
+def write_metrics(out_dir: Path, metrics: dict) -> None:
+    (Path(out_dir) / METRICS).write_text(json.dumps(_json_safe(metrics), indent=2) + "\n")
+
+
+def read_truth(out_dir: Path) -> dict[str, np.ndarray]:
+    with np.load(Path(out_dir) / TRUTH) as f:
+        return {k: f[k] for k in f.files}
+
+
+def read_metrics(out_dir: Path) -> dict:
+    return json.loads((Path(out_dir) / METRICS).read_text())

@@ -1,0 +1,59 @@
+"""The plant's two questions to each agent, over Zenoh queries: its pid and its rejections.
+
+An agent declares both queryables before its liveliness token (Zenoh keeps a session's
+declarations in order on one link), so once the plant sees the token it can ask:
+
+- ``keys.pid(run, robot)`` -> :class:`bus_schema.PidReply`, for metrics.json's "pid";
+- ``keys.rejects(run, robot)`` -> :class:`bus_schema.RejectsReply`, the payloads the agent
+  rejected per kind, asked once after the loop and before the EndMsg, for
+  ``metrics.json["robots"][R]["agent_bus_rejects"]``.
+
+Like every payload from the bus a reply is untrusted: a bad or missing one gives pid -1 or
+counts None (e.g. for an agent that was killed), never a crash.
+"""
+
+from __future__ import annotations
+
+from bus_schema import BusSchemaError, PidReply, RejectsReply, keys
+
+#: How long the plant waits for a pid reply [s].
+PID_QUERY_TIMEOUT_S = 2.0
+#: How long the plant waits for an agent's rejection counts [s].
+REJECTS_QUERY_TIMEOUT_S = 0.5
+
+
+def serve_pid(session, run: str, robot: str, pid: int):
+    """Declare the queryable that answers with ``pid``; keep the returned object alive."""
+    payload = PidReply(pid).encode()
+    key = keys.pid(run, robot)
+    return session.declare_queryable(key, lambda query: query.reply(key, payload))
+
+
+def serve_rejects(session, run: str, robot: str, counter):
+    """Declare the queryable answering ``counter.as_dict()``; keep the returned object alive."""
+    key = keys.rejects(run, robot)
+    return session.declare_queryable(
+        key, lambda query: query.reply(key, RejectsReply(counter.as_dict()).encode()))
+
+
+def _ask(session, key: str, reply_type, timeout_s: float):
+    """The first valid reply to a query on ``key``, decoded; None if none came in time."""
+    for reply in session.get(key, timeout=timeout_s):
+        if reply.ok is not None:
+            try:
+                return reply_type.decode(reply.ok.payload.to_bytes(), key=key)
+            except BusSchemaError:
+                continue  # untrusted: a bad reply is no reply
+    return None
+
+
+def query_pid(session, run: str, robot: str) -> int:
+    """Ask the agent of ``robot`` for its pid; -1 if it does not answer in time."""
+    reply = _ask(session, keys.pid(run, robot), PidReply, PID_QUERY_TIMEOUT_S)
+    return -1 if reply is None else reply.pid
+
+
+def query_rejects(session, run: str, robot: str) -> dict[str, int] | None:
+    """Ask the agent of ``robot`` for its rejection counts; None if it does not answer."""
+    reply = _ask(session, keys.rejects(run, robot), RejectsReply, REJECTS_QUERY_TIMEOUT_S)
+    return None if reply is None else reply.counts

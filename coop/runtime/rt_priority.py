@@ -1,0 +1,56 @@
+"""Real-time scheduling of the plant and agent processes (``--rt-priority N``).
+
+A control loop on a shared machine is only as punctual as the scheduler lets it be: on 2 cores
+with other work running, a normal-priority agent was descheduled for up to 250 ms (BENCHMARKS.md).
+Robot controllers run under a real-time policy for that reason (libfranka asks for SCHED_FIFO on
+a PREEMPT_RT kernel). Here a role in ``--mode realtime`` puts its threads under SCHED_FIFO at
+priority N (1-99, default :data:`DEFAULT_PRIORITY`) before it opens its Zenoh session, so that
+the session's threads, created after, inherit it. The kernel's RT throttling
+(/proc/sys/kernel/sched_rt_runtime_us, 95 % by default) still leaves the rest of the machine
+some CPU if a loop ever spins.
+
+Without the right (root, or CAP_SYS_NICE, or an rtprio limit), the role says so in one line and
+runs with normal scheduling: lateness is then counted in deadline misses, not raised.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from coop.errors import ConfigError
+
+#: SCHED_FIFO priority of the plant and the agents in --mode realtime, unless --rt-priority.
+DEFAULT_PRIORITY = 20
+
+
+def requested(mode: str, rt_priority: int | None) -> int:
+    """The priority asked for (0: normal scheduling): ``rt_priority``, or by default
+    :data:`DEFAULT_PRIORITY` in ``mode`` "realtime"; ConfigError if out of range."""
+    if rt_priority is None:
+        return DEFAULT_PRIORITY if mode == "realtime" else 0
+    if rt_priority != 0 and not 1 <= rt_priority <= 99:
+        raise ConfigError("--rt-priority", rt_priority,
+                          "give a SCHED_FIFO priority from 1 to 99, or 0 for normal scheduling")
+    return rt_priority
+
+
+def apply(prio: int, role: str) -> int:
+    """Put this process under SCHED_FIFO priority ``prio`` (0: leave it); returns the priority
+    in force (0: none)."""
+    if prio == 0 or not hasattr(os, "sched_setscheduler"):
+        return 0
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+    except OSError as e:
+        print(f"coop {role}: running with normal scheduling, SCHED_FIFO {prio} was refused "
+              f"({e.strerror}): run as root, or grant CAP_SYS_NICE or an rtprio limit", file=sys.stderr)
+        return 0
+    return prio
+
+
+def current() -> int:
+    """SCHED_FIFO priority of this thread, 0 under any other policy."""
+    if not hasattr(os, "sched_getscheduler") or os.sched_getscheduler(0) != os.SCHED_FIFO:
+        return 0
+    return os.sched_getparam(0).sched_priority

@@ -1,0 +1,138 @@
+"""The dashboard process (``coop dashboard``): it watches a run and records it with Rerun.
+
+:func:`main` is its entry point: it takes :class:`coop.options.DashboardOptions` and parses
+no flag (the ``coop`` command does, :mod:`coop.cli`).
+
+It subscribes to the plant's TruthMsg and every agent's DiagMsg, and logs them to
+``DIR/recording.rrd`` and to the chosen viewer (``--viewer spawn|web|none``, see
+:mod:`dashboards.viewer`) on the blueprint of :mod:`dashboards.blueprint`. The plant never
+waits for it: a dashboard may join late, leave early, or not run at all. The Zenoh callbacks
+only queue the payloads; decoding and logging happen on a worker thread
+(:mod:`dashboards.live`), which drops and counts what it cannot keep up with. At exit it
+writes ``DIR/dashboard.json`` (counters: "dropped", "unpaired", "logged_samples",
+"rejected", "received"), which the launcher merges into metrics.json.
+
+Exit status: 0 after an EndMsg (whatever its reason: the dashboard itself did not fail);
+1 if no EndMsg arrives and the plant disappears, or no plant appears within
+``--startup-timeout``; 130 on Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from bus_schema import BusSchemaError, EndMsg, keys, topology
+from coop.options import DashboardOptions
+from coop.results.rundir import default_out_dir
+from coop.runtime.liveliness import RunMember, sigterm_as_interrupt
+from coop.runtime.session import open_session
+from coop.scenario.overrides import load_with_overrides
+from dashboards.blueprint import build_blueprint
+from dashboards.live import LiveDashboard
+from dashboards.scene3d import SceneGeometry
+from dashboards.series import SeriesLogger
+from dashboards.viewer import open_recording
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
+
+DASHBOARD_JSON = "dashboard.json"
+#: Longest wait for the recording's sinks at exit [s]: a viewer that never came up (a spawn
+#: without a working display) must not hold the dashboard forever.
+FLUSH_TIMEOUT_S = 5.0
+
+
+class DashboardProcess(RunMember):
+    """Follows one run: its end, the plant's liveliness, and the data (see LiveDashboard)."""
+
+    def __init__(self, session, run: str, scenario: Scenario, live: LiveDashboard):
+        super().__init__(run)
+        self.live = live
+        self.rejects = live.rejects
+        # Its row of the bus's topology table: truth, every diag and the end; the plant's token.
+        bus = topology.role_keys(run, topology.DASHBOARD, scenario.robot_names)
+        subs = bus.subscribes
+        self.subs = [session.declare_subscriber(subs[keys.TRUTH][None], live.on_truth),
+                     session.declare_subscriber(subs[keys.END][None], self._on_end),
+                     session.liveliness().declare_subscriber(
+                         bus.watches[keys.ALIVE][None], self.on_plant, history=True)]
+        for r, key in subs[keys.DIAG].items():
+            self.subs.append(session.declare_subscriber(key, live.diag_callback(r)))
+        self.token = session.liveliness().declare_token(bus.holds[keys.ALIVE][None])
+
+    @property
+    def counts(self) -> dict:
+        return self.live.counts
+
+    def _on_end(self, sample) -> None:
+        try:
+            end = EndMsg.decode(sample.payload.to_bytes(), key=keys.end(self.run))
+        except BusSchemaError as error:
+            self.rejects.add(error)
+            return
+        self.finish(0, f"run ended ({end.reason}) at t = {end.sim_time_s:.3f} s")
+
+
+def start_recording(scenario: Scenario, run: str, out: Path, viewer: str, web_port=None):
+    """The Rerun side: recording (file + viewer), static scene, styles; returns (logger, rec, url)."""
+    rec, url = open_recording(run, out, viewer, build_blueprint(scenario.robot_names), web_port=web_port)
+    geometry = SceneGeometry(scenario)
+    geometry.log_static(rec)
+    logger = SeriesLogger(rec, scenario, geometry)
+    logger.log_styles({r: len(a) for r, a in geometry.robot_qpos.items()})
+    logger.log_arrow_styles()
+    return logger, rec, url
+
+
+def main(options: DashboardOptions) -> int:
+    """Entry point of the dashboard process (``coop dashboard``); returns the exit status."""
+    sigterm_as_interrupt()
+    scenario = load_with_overrides(options.scenario)
+    viewer = options.validate(scenario)
+    run = options.run
+    out = Path(options.out) if options.out else default_out_dir(scenario.name)
+    out.mkdir(parents=True, exist_ok=True)
+    live = LiveDashboard(scenario, run)  # queues from the first sample on, logs once attached
+    rec = None
+    status = 130
+    try:
+        with open_session(options.endpoints.config(connect_timeout_s=options.startup_timeout)) as session:
+            dash = DashboardProcess(session, run, scenario, live)  # subscribe first: miss nothing
+            try:
+                logger, rec, url = start_recording(scenario, run, out, viewer, options.web_port)
+                live.attach(logger)
+                if url:
+                    print(f"coop dashboard: web viewer at {url}", flush=True)
+                status = dash.wait(options.startup_timeout)
+            except KeyboardInterrupt:
+                print("coop dashboard: interrupted", file=sys.stderr)
+            time.sleep(0.2)  # the last truth may trail the end message
+    finally:
+        live.close()
+        stats = {**live.stats(), "cpu_s": round(time.process_time(), 3)}  # all threads [s]
+        (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
+        try:
+            if rec is not None:
+                rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except RuntimeError as error:  # a viewer that went away; the file sink is flushed first
+            print(f"coop dashboard: warning: the viewer did not take all the data ({error})",
+                  file=sys.stderr)
+    if rec is None:
+        return status
+    if url and status == 0 and options.linger > 0:
+        try:
+            time.sleep(options.linger)
+        except KeyboardInterrupt:
+            pass
+    rec.disconnect()
+    if status == 130:
+        return 130
+    counts = ", ".join(f"{v} {k}" for k, v in stats["received"].items())
+    print(f"coop dashboard: {dash.message}; received {counts}; {stats['rejected']} payloads rejected, "
+          f"{stats['dropped']} dropped; {stats['logged_samples']} samples in {out / 'recording.rrd'}",
+          file=sys.stderr if status else sys.stdout)
+    return status

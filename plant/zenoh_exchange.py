@@ -1,0 +1,350 @@
+"""The plant's side of the bus: the exchange that :class:`plant.loop.PlantLoop` calls each step.
+
+Each step k it publishes every robot's StateMsg k on that robot's own key, then collects
+TorqueMsg k from every agent (it carries the agent's qdot_hat and q_d, which the plant
+records; the DiagMsgs go to the dashboard only). The torque subscribers are FIFO channels
+that the plant's own thread drains: no Python callback thread sits between Zenoh and the
+loop (each one cost a thread wake-up and two GIL hand-offs per message, BENCHMARKS.md), and
+all decoding and checking happens on the plant's thread, so the bookkeeping needs no lock.
+Lockstep blocks in ``recv()``; real time polls with ``try_recv()`` and short sleeps, since
+``recv()`` has no timeout and the deadline must be kept to the tens of µs. Rare events (an
+agent's liveliness token gone, a lockstep timeout) wake a blocked ``recv()`` with a
+session-local sample (:data:`WAKE`), which never leaves this process.
+
+Two modes:
+
+- ``lockstep``: wait for every reply of step k; a reply missing after ``timeout_s`` is a
+  fault (:class:`ExchangeFault`). The numbers are the in-process ones, bit for bit.
+- ``realtime``: step k starts at wall time start + k T. Replies of step k are awaited until
+  start + k T + deadline; a robot whose torque k is not there by then keeps its latest valid
+  torque (zero-order hold) and counts a deadline miss. Replies of step k that arrive later
+  are counted as late and still used if they are the newest.
+
+Every payload is untrusted: a failed decode or sequence check is counted in ``rejects`` and
+the payload dropped, never applied; a sample whose key is not the one subscribed to counts
+as "wrong_key". Only a well-formed message whose seq is exactly the step being collected can
+be used: replays (stale or duplicate seq) and messages from the future are rejected. What
+this layer cannot tell apart is a forged, well-formed message with the right seq that
+arrives before the agent's own; keeping strangers off the torque keys is the job of
+Zenoh's access control (README, "Safety and security").
+
+Faults (:class:`ExchangeFault`, with the role, the kind and the wall time it was detected):
+"agent_gone" (the agent's liveliness token disappeared: a SIGKILLed process's within a few
+ms), "timeout" (lockstep: a reply missing after ``timeout_s``), "deadline" (real time: no
+valid torque at all, late ones included, from one agent for ``silence_s``, i.e. a frozen
+agent, whose token would only go at its lease). Deadline misses alone are not a fault:
+on 2 shared cores a slow but alive agent misses many, and the zero-order hold covers them.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+
+import numpy as np
+
+import zenoh
+from bus_schema import (BusSchemaError, RejectCounter, RobotTruth, SequenceGuard,
+                        TorqueMsg, TruthMsg, keys, topology)
+from coop.errors import CoopError
+
+TAU, GONE = "tau", "gone"
+
+
+#: Real time: an agent from which no valid torque (late ones included) arrived for this
+#: long is frozen: a fault [s]. libfranka stops after 20 lost packets in a row (20 ms at
+#: 1 kHz); an agent on 2 shared cores can be late for longer and still be alive.
+SILENCE_S = 0.25
+#: Real time: the agents' first torque may take this long after the first state [s].
+FIRST_REPLY_S = 2.0
+#: Real time: sleep between two polls of the torque channels while waiting [s].
+POLL_S = 50e-6
+#: Real time: when a torque is already waiting at the first poll, the plant overslept its
+#: arrival by an unknown amount, so the typical wait is lowered by this fraction instead of
+#: learnt from the time it was found (which made it ratchet up to the deadline).
+EARLY_DECAY = 0.005
+#: Lockstep: how often the watchdog looks for a reply overdue by ``timeout_s`` [s]; the
+#: timeout is thus kept to within this.
+WATCHDOG_S = 0.05
+#: Attachment of the session-local samples that wake the plant's blocked ``recv()``.
+WAKE = b"coop-wake"
+
+
+class ExchangeFault(CoopError):
+    """The plant cannot go on: a reply timed out in lockstep, or an agent went away.
+
+    Attributes:
+        role: liveliness role of the agent at fault, e.g. ``"agent/a465"``.
+        kind: ``"agent_gone"``, ``"timeout"`` or ``"deadline"``.
+        step: control step k at which it was detected.
+        detected_unix_s: wall time (time.time()) at which the plant learned of it [s]:
+            for "agent_gone", when the liveliness DELETE reached the plant.
+    """
+
+    def __init__(self, message: str, *, role: str = "", kind: str = "timeout", step: int = 0,
+                 detected_unix_s: float | None = None):
+        super().__init__(message)
+        self.role, self.kind, self.step = role, kind, step
+        self.detected_unix_s = time.time() if detected_unix_s is None else detected_unix_s
+
+
+class ZenohExchange:
+    """Publish states, collect torques and diagnostics, over one Zenoh session.
+
+    Args:
+        session: an open zenoh.Session.
+        run: run id (key namespace).
+        scenario: the scenario (robot names, control period T [s], phases).
+        n: robot name -> number of joints.
+        mode: ``"lockstep"`` or ``"realtime"``.
+        timeout_s: lockstep: longest wait for a reply [s].
+        deadline_s: realtime: time after the start of step k by which torque k must be in [s].
+        truth_every: publish a TruthMsg every this many steps (0: never) [steps].
+        object_pose: callable returning the object's (pos [m], quat wxyz), for the TruthMsg.
+        net: :class:`coop.runtime.netfault.NetFaults` to inject on the state and truth puts, or None.
+    """
+
+    def __init__(self, session, run: str, scenario, n: dict[str, int], *, mode: str = "lockstep",
+                 timeout_s: float = 1.0, deadline_s: float | None = None, truth_every: int = 10,
+                 object_pose=None, silence_s: float = SILENCE_S, net=None):
+        self._object_pose = object_pose
+        self.run, self.scenario, self.n, self.mode = run, scenario, n, mode
+        self.names = tuple(scenario.robot_names)
+        self.timeout_s = timeout_s
+        self.T = scenario.control_period_s
+        self.deadline_s = 0.5 * self.T if deadline_s is None else deadline_s
+        self.truth_every = truth_every
+        self.rejects = RejectCounter()
+        self._events: deque = deque()  # (GONE, robot, detected_unix_s), from Zenoh's threads
+        bus = topology.role_keys(run, topology.PLANT, self.names)  # the plant's row of the table
+        block = zenoh.CongestionControl.BLOCK  # lockstep must never lose a state silently
+        # express: sent at once, not batched with what follows (BENCHMARKS.md, the floor)
+        self.state_pubs = {r: session.declare_publisher(key, congestion_control=block, express=True)
+                           for r, key in bus.publishes[keys.STATE].items()}
+        self.truth_pub = session.declare_publisher(bus.publishes[keys.TRUTH][None])
+        if net is not None:  # injected network faults (coop.runtime.netfault), off by default
+            self.state_pubs = {r: net.wrap(p, "state", r) for r, p in self.state_pubs.items()}
+            self.truth_pub = net.wrap(self.truth_pub, "truth")
+        self.guards = {}
+        self.subs = {}
+        self._wakes = {}
+        local = zenoh.Locality.SESSION_LOCAL
+        for r in self.names:
+            key = bus.subscribes[keys.TORQUE][r]
+            self.guards[TAU, r] = SequenceGuard(key)
+            self.subs[r] = session.declare_subscriber(key)  # FIFO channel, drained in _collect
+            self._wakes[r] = session.declare_publisher(key, allowed_destination=local)
+        self._waiting_since: float | None = None  # perf_counter when the wait began
+        self._expected = 0.0  # real time: typical wait for a torque [s], a running mean
+        self._sleeps = 0  # real time: sleeps so far in the current wait
+        self._closed = threading.Event()
+        if mode == "lockstep":
+            threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
+        # Step bookkeeping [s on time.perf_counter's clock].
+        self.sent_at: dict[int, float] = {}
+        self.latency_s = {r: [] for r in self.names}
+        self.held: dict[str, TorqueMsg] = {}
+        self.miss = dict.fromkeys(self.names, 0)
+        self.silence_s = silence_s
+        self.heard: dict[str, float] = {}  # robot -> perf_counter of its newest valid torque
+        self.late = dict.fromkeys(self.names, 0)
+        self.start: float | None = None
+        self.k = -1
+        self.wait_s = 0.0  # wall time spent waiting for torques [s]
+
+    def agent_gone(self, robot: str) -> None:
+        """Called (from any thread) when an agent's liveliness token disappears."""
+        self._events.append((GONE, robot, time.time()))
+        self._wake_all()
+
+    def _wake_all(self) -> None:
+        for pub in self._wakes.values():
+            pub.put(b"", attachment=WAKE)
+
+    def _watchdog(self) -> None:
+        # Lockstep's recv() has no timeout: wake it once a reply is overdue.
+        while not self._closed.wait(WATCHDOG_S):
+            since = self._waiting_since
+            if since is not None and time.perf_counter() - since > self.timeout_s:
+                self._wake_all()
+
+    def close(self) -> None:
+        """Stop the watchdog (the session's close ends the subscriptions)."""
+        self._closed.set()
+
+    # --- one step ---
+    def __call__(self, states: dict, truths: dict, during=None) -> dict:
+        """Step k: publish the states, run ``during()`` (the plant's recording) and the
+        TruthMsg while the agents compute, then collect the torques."""
+        k = next(iter(states.values())).seq
+        self.k = k
+        if self.mode == "realtime":
+            if self.start is None:
+                self.start = time.perf_counter()
+            pause = self.start + k * self.T - time.perf_counter()
+            if pause > 0:
+                time.sleep(pause)
+        now = time.perf_counter()
+        self.sent_at[k] = now
+        self.sent_at.pop(k - 1000, None)  # keep a second of history for late replies
+        for r in self.names:
+            self.state_pubs[r].put(states[r].encode())
+        if during is not None:
+            during()
+        if self.truth_every and k % self.truth_every == 0:
+            self._publish_truth(k, truths)
+        if self.mode == "realtime":
+            until = self.start + k * self.T + self.deadline_s
+        else:
+            until = now + self.timeout_s
+        waited = time.perf_counter()
+        got = self._collect(k, until)
+        self.wait_s += time.perf_counter() - waited
+        replies = {}
+        for r in self.names:
+            tau = got.get((TAU, r))
+            if tau is None:  # only in real time: lockstep raised already
+                self.miss[r] += 1
+                heard = self.heard.get(r)
+                silent = time.perf_counter() - (heard if heard is not None else self.start)
+                if silent > (self.silence_s if heard is not None else FIRST_REPLY_S):
+                    raise ExchangeFault(
+                        f"no torque from the agent of {r} for {silent * 1e3:.0f} ms (step {k})",
+                        role=f"agent/{r}", kind="deadline", step=k)
+                tau = self.held.get(r)
+                if tau is None:  # nothing valid yet: no torque rather than a guess
+                    # Not held: a late first reply (seq 0 too) replaces it when it comes.
+                    tau = self._zero_torque(k, r)
+            else:
+                self.held[r] = tau
+            replies[r] = (tau, None)
+        return replies
+
+    def _zero_torque(self, k: int, robot: str) -> TorqueMsg:
+        return TorqueMsg(seq=k, tau=np.zeros(self.n[robot]), compute_s=0.0)
+
+    def _collect(self, k: int, until: float) -> dict:
+        """Replies of step k, until all are in or the wall clock reaches ``until``."""
+        want = set(self.names)
+        got: dict = {}
+        realtime = self.mode == "realtime"
+        self._waiting_since = time.perf_counter()
+        self._sleeps = 0  # real time: sleeps so far in this wait
+        try:
+            while want:
+                for r in tuple(want):
+                    sub = self.subs[r]
+                    while r in want and (sample := sub.try_recv()) is not None:
+                        self._take(k, r, sample, got, want)
+                self._check_events(k)
+                if not want:
+                    break
+                now = time.perf_counter()
+                if now >= until:
+                    if realtime:
+                        return got
+                    missing = ", ".join(f"tau of {r}" for r in sorted(want))
+                    raise ExchangeFault(f"no {missing} for step {k} within {self.timeout_s:g} s",
+                                        role=f"agent/{min(want)}", kind="timeout", step=k)
+                if realtime:
+                    # Each poll is a wake-up, and wake-ups are what a step costs here: the first
+                    # sleep goes to just before the torques usually arrive, then short polls.
+                    first = self._expected - (now - self._waiting_since) - POLL_S
+                    time.sleep(min(max(first, POLL_S), until - now))
+                    self._sleeps += 1
+                else:  # block on one missing robot; the watchdog or agent_gone wakes us
+                    r = min(want)
+                    self._take(k, r, self.subs[r].recv(), got, want)
+        finally:
+            self._waiting_since = None
+        return got
+
+    def _check_events(self, k: int) -> None:
+        if self._events:
+            _, r, detected = self._events.popleft()
+            raise ExchangeFault(f"the agent of {r} went away at step {k}", role=f"agent/{r}",
+                                kind="agent_gone", step=k, detected_unix_s=detected)
+
+    def _take(self, k: int, r: str, sample, got: dict, want: set) -> None:
+        """Handle one sample from robot r's torque channel while collecting step k."""
+        arrived = time.perf_counter()
+        payload = sample.payload.to_bytes()
+        if not payload:
+            att = sample.attachment
+            if att is not None and att.to_bytes() == WAKE:
+                self._check_events(k)  # a wake carries nothing; what woke us is looked at
+                return
+        msg = self._decode(TAU, r, str(sample.key_expr), payload, k)
+        if msg is None:
+            return
+        self.heard[r] = arrived
+        sent = self.sent_at.get(msg.seq)
+        if sent is not None:
+            self.latency_s[r].append(arrived - sent)
+        if msg.seq < k:  # real time only: a late reply of an earlier step
+            self.late[r] += 1
+        if msg.seq == k:
+            got[TAU, r] = msg
+            want.discard(r)
+            # A running estimate of how long after the states a torque comes in [s]. Found
+            # after an empty poll, it arrived within the last poll interval: learn from it.
+            # Found at once, or at the first wake, it may have waited: only lower the estimate.
+            if self._sleeps >= 2:
+                since = arrived - self._waiting_since
+                self._expected += 0.05 * (since - self._expected)
+            else:
+                self._expected *= 1.0 - EARLY_DECAY
+        elif self.mode == "realtime":
+            self._hold_newer(r, msg)
+
+    def _hold_newer(self, r: str, msg) -> None:
+        # A late reply is still the newest valid one: zero-order hold uses it from now on.
+        tau = self.held.get(r)
+        if tau is None or msg.seq > tau.seq:
+            self.held[r] = msg
+
+    def _decode(self, kind: str, r: str, key: str, payload: bytes, k: int):
+        guard = self.guards[kind, r]
+        try:
+            if key != guard.key:  # Zenoh delivers only what matches; checked all the same
+                raise BusSchemaError(key, "wrong_key", f"expected {guard.key!r}")
+            msg = TorqueMsg.decode(payload, key=key, n=self.n[r])
+            guard.check(msg.seq, expected=k)
+        except BusSchemaError as error:
+            self.rejects.add(error)
+            return None
+        guard.accept(msg.seq)
+        return msg
+
+    def _publish_truth(self, k: int, truths: dict) -> None:
+        t = k * self.T
+        robots = {r: RobotTruth(q=tr.q, qdot=tr.qdot, tau=tr.tau, force_world=tr.force_world,
+                                tip_pos=tr.tip_pos) for r, tr in truths.items()}
+        pos, quat = self._object_pose() if self._object_pose else (np.zeros(3), np.array([1.0, 0, 0, 0]))
+        msg = TruthMsg(seq=k, sim_time_s=t, phase=self.scenario.phase_at(t).name, robots=robots,
+                       object_pos=pos, object_quat=quat)
+        self.truth_pub.put(msg.encode())
+
+    # --- for metrics.json ---
+    def timing_metrics(self) -> dict:
+        """Latency percentiles [µs] and (real time) deadline misses."""
+        lat = np.concatenate([np.asarray(v) for v in self.latency_s.values()]) * 1e6
+        out = {"latency_us": {
+            "p50": float(np.percentile(lat, 50)) if lat.size else None,
+            "p99": float(np.percentile(lat, 99)) if lat.size else None,
+            "max": float(lat.max()) if lat.size else None,
+        }}
+        steps = self.k + 1
+        if self.mode == "realtime":
+            count = sum(self.miss.values())
+            out["deadline_miss"] = {
+                "count": count,
+                "ratio": count / (steps * len(self.names)) if steps > 0 else 0.0,
+                "per_robot": dict(self.miss),
+                "late": dict(self.late),
+                "deadline_s": self.deadline_s,
+            }
+        out["bus_rejects"] = self.rejects.as_dict()
+        out["plant_wait_s"] = self.wait_s
+        return out
