@@ -29,7 +29,7 @@ from agents.desired import DesiredState, JointDesired
 from agents.law import control_torque
 from agents.robot_model import RobotModel
 from agents.timeline import Timeline
-from agents.velocity import make_velocity_source
+from agents.velocity import VelocitySource, make_velocity_source
 from coop import models
 from coop.scenario.desired_force import DesiredForce
 from coop.scenario.tangential_force import TangentialForce
@@ -114,7 +114,7 @@ class ControllerObserver:
         self._prepared: tuple[float, TimePart] | None = None
         self._pending: tuple[np.ndarray, int] | None = None  # a deferred observer update
         self.velocity_variant = velocity or scenario.velocity
-        self.velocity = None  # made at the first measurement: q_hat(0) = q(0), at rest
+        self.velocity: VelocitySource | None = None  # made at the first measurement: q_hat(0) = q(0), at rest
         self._free = free_motion(self.model.n)
         self._z_prev = np.zeros(self.model.n)
         self._zero1 = np.zeros(1)
@@ -146,7 +146,7 @@ class ControllerObserver:
         if self._pending is not None:
             qddot_r, periods = self._pending
             self._pending = None
-            self.velocity.update(qddot_r, periods)
+            self.velocity.update(qddot_r, periods)  # type: ignore[union-attr]  # set by the step that deferred
 
     def tangential_force(self, t: float) -> np.ndarray | None:
         """f_td(t) [N], base frame (coop.scenario.tangential_force), or None if force.tangential is "zero"."""

@@ -52,5 +52,5 @@ def control_torque(model: RobotModel, q, qdot_r, qddot_r_hat, qdot_o, K_R: np.nd
            - K_R * (qdot_o - qdot_r)
            - J_phi.T @ lambda_d)
     if f_t is not None:
-        tau = tau + tangential_feedforward(J, f_t)
+        tau = tau + tangential_feedforward(J, f_t)  # type: ignore[arg-type]
     return tau

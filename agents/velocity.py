@@ -15,6 +15,7 @@ q_hat = q and z = 0, so (8) gives qdot_o = qdot_hat.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -34,6 +35,17 @@ class Estimate:
     z: np.ndarray
 
 
+class VelocitySource(Protocol):
+    """What the law asks of its velocity source, at each step: an :class:`Estimate` from the
+    measured q (``qdot_true`` only for the oracle), then, once the law has computed the
+    reference acceleration qddot_r_hat, the update of its own state. The observer, the
+    difference and the oracle are the three kinds."""
+
+    def estimate(self, q: np.ndarray, qdot_true: np.ndarray | None = None, periods: int = 1) -> Estimate: ...
+
+    def update(self, qddot_r_hat: np.ndarray, periods: int = 1) -> None: ...
+
+
 class ObserverVelocity:
     """The paper's observer: (13)-(14), with (8) for qdot_o."""
 
@@ -49,6 +61,7 @@ class ObserverVelocity:
 
     def update(self, qddot_r_hat, periods: int = 1) -> None:
         e = self._last
+        assert e is not None, "estimate() comes before update() at every step"
         self.observer.update(e.z, e.qdot_hat, qddot_r_hat, periods)
 
 

@@ -41,7 +41,7 @@ class Message:
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
             return NotImplemented
-        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))  # type: ignore[arg-type]
 
     __hash__ = None  # type: ignore[assignment]
 
@@ -53,7 +53,7 @@ class Message:
         DiagMsg decode 1.4 times slower (14 instead of 10 µs for n = 3, measured).
         """
         self = object.__new__(cls)
-        for name, value in zip(cls.__match_args__, values, strict=True):  # field order
+        for name, value in zip(cls.__match_args__, values, strict=True):  # type: ignore[attr-defined]  # field order
             object.__setattr__(self, name, value)
         return self
 

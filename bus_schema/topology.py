@@ -119,3 +119,31 @@ def role_keys(run: str, role: str, robots=(), robot: str | None = None) -> RoleK
     table = {verb: {link.kind: _resolve(run, link, robots, robot) for link in links}
              for verb, links in TOPOLOGY[role].items()}
     return RoleKeys(role, table)
+
+
+#: How each kind of key is written in the diagram (under ``coop/<run>/``).
+_PATTERNS = {keys.STATE: "R/q", keys.TORQUE: "R/tau", keys.DIAG: "R/diag", keys.TRUTH: "truth",
+             keys.END: "end", keys.PID: "R/pid", keys.REJECTS: "R/rejects"}
+#: The verbs that carry data from a role to another: (sender's verb, receiver's verb, arrow).
+_FLOWS = (("publishes", "subscribes", "-->"), ("serves", "queries", "-.->"))
+
+
+def diagram() -> str:
+    """The processes and the keys between them, as a Mermaid flowchart drawn from
+    :data:`TOPOLOGY` (the README shows it; a test checks that the two agree)."""
+    names = {PLANT: "plant", AGENT: "agent R (one per robot)", DASHBOARD: "dashboard"}
+    lines = ["flowchart LR", *(f'    {role}["{label}"]' for role, label in names.items())]
+    for send, receive, arrow in _FLOWS:
+        for src, verbs in TOPOLOGY.items():
+            for link in verbs.get(send, ()):
+                for dst, other in TOPOLOGY.items():
+                    if any(o.kind == link.kind for o in other.get(receive, ())):
+                        note = " (query)" if send == "serves" else ""
+                        lines.append(f'    {src} {arrow}|"{_PATTERNS[link.kind]}{note}"| {dst}')
+    tokens = {PLANT: "alive/plant", AGENT: "alive/agent/R", DASHBOARD: "alive/dashboard"}
+    for watcher, verbs in TOPOLOGY.items():
+        for link in verbs.get("watches", ()):
+            for holder in TOPOLOGY if link.scope == ANY else (link.scope,):
+                if holder != watcher:
+                    lines.append(f'    {holder} -.-o|"{tokens[holder]} (token)"| {watcher}')
+    return "\n".join(lines) + "\n"

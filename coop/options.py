@@ -137,7 +137,8 @@ class RoleOptions:
     startup_timeout: float = STARTUP_TIMEOUT_S
     endpoints: Endpoints = field(default_factory=Endpoints)
 
-    def validate(self, scenario: Scenario) -> None:
+    def check_run(self) -> None:
+        """The run id must be a key chunk (:func:`bus_schema.keys.check_name`)."""
         keys.check_name("run", self.run)
 
 
@@ -155,7 +156,7 @@ class PlantOptions(Timing, RoleOptions):
             raise ConfigError("--timeout", self.timeout, "give a positive number of seconds")
         if self.truth_every < 0:
             raise ConfigError("--truth-every", self.truth_every, "give 0 (never) or a step count")
-        super().validate(scenario)
+        self.check_run()
         return self.net.faults(self.mode)
 
 
@@ -178,7 +179,7 @@ class AgentOptions(RoleOptions):
 
     def validate(self, scenario: Scenario) -> NetFaults | None:
         """The agent's checks, all before any session opens; returns its network faults."""
-        super().validate(scenario)
+        self.check_run()
         scenario.robot(keys.check_name("robot", self.robot))  # ConfigError naming the valid robots
         if self.diag_every < 1:
             raise ConfigError("--diag-every", self.diag_every, "give a step count >= 1")
@@ -202,9 +203,9 @@ class DashboardOptions(RoleOptions):
     web_port: int | None = None
     linger: float = 0.0
 
-    def validate(self, scenario: Scenario) -> str:  # type: ignore[override]
+    def validate(self, scenario: Scenario) -> str:
         """The dashboard's checks; returns the viewer to use."""
-        super().validate(scenario)
+        self.check_run()
         viewer = check_viewer(self.viewer)
         if self.linger < 0:
             raise ConfigError("--linger", self.linger, "give 0 or a positive number of seconds")

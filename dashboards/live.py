@@ -105,7 +105,7 @@ class LiveDashboard:
                     self.counts[f"{robot}.diag"] += 1
                     self.skipped += 1
                     return
-                msg = DiagMsg.decode(payload, key=key)
+                msg = DiagMsg.decode(payload, key=key)  # type: ignore[assignment]
         except BusSchemaError as error:
             self.rejects.add(error)
             return

@@ -61,7 +61,7 @@ class DashboardProcess(RunMember):
                      session.liveliness().declare_subscriber(
                          bus.watches[keys.ALIVE][None], self.on_plant, history=True)]
         for r, key in subs[keys.DIAG].items():
-            self.subs.append(session.declare_subscriber(key, live.diag_callback(r)))
+            self.subs.append(session.declare_subscriber(key, live.diag_callback(str(r))))
         self.token = session.liveliness().declare_token(bus.holds[keys.ALIVE][None])
 
     @property

@@ -55,14 +55,14 @@ def open_recording(run: str, out_dir: Path, viewer: str, blueprint, web_port: in
         rr.spawn(port=port, connect=False, recording=rec,
                  executable_path=str(exe) if exe.is_file() else None)
         if _listening(port):
-            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))
+            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))  # type: ignore[arg-type]
         else:
             print("coop dashboard: warning: the native viewer did not start (no usable display?); "
                   f"recording to {out_dir / RRD_NAME} only", file=sys.stderr)
     elif viewer == "web":
         server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=grpc_port or free_port(),
                                    server_memory_limit=SERVER_MEMORY_LIMIT)
-        sinks.append(server)
+        sinks.append(server)  # type: ignore[arg-type]
         web_port = web_port or free_port()
         rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=server.uri)
         url = f"http://127.0.0.1:{web_port}/?url={quote(server.uri, safe='')}"

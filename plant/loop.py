@@ -48,7 +48,7 @@ class PlantLoop:
                          for i, name in enumerate(self.plant.robot_names)}
         n = {name: len(self.plant.idx.robot_dof[name]) for name in self.plant.robot_names}
         self.recorder = Recorder(scenario, n)
-        self.compute_s = {name: [] for name in self.plant.robot_names}
+        self.compute_s: dict[str, list[float]] = {name: [] for name in self.plant.robot_names}
         self.wall_s = 0.0
 
     def run(self, exchange: Exchange, progress=None, steps: int | None = None) -> None:

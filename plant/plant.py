@@ -150,7 +150,7 @@ class Plant:
         g1_all, g2_all = d.contact.geom1, d.contact.geom2
         pairs = np.flatnonzero(((g1_all == tip) & (g2_all == obj)) | ((g1_all == obj) & (g2_all == tip)))
         for i in pairs:
-            i = int(i)
+            i = int(i)  # type: ignore[assignment]
             c = d.contact[i]
             g1 = int(c.geom1)
             mujoco.mj_contactForce(self.model, d, i, self._contact_force)

@@ -143,7 +143,7 @@ class ZenohExchange:
             threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
         # Step bookkeeping [s on time.perf_counter's clock].
         self.sent_at: dict[int, float] = {}
-        self.latency_s = {r: [] for r in self.names}
+        self.latency_s: dict[str, list[float]] = {r: [] for r in self.names}
         self.held: dict[str, TorqueMsg] = {}
         self.miss = dict.fromkeys(self.names, 0)
         self.silence_s = silence_s
@@ -207,7 +207,7 @@ class ZenohExchange:
             if tau is None:  # only in real time: lockstep raised already
                 self.miss[r] += 1
                 heard = self.heard.get(r)
-                silent = time.perf_counter() - (heard if heard is not None else self.start)
+                silent = time.perf_counter() - (heard if heard is not None else self.start)  # type: ignore[operator]
                 if silent > (self.silence_s if heard is not None else FIRST_REPLY_S):
                     raise ExchangeFault(
                         f"no torque from the agent of {r} for {silent * 1e3:.0f} ms (step {k})",
@@ -291,7 +291,7 @@ class ZenohExchange:
             # after an empty poll, it arrived within the last poll interval: learn from it.
             # Found at once, or at the first wake, it may have waited: only lower the estimate.
             if self._sleeps >= 2:
-                since = arrived - self._waiting_since
+                since = arrived - self._waiting_since  # type: ignore[operator]
                 self._expected += 0.05 * (since - self._expected)
             else:
                 self._expected *= 1.0 - EARLY_DECAY
@@ -341,10 +341,10 @@ class ZenohExchange:
             out["deadline_miss"] = {
                 "count": count,
                 "ratio": count / (steps * len(self.names)) if steps > 0 else 0.0,
-                "per_robot": dict(self.miss),
-                "late": dict(self.late),
+                "per_robot": dict(self.miss),  # type: ignore[dict-item]
+                "late": dict(self.late),  # type: ignore[dict-item]
                 "deadline_s": self.deadline_s,
             }
-        out["bus_rejects"] = self.rejects.as_dict()
-        out["plant_wait_s"] = self.wait_s
+        out["bus_rejects"] = self.rejects.as_dict()  # type: ignore[assignment]
+        out["plant_wait_s"] = self.wait_s  # type: ignore[assignment]
         return out

@@ -92,7 +92,7 @@ def velocity_variants(scenario) -> list[Variant]:
         for ename, e in estimators:
             label = re.sub(r"[^A-Za-z0-9]+", "-", f"{ename}-{sname}").strip("-").lower()
             out.append(Variant(label, {"velocity": ename, "sensing": sname},
-                               {**e, **s, "sensing__seed": 0}))
+                               {**e, **s, "sensing__seed": 0}))  # type: ignore[dict-item]
     return out
 
 

@@ -39,5 +39,5 @@ def fingertip_radius_m(name: str) -> float:
     root = ET.parse(model_path(name)).getroot()
     for geom in root.iter("geom"):
         if geom.get("name") == FINGERTIP_GEOM:
-            return float(geom.get("size").split()[0])
+            return float(geom.get("size", "").split()[0])
     raise ConfigError("model", name, f"its MJCF file must define a sphere geom named {FINGERTIP_GEOM!r}")

@@ -39,7 +39,7 @@ def write_scenario(out_dir: Path, scenario) -> None:
 
 
 def write_truth(out_dir: Path, truth: dict[str, np.ndarray]) -> None:
-    np.savez_compressed(Path(out_dir) / TRUTH, **truth)
+    np.savez_compressed(Path(out_dir) / TRUTH, **truth)  # type: ignore[arg-type]
 
 
 def write_metrics(out_dir: Path, metrics: dict) -> None:

@@ -61,7 +61,7 @@ def _value(t: Any, key: str, v: Any, field: str) -> Any:
     """Check one leaf v against its annotated type t and the bounds of its key."""
     lo, strict = _LOWER.get(key, (None, False))
     if is_dataclass(t):
-        return _build(t, v, field)
+        return _build(t, v, field)  # type: ignore[arg-type]
     if t is bool and not isinstance(v, bool):
         raise ConfigError(field, v, "write true or false")
     if t is int and (isinstance(v, bool) or not isinstance(v, int) or v < (lo or 0)):
@@ -288,7 +288,7 @@ def with_overrides(scenario: Scenario, **changes: Any) -> Scenario:
             for p in parents:
                 node = node[p]
             if isinstance(node, list):
-                node[last]  # an index must exist already; a new dict key is reported below
+                node[last]  # type: ignore[index]  # an index must exist already; a new dict key is reported below
             node[last] = value
         except (KeyError, IndexError, TypeError):
             raise ConfigError(key, value, "no such field in the scenario") from None

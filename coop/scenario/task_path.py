@@ -111,7 +111,7 @@ class _Piecewise:
         segment = self.segments[k]
         if isinstance(segment, QuinticSegment):
             return segment(t)  # its scalar path, cheaper than a one-row sample
-        p, v, a = segment.sample(np.array([float(t)]))
+        p, v, a = segment.sample(np.array([float(t)]))  # type: ignore[attr-defined]
         return p[0], v[0], a[0]
 
 
@@ -161,7 +161,7 @@ class TaskPath:
         h_grasp, h_release = at(hold, P.lift_start_s)[0], at(hold, P.put_down_end_s)[0]
         pieces = [(-math.inf, _Hold(tip0)),
                   (P.approach_start_s, _blend(P.approach_start_s, P.lift_start_s, rest(tip0), rest(h_grasp))),
-                  (P.lift_start_s, hold),
+                  (P.lift_start_s, hold),  # type: ignore[list-item]
                   (P.put_down_end_s, _blend(P.put_down_end_s, P.return_end_s, rest(h_release), rest(tip0))),
                   (P.return_end_s, _Hold(tip0))]
         self._tip = _Piecewise([(s, seg) for s, seg in pieces if seg is not None])

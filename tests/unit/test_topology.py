@@ -1,0 +1,78 @@
+"""bus_schema/topology.py: the bus's one table, the access rules written from it, the README's diagram."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from bus_schema import keys, topology
+from coop.runtime.access import (DASHBOARD_USER, PLANT_USER, VERB_RULES, agent_user, user_rules,
+                                 users)
+
+REPO = Path(__file__).resolve().parents[2]
+ROBOTS = ("a465", "a255")
+RUN = "r1"
+
+
+def _user(role: str, robot: str | None) -> str:
+    return {topology.PLANT: PLANT_USER, topology.DASHBOARD: DASHBOARD_USER}.get(role) or agent_user(robot)
+
+
+def _roles():
+    yield topology.PLANT, None
+    yield topology.DASHBOARD, None
+    for r in ROBOTS:
+        yield topology.AGENT, r
+
+
+@pytest.mark.parametrize("run", [RUN, keys.ANY_RUN])
+def test_every_users_rules_allow_exactly_its_row_of_the_table(run):
+    """Per verb, the rule's messages are the verb's and its keys those of the table: nothing
+    more is allowed, and nothing the role declares is denied."""
+    assert sorted(users(ROBOTS)) == sorted(_user(role, r) for role, r in _roles())
+    for role, robot in _roles():
+        rules = {rule["id"]: rule for rule in user_rules(run, ROBOTS, _user(role, robot))}
+        bus = topology.role_keys(run, role, ROBOTS, robot)
+        expected = {}
+        for verb in topology.VERBS:
+            for suffix, flow, messages in VERB_RULES[verb] if bus.keys_of(verb) else ():
+                expected[f"{_user(role, robot)}:{suffix}"] = (flow, messages, bus.keys_of(verb))
+        assert {i: (r["flows"][0], r["messages"], r["key_exprs"]) for i, r in rules.items()} == expected
+
+
+def test_the_table_names_keys_that_parse_back():
+    for role, robot in _roles():
+        bus = topology.role_keys(RUN, role, ROBOTS, robot)
+        for verb in topology.VERBS:
+            for kind, by_robot in getattr(bus, verb).items():
+                for r, key in by_robot.items():
+                    if key.endswith("/**"):
+                        continue  # the plant watches every token: a key expression, not a key
+                    assert keys.parse(RUN, key)[0] == kind, key
+                    if kind != keys.ALIVE:
+                        assert keys.parse(RUN, key)[1] == r, key
+
+
+def test_an_agent_hears_only_its_own_robot_and_no_truth():
+    for robot in ROBOTS:
+        other = next(r for r in ROBOTS if r != robot)
+        every = {k for verb in topology.VERBS
+                 for k in topology.role_keys(RUN, topology.AGENT, ROBOTS, robot).keys_of(verb)}
+        assert not any(f"/{other}/" in k or k.endswith(f"/{other}") for k in every)
+        assert keys.truth(RUN) not in every
+
+
+def test_every_subscription_has_a_publisher_and_every_query_a_server():
+    for send, receive in (("publishes", "subscribes"), ("serves", "queries")):
+        sent = {link.kind for verbs in topology.TOPOLOGY.values() for link in verbs.get(send, ())}
+        heard = {link.kind for verbs in topology.TOPOLOGY.values() for link in verbs.get(receive, ())}
+        assert heard <= sent, (receive, heard - sent)
+
+
+def test_the_readme_diagram_is_the_tables():
+    readme = (REPO / "README.md").read_text()
+    block = re.search(r"```mermaid\n(.*?)```", readme, re.S)
+    assert block is not None, "README.md has no mermaid diagram"
+    assert block.group(1) == topology.diagram(), "regenerate it: python -c 'from bus_schema import topology; print(topology.diagram())'"
