@@ -33,7 +33,6 @@ from coop.runtime.session import open_session
 from coop.scenario.overrides import load_with_overrides
 from dashboards.blueprint import build_blueprint
 from dashboards.live import LiveDashboard
-from dashboards.scene3d import SceneGeometry
 from dashboards.series import SeriesLogger
 from dashboards.viewer import open_recording
 
@@ -79,6 +78,10 @@ class DashboardProcess(RunMember):
 
 def start_recording(scenario: Scenario, run: str, out: Path, viewer: str, web_port=None):
     """The Rerun side: recording (file + viewer), static scene, styles; returns (logger, rec, url)."""
+    # Imported here, after the subscriptions are declared: MuJoCo (the scene's geometry) takes
+    # a while to load, and the dashboard must be on the bus before the plant's first truth.
+    from dashboards.scene3d import SceneGeometry
+
     rec, url = open_recording(run, out, viewer, build_blueprint(scenario.robot_names), web_port=web_port)
     geometry = SceneGeometry(scenario)
     geometry.log_static(rec)

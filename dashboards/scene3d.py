@@ -15,9 +15,18 @@ length; a box's ``size`` is its half sizes; a sphere's ``size[0]`` its radius; a
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 import rerun as rr
+
+from coop import models
+from coop.scenario.task_path import TaskPath
+from plant.scene import build_spec, index
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
 
 #: Half size of the floor drawn as a thin box [m] (MuJoCo's plane is infinite).
 FLOOR_HALF_M = (0.6, 0.5, 0.001)
@@ -36,9 +45,7 @@ class SceneGeometry:
         robot_qpos: robot name -> qpos addresses of its joints.
     """
 
-    def __init__(self, scenario):
-        from plant.scene import build_spec, index
-
+    def __init__(self, scenario: Scenario):
         self.scenario = scenario
         self.model = build_spec(scenario).compile()
         self.data = mujoco.MjData(self.model)
@@ -81,9 +88,6 @@ class SceneGeometry:
 
     def log_static(self, rec, path_step_s: float = 0.01) -> None:
         """Shapes of every geom, the fixed geoms' poses, and each robot's desired path."""
-        from coop import models
-        from coop.scenario.task_path import TaskPath
-
         rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         for g, path in self.static_geoms + self.geoms:
             rec.log(path, self.shape(g), static=True)

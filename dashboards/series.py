@@ -20,9 +20,17 @@ A batch is a list of :class:`Sample` (one per TruthMsg the dashboard kept). Enti
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import rerun as rr
+
+from coop import models
+from coop.scenario.desired_force import DesiredForce
+from coop.scenario.task_path import TaskPath
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
 
 #: Length of the force arrows in the 3D view per newton [m/N].
 ARROW_M_PER_N = 0.004
@@ -64,11 +72,7 @@ class Sample:
 class SeriesLogger:
     """Sends batches of samples of ``scenario`` to the recording ``rec``."""
 
-    def __init__(self, rec, scenario, geometry=None):
-        from coop import models
-        from coop.scenario.desired_force import DesiredForce
-        from coop.scenario.task_path import TaskPath
-
+    def __init__(self, rec, scenario: Scenario, geometry=None):
         self.rec, self.scenario, self.geometry = rec, scenario, geometry
         self.robots = tuple(scenario.robot_names)
         self.push = {s.name: np.asarray(s.push_direction_in_world, float) for s in scenario.robots}

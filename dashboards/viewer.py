@@ -8,7 +8,9 @@
 from __future__ import annotations
 
 import os
+import socket
 import sys
+import time
 from pathlib import Path
 from urllib.parse import quote
 
@@ -23,9 +25,6 @@ SERVER_MEMORY_LIMIT = "512MiB"
 
 def _listening(port: int, wait_s: float = 3.0) -> bool:
     """Whether something accepts TCP connections on 127.0.0.1:port within ``wait_s`` [s]."""
-    import socket
-    import time
-
     deadline = time.monotonic() + wait_s
     while True:
         try:

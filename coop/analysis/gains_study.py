@@ -118,6 +118,7 @@ def gains_rows(scenario) -> tuple[list[str], list[list[str]], dict]:
 
 def gains_study(scenario, study_dir: Path) -> str:
     """Write table.md, table.csv and figure.png of the gains study; returns the Markdown body."""
+    # Here, not at the top: the headless backend must be chosen before pyplot is imported.
     import matplotlib
 
     matplotlib.use("Agg")
@@ -141,7 +142,7 @@ def gains_study(scenario, study_dir: Path) -> str:
     fig.tight_layout()
     fig.savefig(Path(study_dir) / "figure.png", dpi=110)
     plt.close(fig)
-    note = ("Conditions (20) and (21) of Theorem 1, the computable parts (coop/gains_study.py): "
+    note = ("Conditions (20) and (21) of Theorem 1, the computable parts (coop/analysis/gains_study.py): "
             "lambda_h = min lambda_min(H(q)) along the desired joint path (every "
             f"{SAMPLE_PERIOD_S} s) and over {JOINT_SAMPLES} joint configurations uniform in the "
             f"limits (seed {SEED}); k_d lambda_h uses the smaller. (21) holds at best if "

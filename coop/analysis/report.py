@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from coop.errors import ConfigError
+from coop.results import rundir
+from coop.scenario import load_scenario
 
 FIGURE = "figure1.png"
 REPORT = "report.md"
@@ -32,9 +34,6 @@ AXES = ("x", "y", "z")
 
 def load_run(run_dir: Path):
     """(scenario, truth arrays, metrics) of a run directory; ConfigError if one is missing."""
-    from coop.results import rundir
-    from coop.scenario import load_scenario
-
     run_dir = Path(run_dir)
     for name in (rundir.SCENARIO, "truth.npz", "metrics.json"):
         if not (run_dir / name).is_file():
@@ -54,6 +53,7 @@ def plot_figure1(scenario, truth: dict, path: Path) -> dict[str, tuple[int, int,
     Returns each panel's title -> its plotting area in the PNG, (left, top, right, bottom)
     [px], for checks of the image.
     """
+    # Here, not at the top: the headless backend must be chosen before pyplot is imported.
     import matplotlib
 
     matplotlib.use("Agg")

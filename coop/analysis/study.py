@@ -28,6 +28,9 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
+from tqdm import tqdm
+
 from coop.analysis.gains_study import gains_study
 from coop.analysis.readme_tables import update_readme
 # The variants and the table columns of each study live in coop.analysis.study_variants.
@@ -63,8 +66,6 @@ def run_variants(scenario, variants: list[Variant], out_dir: Path, jobs: int = 2
     labels = [v.label for v in variants]
     if len(set(labels)) != len(labels):
         raise ConfigError("variants", labels, "give every variant of a study its own label")
-    from tqdm import tqdm
-
     work = [(scenario, v, Path(out_dir) / "runs" / v.label, keep_truth) for v in variants]
     results = {}
     bar = tqdm(total=len(work), unit="run", desc=Path(out_dir).name, disable=not progress)
@@ -108,11 +109,11 @@ def table_rows(scenario, variants: list[Variant], metrics: list[dict], robot_col
 def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: list[dict],
                  robot_columns=ROBOT_COLUMNS) -> None:
     """figure.png: one panel per robot column metric, one bar per variant and robot (log y)."""
+    # Here, not at the top: the headless backend must be chosen before pyplot is imported.
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     names = scenario.robot_names
     x = np.arange(len(variants))
@@ -148,7 +149,7 @@ def update_studies_md(path: Path, name: str, body: str) -> None:
     A hand-written block between ``<!-- findings:NAME -->`` and ``<!-- /findings:NAME -->``
     inside the old section is kept, at the end of the new one."""
     start, end = f"<!-- study:{name} -->", f"<!-- /study:{name} -->"
-    text = path.read_text() if path.exists() else "# Studies\n\nMade by `coop study NAME` (coop/study.py).\n\n"
+    text = path.read_text() if path.exists() else "# Studies\n\nMade by `coop study NAME` (coop/analysis/study.py).\n\n"
     pattern = re.compile(re.escape(start) + r".*?" + re.escape(end) + r"\n?", re.S)
     old = pattern.search(text)
     kept = re.search(rf"<!-- findings:{re.escape(name)} -->.*?<!-- /findings:{re.escape(name)} -->",
@@ -200,7 +201,7 @@ def write_study_files(name: str, scenario, variants: list[Variant], metrics: lis
     md = write_table(study_dir, header, rows)
     write_figure(study_dir, scenario, variants, metrics, robot_columns)
     body = (f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {len(variants)} runs in process "
-            f"(lockstep), metrics from each run's truth (coop/metrics.py). Figure: "
+            f"(lockstep), metrics from each run's truth (coop/results/metrics.py). Figure: "
             f"[{name}/figure.png]({Path(out).name}/{name}/figure.png).\n\n{md}")
     update_studies_md(studies_md, name, body)
     update_readme(Path(studies_md).parent / "README.md", Path(out), name)  # its copies of this table

@@ -66,10 +66,10 @@ def add_security_parsers(sub) -> None:
     main_parser(sub)
     run = sub.choices["run"]
     run.add_argument("--access-control", action="store_true",
-                     help="zenoh: per-role credentials and access-control rules (coop/access.py), "
+                     help="zenoh: per-role credentials and access-control rules (coop/runtime/access.py), "
                           "generated in a private temporary directory for this run")
     run.add_argument("--tls", action="store_true",
                      help="zenoh: encrypt the bus with TLS (tls/127.0.0.1:PORT, a CA and a router "
-                          "certificate made for this run, coop/tls.py); implies --access-control")
+                          "certificate made for this run, coop/runtime/tls.py); implies --access-control")
     for name in ("run", "plant", "agent"):
         add_net_arguments(sub.choices[name])

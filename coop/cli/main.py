@@ -27,8 +27,11 @@ from pathlib import Path
 from coop.analysis.study_variants import NUMERIC_STUDIES, STUDIES
 from coop.cli import args as flags
 from coop.cli.access import add_security_parsers
+from coop.cli.versions import version_text
 from coop.errors import ConfigError, CoopError
+from coop.launch.progress import Progress, print_summary
 from coop.results.rundir import default_out_dir
+from coop.scenario import load_scenario
 from coop.scenario.overrides import load_with_overrides
 from coop.scenarios import resolve_scenario_path
 
@@ -47,7 +50,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         return launcher.run_distributed(scenario, out, options)
     from coop.launch.inproc import run_inproc  # heavy: MuJoCo and Pinocchio
-    from coop.launch.progress import Progress, print_summary
 
     progress = Progress(scenario, enabled=not options.no_progress)
     try:
@@ -87,7 +89,6 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_study(args: argparse.Namespace) -> int:
     from coop.analysis import study  # heavy: MuJoCo, Pinocchio and matplotlib
-    from coop.scenario import load_scenario
 
     known = sorted(STUDIES) + list(NUMERIC_STUDIES)
     if args.name not in known:
@@ -111,8 +112,6 @@ class _VersionAction(argparse.Action):
                          help="print the versions of coop-control, zenoh, mujoco, pin and rerun, and exit")
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from coop.cli.versions import version_text
-
         print(version_text())
         parser.exit()
 

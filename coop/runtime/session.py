@@ -32,6 +32,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from coop.errors import ConfigError
+from coop.runtime.tls import check_config_files, config_uses_tls
+
+# zenoh is imported inside make_config() and open_session(): every command imports this
+# module (through coop.options) and `coop --version`, `coop access` or `coop run --transport
+# inproc` must not load zenoh, a heavy dependency, at all.
 
 #: Modes a session may run in (Zenoh's own names).
 SESSION_MODES = ("router", "peer", "client")
@@ -72,7 +77,7 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
     Raises:
         ConfigError: unreadable file, malformed endpoint, or neither file nor endpoints.
     """
-    import zenoh
+    import zenoh  # on use: see the top of this module
 
     listen = [_check_endpoint("--listen", ep) for ep in listen]
     connect = [_check_endpoint("--connect", ep) for ep in connect]
@@ -84,8 +89,6 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
             conf = zenoh.Config.from_file(str(path))
         except Exception as e:  # zenoh raises ZError with the parser's message
             raise ConfigError("--zenoh-config", zenoh_config, f"fix the file ({e})") from None
-        from coop.runtime.tls import check_config_files, config_uses_tls
-
         check_config_files(conf, f"--zenoh-config {zenoh_config}")
         if config_uses_tls(conf):
             for flag, eps in (("--listen", listen), ("--connect", connect)):
@@ -147,7 +150,7 @@ def open_session(conf, latency_runtime: bool = True):
     ``latency_runtime``: give Zenoh's runtime :data:`LATENCY_RUNTIME` unless the environment
     says otherwise; it only acts at the first open of a process.
     """
-    import zenoh
+    import zenoh  # on use: see the top of this module
 
     # Zenoh reads ZENOH_RUNTIME when its runtime starts, at the first open of the process; a
     # value the user set wins.
@@ -156,8 +159,6 @@ def open_session(conf, latency_runtime: bool = True):
     try:
         session = zenoh.open(conf)
     except Exception as e:
-        from coop.runtime.tls import config_uses_tls
-
         fix = "check the endpoints and the config file (is the port free?)"
         if config_uses_tls(conf):  # a TLS handshake that fails looks like a timeout
             fix = ("check the endpoints and the config file; with TLS, the client's ca.pem must "

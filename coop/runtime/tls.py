@@ -31,11 +31,15 @@ from __future__ import annotations
 
 import datetime
 import ipaddress
+import json
 import os
 from dataclasses import dataclass
 from pathlib import Path
 
 from coop.errors import ConfigError
+
+# cryptography is imported inside the functions that make keys and certificates: only
+# `--tls` and `coop access --tls` need it, and every role imports this module at start-up.
 
 CA_CERT, CA_KEY = "ca.pem", "ca.key"
 ROUTER_CERT, ROUTER_KEY = "router.pem", "router.key"
@@ -210,8 +214,6 @@ def client_link(ca_cert: Path) -> dict:
 
 
 def _get(conf, key: str):
-    import json
-
     try:
         return json.loads(conf.get_json(key))
     except Exception:  # not set / not a key of this version

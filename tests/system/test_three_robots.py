@@ -18,9 +18,9 @@ import pytest
 
 from coop.results import rundir
 from coop.scenarios import bundled
-from tests.test_dashboard_rerun import read_rrd
+from tests.integration.test_dashboard_rerun import read_rrd
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 ROBOTS = ("a465", "a255_left", "a255_right")
 

@@ -17,7 +17,7 @@ from coop.results import rundir
 from coop.errors import ConfigError
 from coop.runtime.netfault import NetFaults
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 
 

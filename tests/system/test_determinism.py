@@ -15,8 +15,8 @@ import numpy as np
 from bus_schema import keys
 from coop.results import rundir
 from coop.runtime.session import free_port
-from tests.test_distributed import ROBOTS, coop, finish, role_args
-from tests.test_faults import _wait_for_steps
+from tests.system.test_distributed import ROBOTS, coop, finish, role_args
+from tests.system.test_faults import _wait_for_steps
 
 
 def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path):

@@ -18,7 +18,7 @@ import pytest
 from bus_schema import StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.test_distributed import ROBOTS, coop, finish, role_args
+from tests.system.test_distributed import ROBOTS, coop, finish, role_args
 
 
 #: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up

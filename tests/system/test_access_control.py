@@ -29,7 +29,7 @@ from coop.errors import ConfigError
 from coop.scenario import load_scenario
 from coop.runtime.session import free_port, local_endpoint, make_config
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 N = 200  # messages per attempt
 
@@ -192,7 +192,7 @@ def test_an_agent_cannot_read_the_other_robots_state(bus):
 def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
     """`coop run --access-control` (short, lockstep): every role authenticated, every
     message allowed that the run needs, and truth.npz bit-identical to the run without
-    access control (the in-process run, which tests/test_distributed.py shows equal to the
+    access control (the in-process run, which tests/system/test_distributed.py shows equal to the
     Zenoh run without it)."""
     from coop.launch.inproc import run_inproc
 

@@ -26,7 +26,7 @@ import pytest
 
 from coop.results import rundir
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PYPROJECT = tomllib.loads((REPO / "pyproject.toml").read_text())
 BUNDLED = {"paper", "short", "three", "three_short", "four_short"}
 TOP_LEVEL = ("coop", "agents", "plant", "bus_schema", "dashboards")

@@ -23,7 +23,7 @@ from coop.results import rundir
 from agents.process import agent_keys
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 ROBOTS = ("a465", "a255")
 

@@ -25,7 +25,7 @@ from coop.scenarios import bundled
 from dashboards import live as live_mod
 from dashboards.live import LiveDashboard
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 ROBOTS = ("a465", "a255")
 TRUTH_EVERY = 10

@@ -2,7 +2,7 @@
 
 Usage (a separate process, as the test does)::
 
-    python tests/fuzz_bus.py --connect tcp/127.0.0.1:PORT --run RUN --robots a465,a255 \\
+    python tests/system/fuzz_bus.py --connect tcp/127.0.0.1:PORT --run RUN --robots a465,a255 \\
         --count 10000 --seed 1 --rate 2000
 
 It joins the run as a plain client, waits for the plant's first TruthMsg, then sends

@@ -24,7 +24,7 @@ import pytest
 from bus_schema import keys
 from coop.results import rundir
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 SUBNET = "10.77.0"
 PORT = 7447

@@ -1,7 +1,7 @@
 """Hostile input on every key (issue 5, section 1): rejected, counted per kind, never applied.
 
 The bus test runs the short scenario in lockstep, with plant, agents and dashboard as
-processes, while ``tests/fuzz_bus.py`` (a seeded generator, its own process) sends 10,000
+processes, while ``tests/system/fuzz_bus.py`` (a seeded generator, its own process) sends 10,000
 hostile messages spread over every key. The spec asks for the paper scenario; on this
 2-core machine that run takes about 3 minutes clean and longer fuzzed, so the bus test uses
 the short one, which exercises every key and phase (approach, lift, circle, put down).
@@ -20,8 +20,8 @@ import pytest
 from bus_schema import BusSchemaError, StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.test_distributed import ENV, REPO, ROBOTS, coop, finish, role_args
-from tests.fuzz_bus import CATEGORIES, HostileGenerator
+from tests.system.test_distributed import ENV, REPO, ROBOTS, coop, finish, role_args
+from tests.system.fuzz_bus import CATEGORIES, HostileGenerator
 
 FUZZ_COUNT = 10_000
 
@@ -89,7 +89,7 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5"))
     dash = coop(*role_args(run, port, "dashboard"))
     fuzzer = subprocess.Popen(
-        [sys.executable, str(REPO / "tests" / "fuzz_bus.py"), "--connect", local_endpoint(port),
+        [sys.executable, str(REPO / "tests" / "system" / "fuzz_bus.py"), "--connect", local_endpoint(port),
          "--run", run, "--robots", ",".join(ROBOTS), "--count", str(FUZZ_COUNT), "--seed", "5",
          "--rate", "2500"], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # The agents last: the run itself takes about 5 s, less than the fuzzer's start-up on 2

@@ -30,9 +30,9 @@ from coop.errors import ConfigError
 from coop.scenario import load_scenario
 from coop.runtime.tls import DEFAULT_HOSTS, write_ca
 from coop.runtime.session import free_port, local_endpoint, make_config
-from tests.test_access_control import Counter  # counts samples, thread-safe
+from tests.system.test_access_control import Counter  # counts samples, thread-safe
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 N = 200  # messages per attempt
 MARKER = b"coop-tls-plaintext-marker-0123456789"

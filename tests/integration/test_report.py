@@ -15,7 +15,7 @@ from coop.launch.inproc import run_inproc
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
