@@ -203,7 +203,7 @@ def orthogonalize(J_phi: np.ndarray, J_phi_dot: np.ndarray) -> Projection:
     A_dot = J_phi_dot @ J_phi.T + J_phi @ J_phi_dot.T
     J_plus_dot = J_phi_dot.T @ A_inv - J_phi.T @ A_inv @ A_dot @ A_inv
     Q_dot = -(J_plus_dot @ J_phi + J_plus @ J_phi_dot)
-    return Orthogonalization(J_phi, J_plus, Q, J_plus_dot, Q_dot)
+    return Orthogonalization(J_phi, J_plus, Q, J_plus_dot, Q_dot)  # type: ignore[return-value]
 
 
 def free_motion(n: int, m: int = 1) -> FreeMotion:

@@ -111,7 +111,7 @@ class LiveDashboard:
             return
         if robot is not None:
             self.counts[f"{robot}.diag"] += 1
-            self.diag[robot][msg.seq] = msg.qdot_hat
+            self.diag[robot][msg.seq] = msg.qdot_hat  # type: ignore[attr-defined]
             self.newest_diag[robot] = max(self.newest_diag[robot], msg.seq)
             return
         self.counts["truth"] += 1
