@@ -78,8 +78,9 @@ def contact_face(scenario, robot_spec) -> FaceConstraint:
     """The robot's contact face in its base frame, from the scenario's world-frame data."""
     R_bw = robot_spec.R_world_base.T
     n_world = np.asarray(robot_spec.push_direction_in_world, dtype=float)
-    face_point_world = (np.asarray(scenario.object.center_on_stand_m, dtype=float)
-                        + np.asarray(robot_spec.contact_offset_m, dtype=float))
+    face_point_world = np.asarray(scenario.object.center_on_stand_m, dtype=float) + np.asarray(
+        robot_spec.contact_offset_m, dtype=float
+    )
     radius = models.fingertip_radius_m(robot_spec.model)
     offset = float(n_world @ (face_point_world - np.asarray(robot_spec.base_pos_in_world_m)))
     return FaceConstraint(normal=R_bw @ n_world, offset_m=offset - radius)
@@ -101,16 +102,24 @@ class ControllerObserver:
         self.face = contact_face(scenario, spec)
         radius = models.fingertip_radius_m(spec.model)
         self.task_path = TaskPath(scenario, robot_name, radius)
-        self.desired = JointDesired(self.model, self.task_path, spec.R_world_base,
-                                    spec.base_pos_in_world_m, spec.ik_seed_rad)
+        self.desired = JointDesired(
+            self.model, self.task_path, spec.R_world_base, spec.base_pos_in_world_m, spec.ik_seed_rad
+        )
         self.force = DesiredForce(scenario.force_segments)
-        self.timeline = Timeline(scenario, self.task_path, self.force, self.desired.R_base_world,
-                                 self.desired.base_pos)
+        self.timeline = Timeline(
+            scenario, self.task_path, self.force, self.desired.R_base_world, self.desired.base_pos
+        )
         # The desired tangential force f_td (force.tangential), base frame, at every step of the
         # timeline's grid; None for "zero", where the law is the paper's (11) bit for bit.
         self.tangential = TangentialForce(scenario, robot_name)
-        self._f_t = (self.tangential.values(np.arange(self.timeline.n_steps + 1) * self.timeline.T)
-                     @ self.desired.R_base_world.T) if self.tangential.active else None
+        self._f_t = (
+            (
+                self.tangential.values(np.arange(self.timeline.n_steps + 1) * self.timeline.T)
+                @ self.desired.R_base_world.T
+            )
+            if self.tangential.active
+            else None
+        )
         self._prepared: tuple[float, TimePart] | None = None
         self._pending: tuple[np.ndarray, int] | None = None  # a deferred observer update
         self.velocity_variant = velocity or scenario.velocity
@@ -137,9 +146,16 @@ class ControllerObserver:
         x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos
         if not constrained:
             return TimePart(d, False, self._zero1, self._zero1, self._zero1, 0.0, None, x_d_world)
-        return TimePart(d, True, np.array([-(n @ d.xdot_d)]), np.array([-(n @ d.xddot_d)]),
-                        np.array([self.timeline.force(t)]), self.face.phi(d.x_d),
-                        self.tangential_force(t), x_d_world)
+        return TimePart(
+            d,
+            True,
+            np.array([-(n @ d.xdot_d)]),
+            np.array([-(n @ d.xddot_d)]),
+            np.array([self.timeline.force(t)]),
+            self.face.phi(d.x_d),
+            self.tangential_force(t),
+            x_d_world,
+        )
 
     def complete(self) -> None:
         """The observer's update (13)-(14) of the last step, if :meth:`step` deferred it."""
@@ -155,8 +171,14 @@ class ControllerObserver:
         k = self.timeline.index(t)
         return self._f_t[k] if k is not None else self.desired.R_base_world @ self.tangential(t)
 
-    def step(self, t: float, q: np.ndarray, qdot_true: np.ndarray | None = None,
-             periods: int = 1, defer_update: bool = False) -> StepOutput:
+    def step(
+        self,
+        t: float,
+        q: np.ndarray,
+        qdot_true: np.ndarray | None = None,
+        periods: int = 1,
+        defer_update: bool = False,
+    ) -> StepOutput:
         """One control period at time t [s] from the measured joint positions q [rad].
 
         ``periods``: control periods since the previous measurement processed (1 unless
@@ -168,8 +190,13 @@ class ControllerObserver:
         self.complete()  # a deferred update belongs to the previous step: it comes first
         if self.velocity is None:
             self.velocity = make_velocity_source(
-                self.velocity_variant, q, self.Lambda, self.k_d, self.period_s,
-                self.scenario.difference.filter_cutoff_hz)
+                self.velocity_variant,
+                q,
+                self.Lambda,
+                self.k_d,
+                self.period_s,
+                self.scenario.difference.filter_cutoff_hz,
+            )
         e = self.velocity.estimate(q, qdot_true, periods)
         w = self._time_part(t)
         d = w.desired
@@ -185,17 +212,28 @@ class ControllerObserver:
             delta_p = pdot = self._zero1
         pdot_d, pddot_d, lambda_d = w.pdot_d, w.pddot_d, w.lambda_d
         qdot_r = reference.qdot_r(o, d.qdot_d, e.q_hat, d.q_d, Lam, pdot_d, beta, delta_p)
-        qddot_r = reference.qddot_r_hat(o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam,
-                                        pddot_d, pdot, pdot_d, beta, delta_p)
-        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d,
-                             J, w.f_t)
+        qddot_r = reference.qddot_r_hat(
+            o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam, pddot_d, pdot, pdot_d, beta, delta_p
+        )
+        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d, J, w.f_t)
         self._pending = (qddot_r, periods)
         if not defer_update:
             self.complete()
         r_hat = (e.z - self._z_prev) / (self.period_s * periods) + Lam * e.z
         self._z_prev = e.z
-        return StepOutput(tau, e.q_hat, e.qdot_hat, e.qdot_o, e.z, e.qdot_hat - qdot_r, r_hat,
-                          d.q_d, lambda_d, w.x_d_world, w.constrained)
+        return StepOutput(
+            tau,
+            e.q_hat,
+            e.qdot_hat,
+            e.qdot_o,
+            e.z,
+            e.qdot_hat - qdot_r,
+            r_hat,
+            d.q_d,
+            lambda_d,
+            w.x_d_world,
+            w.constrained,
+        )
 
 
 def initial_joint_positions(scenario, robot_name: str) -> np.ndarray:
@@ -203,6 +241,5 @@ def initial_joint_positions(scenario, robot_name: str) -> np.ndarray:
     spec = scenario.robot(robot_name)
     robot = RobotModel(spec.model)
     path = TaskPath(scenario, robot_name, models.fingertip_radius_m(spec.model))
-    desired = JointDesired(robot, path, spec.R_world_base, spec.base_pos_in_world_m,
-                           spec.ik_seed_rad)
+    desired = JointDesired(robot, path, spec.R_world_base, spec.base_pos_in_world_m, spec.ik_seed_rad)
     return desired(0.0).q_d

@@ -35,8 +35,10 @@ class InverseKinematicsError(CoopError):
     def __init__(self, target: np.ndarray, residual_m: float):
         self.target = target
         self.residual_m = residual_m
-        super().__init__(f"inverse kinematics failed for the fingertip target {np.round(target, 4)} "
-                         f"(base frame), residual {residual_m:.3g} m: is it within reach?")
+        super().__init__(
+            f"inverse kinematics failed for the fingertip target {np.round(target, 4)} "
+            f"(base frame), residual {residual_m:.3g} m: is it within reach?"
+        )
 
 
 @dataclass(frozen=True)

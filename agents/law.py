@@ -41,16 +41,23 @@ def tangential_feedforward(J: np.ndarray, f_t: np.ndarray) -> np.ndarray:
     return J.T @ f_t
 
 
-def control_torque(model: RobotModel, q, qdot_r, qddot_r_hat, qdot_o, K_R: np.ndarray,
-                   J_phi: np.ndarray, lambda_d: np.ndarray, J: np.ndarray | None = None,
-                   f_t: np.ndarray | None = None) -> np.ndarray:
+def control_torque(
+    model: RobotModel,
+    q,
+    qdot_r,
+    qddot_r_hat,
+    qdot_o,
+    K_R: np.ndarray,
+    J_phi: np.ndarray,
+    lambda_d: np.ndarray,
+    J: np.ndarray | None = None,
+    f_t: np.ndarray | None = None,
+) -> np.ndarray:
     """(11): joint torques [N m]. K_R is the diagonal of K_R [N m s/rad]; lambda_d [N].
 
     With f_t (base frame [N], and J the tip Jacobian) the term J^T f_t is added (module
     docstring); f_t None is the paper's law, bit for bit."""
-    tau = (model.inverse_dynamics(q, qdot_r, qddot_r_hat)
-           - K_R * (qdot_o - qdot_r)
-           - J_phi.T @ lambda_d)
+    tau = model.inverse_dynamics(q, qdot_r, qddot_r_hat) - K_R * (qdot_o - qdot_r) - J_phi.T @ lambda_d
     if f_t is not None:
         tau = tau + tangential_feedforward(J, f_t)  # type: ignore[arg-type]
     return tau

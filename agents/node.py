@@ -28,8 +28,9 @@ class AgentNode:
         self.n = self.controller.model.n
         self.last_seq: int | None = None
 
-    def on_state(self, msg: StateMsg, qdot_true: np.ndarray | None = None,
-                 diag: bool = True, defer: bool = False) -> tuple[TorqueMsg, DiagMsg | None]:
+    def on_state(
+        self, msg: StateMsg, qdot_true: np.ndarray | None = None, diag: bool = True, defer: bool = False
+    ) -> tuple[TorqueMsg, DiagMsg | None]:
         """One control period from a (validated) state message; ``qdot_true`` only for oracle.
 
         The TorqueMsg carries qdot_hat and q_d, what the plant records of the agent; the full
@@ -39,16 +40,24 @@ class AgentNode:
         start = time.perf_counter()
         periods = 1 if self.last_seq is None else max(1, msg.seq - self.last_seq)
         self.last_seq = msg.seq
-        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods,
-                                   defer_update=defer)
+        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods, defer_update=defer)
         compute_s = time.perf_counter() - start
         # Our own arrays, fresh from the step: no need for __post_init__'s normalisation.
         torque = TorqueMsg._trusted(msg.seq, out.tau, compute_s, out.qdot_hat, out.q_d)
         if not diag:
             return torque, None
-        return torque, DiagMsg(seq=msg.seq, sim_time_s=msg.sim_time_s, q_hat=out.q_hat,
-                               qdot_hat=out.qdot_hat, z=out.z, s=out.s_hat, r=out.r_hat,
-                               q_d=out.q_d, lambda_d=out.lambda_d, compute_s=compute_s)
+        return torque, DiagMsg(
+            seq=msg.seq,
+            sim_time_s=msg.sim_time_s,
+            q_hat=out.q_hat,
+            qdot_hat=out.qdot_hat,
+            z=out.z,
+            s=out.s_hat,
+            r=out.r_hat,
+            q_d=out.q_d,
+            lambda_d=out.lambda_d,
+            compute_s=compute_s,
+        )
 
     def prepare(self, seq: int) -> None:
         """Precompute what step ``seq`` needs that depends on time alone (its desired

@@ -38,8 +38,7 @@ class Observer:
         z = q - self.q_hat
         return z, self.qdot_o_hat + (self.Lambda + self.k_d) * z
 
-    def update(self, z: np.ndarray, qdot_hat: np.ndarray, qddot_r_hat: np.ndarray,
-               periods: int = 1) -> None:
+    def update(self, z: np.ndarray, qdot_hat: np.ndarray, qddot_r_hat: np.ndarray, periods: int = 1) -> None:
         """One forward-Euler step of (13)-(14) over ``periods`` control periods.
 
         More than one period when the measurements of the steps between were never

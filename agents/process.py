@@ -35,7 +35,6 @@ import gc
 import os
 import sys
 import threading
-
 from typing import TYPE_CHECKING
 
 import zenoh
@@ -63,16 +62,17 @@ def agent_keys(run: str, robot: str) -> dict[str, list[str]]:
     """
     bus = topology.role_keys(run, topology.AGENT, (robot,), robot)
     subs = bus.subscribes
-    return {"data": [key for by_robot in subs.values() for r, key in by_robot.items() if r is not None],
-            "control": [key for by_robot in subs.values() for r, key in by_robot.items() if r is None],
-            "liveliness": bus.keys_of("watches")}
+    return {
+        "data": [key for by_robot in subs.values() for r, key in by_robot.items() if r is not None],
+        "control": [key for by_robot in subs.values() for r, key in by_robot.items() if r is None],
+        "liveliness": bus.keys_of("watches"),
+    }
 
 
 def own_part(scenario: Scenario, robot: str) -> Scenario:
     """The scenario with only ``robot`` in it: the agent must not know the other robots, only
     how many fingers hold the object (l, for its share of the weight)."""
-    return dataclasses.replace(scenario, robots=(scenario.robot(robot),),
-                               fingers=scenario.finger_count)
+    return dataclasses.replace(scenario, robots=(scenario.robot(robot),), fingers=scenario.finger_count)
 
 
 class AgentProcess(RunMember):
@@ -91,8 +91,16 @@ class AgentProcess(RunMember):
     desired trajectory of the next step.
     """
 
-    def __init__(self, session, run: str, scenario: Scenario, robot: str, latest_only: bool = False,
-                 net: NetFaults | None = None, diag_every: int = 1):
+    def __init__(
+        self,
+        session,
+        run: str,
+        scenario: Scenario,
+        robot: str,
+        latest_only: bool = False,
+        net: NetFaults | None = None,
+        diag_every: int = 1,
+    ):
         super().__init__(run)
         self.robot = robot
         self.node = AgentNode(own_part(scenario, robot), robot)
@@ -111,8 +119,9 @@ class AgentProcess(RunMember):
         block = zenoh.CongestionControl.BLOCK
         self._pid = serve_pid(session, run, robot, os.getpid())
         self._rejects_q = serve_rejects(session, run, robot, self.rejects)
-        self.tau_pub = session.declare_publisher(bus.publishes[keys.TORQUE][robot], congestion_control=block,
-                                                 express=True)
+        self.tau_pub = session.declare_publisher(
+            bus.publishes[keys.TORQUE][robot], congestion_control=block, express=True
+        )
         self.diag_pub = session.declare_publisher(bus.publishes[keys.DIAG][robot], congestion_control=block)
         if net is not None:  # injected network faults (coop.runtime.netfault), off by default
             self.tau_pub = net.wrap(self.tau_pub, "torque", robot)
@@ -120,8 +129,10 @@ class AgentProcess(RunMember):
         (data_key,), (end_key,), (plant_key,) = (self.keys[k] for k in ("data", "control", "liveliness"))
         self.state_sub = session.declare_subscriber(data_key)
         self._wake = session.declare_publisher(data_key, allowed_destination=zenoh.Locality.SESSION_LOCAL)
-        self.subs = [session.declare_subscriber(end_key, self._on_end),
-                     session.liveliness().declare_subscriber(plant_key, self.on_plant, history=True)]
+        self.subs = [
+            session.declare_subscriber(end_key, self._on_end),
+            session.liveliness().declare_subscriber(plant_key, self.on_plant, history=True),
+        ]
         self.token = session.liveliness().declare_token(bus.holds[keys.ALIVE][robot])
 
     def finish(self, status: int, message: str) -> None:
@@ -177,11 +188,13 @@ class AgentProcess(RunMember):
         """The plant's end carries the seq of its last state: refuse an implausible one."""
         last = self.guard.last
         if last is not None and seq < last:
-            raise BusSchemaError(self.end_key, "stale_seq",
-                                 f"end at seq {seq} is older than the last state {last}")
+            raise BusSchemaError(
+                self.end_key, "stale_seq", f"end at seq {seq} is older than the last state {last}"
+            )
         if seq > (last if last is not None else 0) + self.guard.max_gap:
-            raise BusSchemaError(self.end_key, "future_seq",
-                                 f"end at seq {seq} is too far ahead of the last state {last}")
+            raise BusSchemaError(
+                self.end_key, "future_seq", f"end at seq {seq} is too far ahead of the last state {last}"
+            )
 
     def _on_end(self, sample) -> None:
         try:
@@ -209,8 +222,15 @@ def main(options: AgentOptions) -> int:
     priority = rt_priority.apply(rt_priority.requested(options.mode, options.rt_priority), f"agent {robot}")
     conf = options.endpoints.config(connect_timeout_s=options.startup_timeout)
     with open_session(conf) as session:
-        agent = AgentProcess(session, run, scenario, robot, latest_only=options.mode == "realtime",
-                             net=net, diag_every=options.diag_every)
+        agent = AgentProcess(
+            session,
+            run,
+            scenario,
+            robot,
+            latest_only=options.mode == "realtime",
+            net=net,
+            diag_every=options.diag_every,
+        )
         gc.freeze()  # the model and the tables live to the end: out of the collector's sight
         try:
             status = agent.wait(options.startup_timeout)
@@ -219,9 +239,12 @@ def main(options: AgentOptions) -> int:
             return 130
     rejected = agent.rejects.total
     kinds = ", ".join(f"{c} {k}" for k, c in agent.rejects.as_dict().items() if c)
-    print(f"coop agent {robot}: {agent.message}; {agent.steps} steps ({agent.skipped} stale states "
-          f"skipped), {rejected} payloads rejected" + (f" ({kinds})" if kinds else "")
-          + (f"; SCHED_FIFO priority {priority}" if priority else "")
-          + (f"; injected network faults {net.stats}" if net is not None else ""),
-          file=sys.stderr if status else sys.stdout)
+    print(
+        f"coop agent {robot}: {agent.message}; {agent.steps} steps ({agent.skipped} stale states "
+        f"skipped), {rejected} payloads rejected"
+        + (f" ({kinds})" if kinds else "")
+        + (f"; SCHED_FIFO priority {priority}" if priority else "")
+        + (f"; injected network faults {net.stats}" if net is not None else ""),
+        file=sys.stderr if status else sys.stdout,
+    )
     return status

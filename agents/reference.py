@@ -13,14 +13,25 @@ import numpy as np
 from agents.constraint import Projection
 
 
-def qdot_r(o: Projection, qdot_d, q_hat, q_d, Lambda: float, pdot_d, beta: float,
-           delta_p) -> np.ndarray:
+def qdot_r(o: Projection, qdot_d, q_hat, q_d, Lambda: float, pdot_d, beta: float, delta_p) -> np.ndarray:
     """(5): qdot_r = Q (qdot_d - Lambda (q_hat - q_d)) + J_phi^+ (pdot_d - beta Delta p)."""
     return o.project(qdot_d - Lambda * (q_hat - q_d)) + o.pseudo(pdot_d - beta * delta_p)
 
 
-def qddot_r_hat(o: Projection, qddot_d, qdot_hat, qdot_d, q_hat, q_d, Lambda: float,
-                pddot_d, pdot, pdot_d, beta: float, delta_p) -> np.ndarray:
+def qddot_r_hat(
+    o: Projection,
+    qddot_d,
+    qdot_hat,
+    qdot_d,
+    q_hat,
+    q_d,
+    Lambda: float,
+    pddot_d,
+    pdot,
+    pdot_d,
+    beta: float,
+    delta_p,
+) -> np.ndarray:
     """(7): the estimate of qddot_r, which the law uses in place of the unmeasurable one.
 
         Q (qddot_d - Lambda (qdot_hat - qdot_d)) + J^+ (pddot_d - beta (pdot - pdot_d))
@@ -30,9 +41,12 @@ def qddot_r_hat(o: Projection, qddot_d, qdot_hat, qdot_d, q_hat, q_d, Lambda: fl
     """
     position_part = qdot_d - Lambda * (q_hat - q_d)
     force_part = pdot_d - beta * delta_p
-    return (o.project(qddot_d - Lambda * (qdot_hat - qdot_d))
-            + o.pseudo(pddot_d - beta * (pdot - pdot_d))
-            + o.project_rate(position_part) + o.pseudo_rate(force_part))
+    return (
+        o.project(qddot_d - Lambda * (qdot_hat - qdot_d))
+        + o.pseudo(pddot_d - beta * (pdot - pdot_d))
+        + o.project_rate(position_part)
+        + o.pseudo_rate(force_part)
+    )
 
 
 def qdot_o(qdot_hat, Lambda: float, z) -> np.ndarray:

@@ -36,8 +36,9 @@ class RobotModel:
         self.mass_scale, self.damping_scale = float(mass_scale), float(damping_scale)
         if self.mass_scale != 1.0:
             for j, inertia in enumerate(self.model.inertias):
-                self.model.inertias[j] = pin.Inertia(inertia.mass * self.mass_scale, inertia.lever.copy(),
-                                                     inertia.inertia * self.mass_scale)
+                self.model.inertias[j] = pin.Inertia(
+                    inertia.mass * self.mass_scale, inertia.lever.copy(), inertia.inertia * self.mass_scale
+                )
         self.data = self.model.createData()
         self.tip_frame = self.model.getFrameId(models.TIP_SITE)
         self.n = self.model.nv

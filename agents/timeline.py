@@ -31,8 +31,7 @@ class Timeline:
         base_pos: base origin in the world [m].
     """
 
-    def __init__(self, scenario, task_path: TaskPath, force: DesiredForce, R_base_world,
-                 base_pos):
+    def __init__(self, scenario, task_path: TaskPath, force: DesiredForce, R_base_world, base_pos):
         self.T = scenario.control_period_s
         self.n_steps = scenario.n_steps
         t = np.arange(self.n_steps + 1) * self.T

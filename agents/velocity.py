@@ -90,8 +90,12 @@ class OracleVelocity:
 
     def estimate(self, q, qdot_true=None, periods: int = 1) -> Estimate:
         if qdot_true is None:
-            raise ConfigError("velocity", "oracle", "the oracle needs the true velocity, which "
-                              "only the in-process transport has: use --transport inproc")
+            raise ConfigError(
+                "velocity",
+                "oracle",
+                "the oracle needs the true velocity, which "
+                "only the in-process transport has: use --transport inproc",
+            )
         v = np.array(qdot_true, dtype=float)
         return Estimate(np.array(q, dtype=float), v, v.copy(), np.zeros_like(v))
 
@@ -99,8 +103,9 @@ class OracleVelocity:
         pass
 
 
-def make_velocity_source(variant: str, q0, Lambda: float, k_d: float, period_s: float,
-                         filter_cutoff_hz: float = 0.0):
+def make_velocity_source(
+    variant: str, q0, Lambda: float, k_d: float, period_s: float, filter_cutoff_hz: float = 0.0
+):
     """The velocity source named ``variant`` (one of :data:`VARIANTS`)."""
     if variant == "observer":
         return ObserverVelocity(q0, Lambda, k_d, period_s)

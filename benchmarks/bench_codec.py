@@ -32,9 +32,7 @@ def make_messages(rng: np.random.Generator) -> dict[str, tuple[object, dict]]:
     """Benchmark cases: name -> (message, decode keyword arguments)."""
     n, m = 3, 3
     state = StateMsg(seq=12345, sim_time_s=12.345, q=rng.standard_normal(n))
-    diag = DiagMsg(
-        12345, 12.345, *(rng.standard_normal(n) for _ in range(6)), rng.standard_normal(m), 2.5e-5
-    )
+    diag = DiagMsg(12345, 12.345, *(rng.standard_normal(n) for _ in range(6)), rng.standard_normal(m), 2.5e-5)
     return {"StateMsg n=3": (state, {}), "DiagMsg n=3 m=3": (diag, {"m": m})}
 
 
@@ -63,8 +61,10 @@ def main() -> None:
         for fmt in formats:
             assert round_trip(msg, fmt, 3, extra) == msg, (type(msg).__name__, fmt.name)
 
-    print(f"# Python {platform.python_version()}, numpy {np.__version__}, "
-          f"msgpack {'.'.join(map(str, msgpack.version))}, {platform.machine()}")
+    print(
+        f"# Python {platform.python_version()}, numpy {np.__version__}, "
+        f"msgpack {'.'.join(map(str, msgpack.version))}, {platform.machine()}"
+    )
     print(f"# {args.repeats} batches x {args.number} round trips, median per round trip")
     print("| message | format | payload [B] | median [µs] | min [µs] |")
     print("|---|---|---|---|---|")
@@ -79,8 +79,10 @@ def main() -> None:
         medians = {name: statistics.median(t) for name, t in times.items()}
         for fmt in formats:
             size = len(msg._encode(fmt))
-            print(f"| {case} | {fmt.name} | {size} | {medians[fmt.name] * 1e6:.2f} "
-                  f"| {min(times[fmt.name]) * 1e6:.2f} |")
+            print(
+                f"| {case} | {fmt.name} | {size} | {medians[fmt.name] * 1e6:.2f} "
+                f"| {min(times[fmt.name]) * 1e6:.2f} |"
+            )
         winners[case] = min(medians, key=medians.get)
         ratio = max(medians.values()) / min(medians.values())
         print(f"# {case}: {winners[case]} is faster by x{ratio:.2f}")

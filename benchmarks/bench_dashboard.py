@@ -22,15 +22,29 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def one_run(scenario: str, out: Path, dashboard: bool) -> dict:
-    cmd = [sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--out", str(out), "--no-progress"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "coop.cli",
+        "run",
+        "--scenario",
+        scenario,
+        "--out",
+        str(out),
+        "--no-progress",
+    ]
     cmd += ["--viewer", "none"] if dashboard else ["--no-dashboard"]
     subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(REPO)})
     m = json.loads((out / "metrics.json").read_text())
     d = json.loads((out / "dashboard.json").read_text()) if dashboard else {}
     rrd = out / "recording.rrd"
-    return {"loop_wall_s": m["loop_wall_s"], "rrd_bytes": rrd.stat().st_size if rrd.exists() else 0,
-            "dropped": m.get("dashboard_dropped"), "worker_busy_s": d.get("worker_busy_s"),
-            "dashboard_cpu_s": d.get("cpu_s")}
+    return {
+        "loop_wall_s": m["loop_wall_s"],
+        "rrd_bytes": rrd.stat().st_size if rrd.exists() else 0,
+        "dropped": m.get("dashboard_dropped"),
+        "worker_busy_s": d.get("worker_busy_s"),
+        "dashboard_cpu_s": d.get("cpu_s"),
+    }
 
 
 def main() -> None:
@@ -49,10 +63,13 @@ def main() -> None:
     med_on, med_off = statistics.median(w[True]), statistics.median(w[False])
     print(f"with dashboard: median {med_on:.2f} s (min {min(w[True]):.2f}, max {max(w[True]):.2f})")
     print(f"without:        median {med_off:.2f} s (min {min(w[False]):.2f}, max {max(w[False]):.2f})")
-    print(f"ratio {med_on / med_off:.3f}; rrd {statistics.median(r['rrd_bytes'] for r in res[True]) / 1e6:.2f} MB; "
-          f"dropped {[r['dropped'] for r in res[True]]}; worker busy "
-          f"{statistics.median(r['worker_busy_s'] for r in res[True]):.2f} s, dashboard CPU "
-          f"{statistics.median(r['dashboard_cpu_s'] for r in res[True]):.2f} s")
+    print(
+        f"ratio {med_on / med_off:.3f}; "
+        f"rrd {statistics.median(r['rrd_bytes'] for r in res[True]) / 1e6:.2f} MB; "
+        f"dropped {[r['dropped'] for r in res[True]]}; worker busy "
+        f"{statistics.median(r['worker_busy_s'] for r in res[True]):.2f} s, dashboard CPU "
+        f"{statistics.median(r['dashboard_cpu_s'] for r in res[True]):.2f} s"
+    )
 
 
 if __name__ == "__main__":

@@ -38,8 +38,7 @@ import numpy as np
 import zenoh
 
 from coop.runtime import cpu_latency
-from coop.runtime.session import (LATENCY_RUNTIME, free_port, local_endpoint, make_config,
-                                open_session)
+from coop.runtime.session import LATENCY_RUNTIME, free_port, local_endpoint, make_config, open_session
 
 PAYLOAD = bytes(48)
 BLOCK = zenoh.CongestionControl.BLOCK
@@ -54,8 +53,10 @@ def client(port: int, index: int, mode: str, tuned: bool, low_latency: bool = Fa
         pub = s.declare_publisher(f"floor/{index}/pong", express=tuned, congestion_control=BLOCK)
         if mode == "callback":
             stop = queue.SimpleQueue()
-            sub = s.declare_subscriber(f"floor/{index}/ping",
-                                       lambda smp: pub.put(smp.payload.to_bytes()) if smp.payload.to_bytes() else stop.put(1))
+            sub = s.declare_subscriber(
+                f"floor/{index}/ping",
+                lambda smp: pub.put(smp.payload.to_bytes()) if smp.payload.to_bytes() else stop.put(1),
+            )
             token = s.liveliness().declare_token(f"floor/alive/{index}")  # after the subscriber
             stop.get()
         else:
@@ -69,8 +70,9 @@ def client(port: int, index: int, mode: str, tuned: bool, low_latency: bool = Fa
         del sub, token
 
 
-def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool,
-            low_latency: bool = False) -> np.ndarray:
+def measure(
+    rounds: int, clients: int, plant: str, client_mode: str, tuned: bool, low_latency: bool = False
+) -> np.ndarray:
     """Round times [s] of one variant, after 300 rounds of warm-up."""
     if tuned:
         cpu_latency.hold(0, "bench")
@@ -81,21 +83,44 @@ def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool
     conf = make_config(listen=[local_endpoint(port)], low_latency=low_latency)
     with open_session(conf, latency_runtime=tuned) as s:
         alive = s.liveliness().declare_subscriber("floor/alive/*", history=True)
-        procs = [subprocess.Popen([sys.executable, __file__, "--client", str(port), str(i),
-                                   client_mode, str(int(tuned)), str(int(low_latency))], env=env)
-                 for i in range(clients)]
+        procs = [
+            subprocess.Popen(
+                [
+                    sys.executable,
+                    __file__,
+                    "--client",
+                    str(port),
+                    str(i),
+                    client_mode,
+                    str(int(tuned)),
+                    str(int(low_latency)),
+                ],
+                env=env,
+            )
+            for i in range(clients)
+        ]
         for _ in range(clients):
             alive.recv()
-        pubs = [s.declare_publisher(f"floor/{i}/ping", express=tuned, congestion_control=BLOCK) for i in range(clients)]
+        pubs = [
+            s.declare_publisher(f"floor/{i}/ping", express=tuned, congestion_control=BLOCK)
+            for i in range(clients)
+        ]
         if plant == "queue":
             inbox = queue.SimpleQueue()
-            subs = [s.declare_subscriber(f"floor/{i}/pong", lambda smp: inbox.put(smp.payload.to_bytes()))
-                    for i in range(clients)]
+            subs = [
+                s.declare_subscriber(f"floor/{i}/pong", lambda smp: inbox.put(smp.payload.to_bytes()))
+                for i in range(clients)
+            ]
             wait = lambda: [inbox.get(timeout=5) for _ in range(clients)]  # noqa: E731
         elif plant == "direct":
             inbox = queue.SimpleQueue()
-            subs = [s.declare_subscriber(f"floor/{i}/pong", zenoh.handlers.Callback(
-                lambda smp: inbox.put(smp.payload.to_bytes()), indirect=False)) for i in range(clients)]
+            subs = [
+                s.declare_subscriber(
+                    f"floor/{i}/pong",
+                    zenoh.handlers.Callback(lambda smp: inbox.put(smp.payload.to_bytes()), indirect=False),
+                )
+                for i in range(clients)
+            ]
             wait = lambda: [inbox.get(timeout=5) for _ in range(clients)]  # noqa: E731
         else:
             subs = [s.declare_subscriber(f"floor/{i}/pong") for i in range(clients)]
@@ -119,24 +144,43 @@ def measure(rounds: int, clients: int, plant: str, client_mode: str, tuned: bool
 #: (plant wait, client, tuned, low-latency transport). "direct" is left out: it lost replies
 #: here once (a 5 s wait ran out), see the docstring. ("recv", "recv", True, False) is what
 #: the roles of `coop run` do in lockstep.
-VARIANTS = [("queue", "callback", False, False), ("recv", "recv", False, False),
-            ("queue", "recv", True, False), ("recv", "recv", True, False),
-            ("recv", "recv", True, True)]
+VARIANTS = [
+    ("queue", "callback", False, False),
+    ("recv", "recv", False, False),
+    ("queue", "recv", True, False),
+    ("recv", "recv", True, False),
+    ("recv", "recv", True, True),
+]
 ROLES = ("recv", "recv", True, False)
 
 
 def summary(x: np.ndarray) -> dict:
     """p50, p99, p99.9 and max of round times, in µs."""
     us = x * 1e6
-    return {"p50": float(np.percentile(us, 50)), "p99": float(np.percentile(us, 99)),
-            "p999": float(np.percentile(us, 99.9)), "max": float(us.max())}
+    return {
+        "p50": float(np.percentile(us, 50)),
+        "p99": float(np.percentile(us, 99)),
+        "p999": float(np.percentile(us, 99.9)),
+        "max": float(us.max()),
+    }
 
 
 def run_variant(rounds: int, clients: int, variant: tuple = ROLES) -> dict:
     """One variant in a process of its own: Zenoh's runtime settings are per process."""
     plant, cmode, tuned, low = variant
-    cmd = [sys.executable, __file__, "--rounds", str(rounds), "--clients", str(clients),
-           "--plant", plant, "--client-mode", cmode, "--json"]
+    cmd = [
+        sys.executable,
+        __file__,
+        "--rounds",
+        str(rounds),
+        "--clients",
+        str(clients),
+        "--plant",
+        plant,
+        "--client-mode",
+        cmode,
+        "--json",
+    ]
     cmd += (["--tuned"] if tuned else []) + (["--low-latency"] if low else [])
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=600, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -158,8 +202,9 @@ def main() -> None:
         port, index, mode, tuned, low = args.client
         return client(int(port), int(index), mode, bool(int(tuned)), bool(int(low)))
     if not args.all:
-        result = summary(measure(args.rounds, args.clients, args.plant, args.client_mode, args.tuned,
-                                 args.low_latency))
+        result = summary(
+            measure(args.rounds, args.clients, args.plant, args.client_mode, args.tuned, args.low_latency)
+        )
         if args.json:
             print(json.dumps(result))
             return
@@ -170,14 +215,18 @@ def main() -> None:
             for v in VARIANTS:  # alternated, so that every variant sees the same machine
                 results[v].append(run_variant(args.rounds, args.clients, v))
     repeats = len(next(iter(results.values())))
-    print(f"fan-out to {args.clients} clients, {args.rounds} rounds x {repeats}, medians of repeats; "
-          f"load average {os.getloadavg()[0]:.2f}")
+    print(
+        f"fan-out to {args.clients} clients, {args.rounds} rounds x {repeats}, medians of repeats; "
+        f"load average {os.getloadavg()[0]:.2f}"
+    )
     print("| plant wait | client | tuned | low-latency | p50 [µs] | p99 [µs] | p99.9 [µs] | max [µs] |")
     print("|---|---|---|---|---|---|---|---|")
     for (plant, cmode, tuned, low), rs in results.items():
         med = {k: statistics.median(r[k] for r in rs) for k in rs[0]}
-        print(f"| {plant} | {cmode} | {'yes' if tuned else 'no'} | {'yes' if low else 'no'} | "
-              f"{med['p50']:.0f} | {med['p99']:.0f} | {med['p999']:.0f} | {med['max']:.0f} |")
+        print(
+            f"| {plant} | {cmode} | {'yes' if tuned else 'no'} | {'yes' if low else 'no'} | "
+            f"{med['p50']:.0f} | {med['p99']:.0f} | {med['p999']:.0f} | {med['max']:.0f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -16,9 +16,9 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from coop.scenarios import resolve_scenario_path
 from coop.launch.inproc import run_inproc
 from coop.scenario import load_scenario
+from coop.scenarios import resolve_scenario_path
 
 
 def main() -> None:
@@ -36,8 +36,10 @@ def main() -> None:
         for name in scenario.robot_names:
             compute[name].append(m["robots"][name]["compute_us_p50"])
     print(f"scenario {scenario.name}: {scenario.n_steps} steps, {args.repeats} repeats")
-    print(f"  loop wall time, median: {statistics.median(walls):.2f} s "
-          f"(real-time factor {scenario.duration_s / statistics.median(walls):.2f})")
+    print(
+        f"  loop wall time, median: {statistics.median(walls):.2f} s "
+        f"(real-time factor {scenario.duration_s / statistics.median(walls):.2f})"
+    )
     print(f"  per control step, median: {statistics.median(per_step):.0f} us")
     for name, values in compute.items():
         print(f"  agent {name} compute per step, median of p50: {statistics.median(values):.0f} us")

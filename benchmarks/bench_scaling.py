@@ -27,15 +27,29 @@ SIZES = {2: "short", 3: "three_short", 4: "four_short"}
 
 
 def one_run(scenario: str, out: Path, transport: str) -> dict:
-    cmd = [sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--out", str(out),
-           "--no-progress", "--transport", transport]
+    cmd = [
+        sys.executable,
+        "-m",
+        "coop.cli",
+        "run",
+        "--scenario",
+        scenario,
+        "--out",
+        str(out),
+        "--no-progress",
+        "--transport",
+        transport,
+    ]
     if transport == "zenoh":
         cmd.append("--no-dashboard")
     subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(REPO)})
     m = json.loads((out / "metrics.json").read_text())
-    return {"step_us": 1e6 * m["loop_wall_s"] / m["steps"], "held": m["object_held"],
-            "compute_us": statistics.median(r["compute_us_p50"] for r in m["robots"].values()),
-            "latency_us": (m.get("latency_us") or {}).get("p50")}
+    return {
+        "step_us": 1e6 * m["loop_wall_s"] / m["steps"],
+        "held": m["object_held"],
+        "compute_us": statistics.median(r["compute_us_p50"] for r in m["robots"].values()),
+        "latency_us": (m.get("latency_us") or {}).get("p50"),
+    }
 
 
 def main() -> None:
@@ -46,22 +60,26 @@ def main() -> None:
     res: dict[tuple[int, str], list[dict]] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(a.rounds):
-            order = sizes[i % len(sizes):] + sizes[:i % len(sizes)]
+            order = sizes[i % len(sizes) :] + sizes[: i % len(sizes)]
             for n in order:
                 for transport in ("zenoh", "inproc"):
                     r = one_run(SIZES[n], Path(tmp) / f"{i}-{n}-{transport}", transport)
                     res.setdefault((n, transport), []).append(r)
                     print(f"round {i} agents={n} {transport}: {r}", flush=True)
     med = {key: statistics.median(r["step_us"] for r in v) for key, v in res.items()}
-    print("\n| agents | scenario | Zenoh step [us] (median) | ratio to 2 | in process step [us] | "
-          "ratio to 2 | agent compute p50 [us] | latency p50 [us] | held |")
+    print(
+        "\n| agents | scenario | Zenoh step [us] (median) | ratio to 2 | in process step [us] | "
+        "ratio to 2 | agent compute p50 [us] | latency p50 [us] | held |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for n in sizes:
         z, p = res[n, "zenoh"], res[n, "inproc"]
-        print(f"| {n} | {SIZES[n]} | {med[n, 'zenoh']:.0f} | {med[n, 'zenoh'] / med[2, 'zenoh']:.2f} | "
-              f"{med[n, 'inproc']:.0f} | {med[n, 'inproc'] / med[2, 'inproc']:.2f} | "
-              f"{statistics.median(r['compute_us'] for r in z):.0f} | "
-              f"{statistics.median(r['latency_us'] for r in z):.0f} | {all(r['held'] for r in z + p)} |")
+        print(
+            f"| {n} | {SIZES[n]} | {med[n, 'zenoh']:.0f} | {med[n, 'zenoh'] / med[2, 'zenoh']:.2f} | "
+            f"{med[n, 'inproc']:.0f} | {med[n, 'inproc'] / med[2, 'inproc']:.2f} | "
+            f"{statistics.median(r['compute_us'] for r in z):.0f} | "
+            f"{statistics.median(r['latency_us'] for r in z):.0f} | {all(r['held'] for r in z + p)} |"
+        )
 
 
 if __name__ == "__main__":

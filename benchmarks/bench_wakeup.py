@@ -28,8 +28,8 @@ def measure(mode: str, hold: bool, steps: int = 3000) -> float:
     from agents.node import AgentNode
     from bus_schema import StateMsg
     from coop.runtime import cpu_latency
-    from coop.scenarios import bundled
     from coop.scenario import load_scenario
+    from coop.scenarios import bundled
     from plant.plant import Plant
 
     if hold:
@@ -66,8 +66,9 @@ def main() -> None:
     for mode in MODES:
         cells = []
         for hold in ("free", "hold"):
-            done = subprocess.run([sys.executable, __file__, mode, hold], capture_output=True,
-                                  text=True, check=True)
+            done = subprocess.run(
+                [sys.executable, __file__, mode, hold], capture_output=True, text=True, check=True
+            )
             cells.append(f"{json.loads(done.stdout.strip().splitlines()[-1]):.0f}")
         print(f"| {mode} | {cells[0]} | {cells[1]} |")
 

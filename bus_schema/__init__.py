@@ -30,7 +30,6 @@ from .codec import MAX_PAYLOAD_BYTES
 from .errors import REJECT_KINDS, BusSchemaError, ConfigError, CoopError
 from .guard import RejectCounter, SequenceGuard
 from .keys import BadNameError, check_name, new_run_id
-from .replies import PidReply, RejectsReply
 from .messages import (
     END_REASONS,
     MESSAGE_TYPES,
@@ -42,6 +41,7 @@ from .messages import (
     TorqueMsg,
     TruthMsg,
 )
+from .replies import PidReply, RejectsReply
 
 __all__ = [
     "BadNameError",

@@ -23,9 +23,7 @@ def _same(a: object, b: object) -> bool:
     if isinstance(a, float):
         return isinstance(b, float) and struct.pack("<d", a) == struct.pack("<d", b)
     if isinstance(a, dict):
-        return (
-            isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-        )
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
     return type(a) is type(b) and a == b
 
 
@@ -63,9 +61,7 @@ class Message:
         a = np.asarray(getattr(self, name), dtype=np.float64)
         if a.ndim != 1 or (size is not None and a.shape[0] != size):
             want = f"({size},)" if size is not None else "1-D"
-            raise ValueError(
-                f"{type(self).__name__}.{name} must have shape {want}, got {a.shape}"
-            )
+            raise ValueError(f"{type(self).__name__}.{name} must have shape {want}, got {a.shape}")
         object.__setattr__(self, name, a)
         return a.shape[0]
 

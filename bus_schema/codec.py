@@ -14,7 +14,8 @@ list-of-floats alternative (:data:`LIST_ARRAYS`) is kept only so that
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import msgpack
 import numpy as np
@@ -70,14 +71,10 @@ def unpack_map(payload: object, key: str, version: int) -> dict[str, Any]:
             raise BusSchemaError(key, "bad_type", f"payload is {kind}, not bytes")
         size = payload.nbytes if isinstance(payload, memoryview) else len(payload)
         if size > MAX_PAYLOAD_BYTES:
-            raise BusSchemaError(
-                key, "too_large", f"payload is {size} bytes, over {MAX_PAYLOAD_BYTES}"
-            )
+            raise BusSchemaError(key, "too_large", f"payload is {size} bytes, over {MAX_PAYLOAD_BYTES}")
         payload = bytes(payload)
     if len(payload) > MAX_PAYLOAD_BYTES:
-        raise BusSchemaError(
-            key, "too_large", f"payload is {len(payload)} bytes, over {MAX_PAYLOAD_BYTES}"
-        )
+        raise BusSchemaError(key, "too_large", f"payload is {len(payload)} bytes, over {MAX_PAYLOAD_BYTES}")
     try:
         obj = msgpack.unpackb(payload, **_UNPACK_LIMITS)
     except Exception as exc:  # msgpack raises many ValueError subclasses, and more
@@ -113,9 +110,7 @@ def read_float(m: dict, key: str, wire: str, name: str) -> float:
     """Read a finite float scalar; ints are refused, the encoder always writes floats."""
     v = _get(m, key, wire, name)
     if type(v) is not float:
-        raise BusSchemaError(
-            key, "bad_type", f"{wire!r} ({name}) is {type(v).__name__}, expected a float"
-        )
+        raise BusSchemaError(key, "bad_type", f"{wire!r} ({name}) is {type(v).__name__}, expected a float")
     if not math.isfinite(v):
         raise BusSchemaError(key, "non_finite", f"{wire!r} ({name}) is {v!r}")
     return v
@@ -204,7 +199,7 @@ class ArrayFormat(NamedTuple):
 
     name: str
     pack: Callable[[np.ndarray], Any]
-    read: Callable[[dict, str, str, str, "int | None"], np.ndarray]
+    read: Callable[[dict, str, str, str, int | None], np.ndarray]
 
 
 BIN_ARRAYS = ArrayFormat("bin", pack_bin, read_bin)

@@ -16,7 +16,6 @@ That keeps the receive loop to one ``except`` clause and lets
 from __future__ import annotations
 
 
-
 class CoopError(Exception):
     """Root of every error this project raises on purpose."""
 

@@ -80,15 +80,12 @@ def check_name(kind: str, value: object) -> str:
     if kind not in ("run", "robot"):
         raise ValueError(f"kind must be 'run' or 'robot', got {kind!r}")
     if not isinstance(value, str) or _NAME_RE.fullmatch(value) is None:
-        raise BadNameError(
-            kind, value, "use 1 to 64 characters among letters, digits, '_' and '-'."
-        )
+        raise BadNameError(kind, value, "use 1 to 64 characters among letters, digits, '_' and '-'.")
     if kind == "robot" and value in _RESERVED_ROBOT_NAMES:
         raise BadNameError(
             kind,
             value,
-            f"names {sorted(_RESERVED_ROBOT_NAMES)} are reserved for run-wide keys, "
-            "pick another robot name.",
+            f"names {sorted(_RESERVED_ROBOT_NAMES)} are reserved for run-wide keys, pick another robot name.",
         )
     return value
 
@@ -165,9 +162,7 @@ def _check_role(role: object) -> str:
     if isinstance(role, str) and role.startswith("agent/"):
         check_name("robot", role[len("agent/") :])
         return role
-    raise BadNameError(
-        "role", role, "use 'plant', 'dashboard' or agent_role(robot), i.e. 'agent/<robot>'."
-    )
+    raise BadNameError("role", role, "use 'plant', 'dashboard' or agent_role(robot), i.e. 'agent/<robot>'.")
 
 
 def alive(run: str, role: str) -> str:

@@ -25,8 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import SCHEMA_VERSION, Message
-from .codec import WIRE_ARRAYS, ArrayFormat, pack_map, read_float, read_seq, read_str
-from .codec import unpack_map
+from .codec import WIRE_ARRAYS, ArrayFormat, pack_map, read_float, read_seq, read_str, unpack_map
 from .monitoring import DiagMsg, RobotTruth, TruthMsg
 
 __all__ = [

@@ -13,8 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import SCHEMA_VERSION, Message
-from .codec import WIRE_ARRAYS, ArrayFormat, pack_map, read_float, read_map, read_seq
-from .codec import read_str, unpack_map
+from .codec import WIRE_ARRAYS, ArrayFormat, pack_map, read_float, read_map, read_seq, read_str, unpack_map
 from .errors import BusSchemaError
 from .keys import BadNameError, check_name
 
@@ -78,9 +77,7 @@ class DiagMsg(Message):
         })  # fmt: skip
 
     @classmethod
-    def decode(
-        cls, payload: bytes, *, key: str, n: int | None = None, m: int | None = None
-    ) -> DiagMsg:
+    def decode(cls, payload: bytes, *, key: str, n: int | None = None, m: int | None = None) -> DiagMsg:
         """Validate and decode; as :meth:`StateMsg.decode`, plus ``m``, the expected
         length of ``lambda_d`` (None: any). With ``n=None`` the six joint arrays must
         still agree in length."""

@@ -82,6 +82,8 @@ class RejectsReply(Message):
             if kind not in counts:
                 raise BusSchemaError(key, "bad_type", f"'rejects' names an unknown kind {kind!r}")
             if type(count) is not int or count < 0:
-                raise BusSchemaError(key, "bad_type", f"'rejects' {kind!r} is {count!r}, expected an int >= 0")
+                raise BusSchemaError(
+                    key, "bad_type", f"'rejects' {kind!r} is {count!r}, expected an int >= 0"
+                )
             counts[kind] = count
         return cls._trusted(counts)

@@ -71,8 +71,13 @@ TOPOLOGY: dict[str, dict[str, tuple[Link, ...]]] = {
     },
 }
 
-_ROBOT_KEYS = {keys.STATE: keys.state, keys.TORQUE: keys.torque, keys.DIAG: keys.diag,
-               keys.PID: keys.pid, keys.REJECTS: keys.rejects}
+_ROBOT_KEYS = {
+    keys.STATE: keys.state,
+    keys.TORQUE: keys.torque,
+    keys.DIAG: keys.diag,
+    keys.PID: keys.pid,
+    keys.REJECTS: keys.rejects,
+}
 _RUN_KEYS = {keys.TRUTH: keys.truth, keys.END: keys.end}
 
 
@@ -116,14 +121,23 @@ def role_keys(run: str, role: str, robots=(), robot: str | None = None) -> RoleK
         robot: the agent's own robot (the ``OWN`` entries); None for the other roles.
     """
     robots = tuple(robots)
-    table = {verb: {link.kind: _resolve(run, link, robots, robot) for link in links}
-             for verb, links in TOPOLOGY[role].items()}
+    table = {
+        verb: {link.kind: _resolve(run, link, robots, robot) for link in links}
+        for verb, links in TOPOLOGY[role].items()
+    }
     return RoleKeys(role, table)
 
 
 #: How each kind of key is written in the diagram (under ``coop/<run>/``).
-_PATTERNS = {keys.STATE: "R/q", keys.TORQUE: "R/tau", keys.DIAG: "R/diag", keys.TRUTH: "truth",
-             keys.END: "end", keys.PID: "R/pid", keys.REJECTS: "R/rejects"}
+_PATTERNS = {
+    keys.STATE: "R/q",
+    keys.TORQUE: "R/tau",
+    keys.DIAG: "R/diag",
+    keys.TRUTH: "truth",
+    keys.END: "end",
+    keys.PID: "R/pid",
+    keys.REJECTS: "R/rejects",
+}
 #: The verbs that carry data from a role to another: (sender's verb, receiver's verb, arrow).
 _FLOWS = (("publishes", "subscribes", "-->"), ("serves", "queries", "-.->"))
 

@@ -35,8 +35,11 @@ VIEWERS = ("spawn", "web", "none")
 def check_bus_velocity(scenario: Scenario) -> None:
     """The oracle needs the simulator's true velocity, which never goes over the bus."""
     if scenario.velocity == "oracle":
-        raise ConfigError("--velocity", "oracle", "the oracle exists only with --transport inproc: "
-                                                  "the true velocity never goes over the bus")
+        raise ConfigError(
+            "--velocity",
+            "oracle",
+            "the oracle exists only with --transport inproc: the true velocity never goes over the bus",
+        )
 
 
 def default_viewer() -> str:
@@ -50,8 +53,9 @@ def check_viewer(viewer: str | None) -> str:
     if viewer not in VIEWERS:
         raise ConfigError("--viewer", viewer, f"use one of {', '.join(VIEWERS)}")
     if viewer == "spawn" and default_viewer() != "spawn":
-        raise ConfigError("--viewer", viewer, "there is no display (DISPLAY is unset): "
-                                              "use --viewer web or --viewer none")
+        raise ConfigError(
+            "--viewer", viewer, "there is no display (DISPLAY is unset): use --viewer web or --viewer none"
+        )
     return viewer
 
 
@@ -103,8 +107,11 @@ class RunOptions(Timing):
         if self.transport != "inproc":
             check_bus_velocity(scenario)
         if self.viewer and (self.transport == "inproc" or self.no_dashboard):
-            raise ConfigError("--viewer", self.viewer, "the viewer is the dashboard's: it needs "
-                                                       "--transport zenoh and no --no-dashboard")
+            raise ConfigError(
+                "--viewer",
+                self.viewer,
+                "the viewer is the dashboard's: it needs --transport zenoh and no --no-dashboard",
+            )
         _ = self.priority  # a bad --rt-priority stops here, before any process starts
         if self.transport != "inproc":
             if not self.no_dashboard and self.viewer:
@@ -113,11 +120,17 @@ class RunOptions(Timing):
         if self.mode != "lockstep":
             raise ConfigError("--mode", self.mode, "real time needs --transport zenoh")
         if self.net.requested:
-            raise ConfigError("--net-loss/--net-delay-ms/--net-jitter-ms", "set", "network faults are "
-                              "injected in the bus layer: they need --transport zenoh")
+            raise ConfigError(
+                "--net-loss/--net-delay-ms/--net-jitter-ms",
+                "set",
+                "network faults are injected in the bus layer: they need --transport zenoh",
+            )
         if self.access_control or self.tls:
-            raise ConfigError("--access-control/--tls", True, "access control and TLS are the "
-                                                              "bus's: they need --transport zenoh")
+            raise ConfigError(
+                "--access-control/--tls",
+                True,
+                "access control and TLS are the bus's: they need --transport zenoh",
+            )
         return None
 
 

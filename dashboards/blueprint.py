@@ -19,20 +19,30 @@ AXES = ("x", "y", "z")
 def build_blueprint(robots) -> rrb.Blueprint:
     """The blueprint for the robots named in ``robots`` (scenario order)."""
     forces = rrb.Grid(
-        *[rrb.TimeSeriesView(origin=f"/forces/{r}/f{a}", name=f"{r} F_{a} [N]")
-          for r in robots for a in AXES],
-        grid_columns=len(AXES), name="Figure 1: contact forces")
-    per_robot = rrb.Horizontal(*[
-        rrb.Vertical(
-            rrb.TimeSeriesView(origin=f"/errors/{r}/tracking_mm", name=f"{r} tracking error [mm]"),
-            rrb.TimeSeriesView(origin=f"/errors/{r}/velocity", name=f"{r} observation error [rad/s]"),
-            rrb.TimeSeriesView(origin=f"/torques/{r}", name=f"{r} torques [N m]"),
-            name=r)
-        for r in robots])
+        *[
+            rrb.TimeSeriesView(origin=f"/forces/{r}/f{a}", name=f"{r} F_{a} [N]")
+            for r in robots
+            for a in AXES
+        ],
+        grid_columns=len(AXES),
+        name="Figure 1: contact forces",
+    )
+    per_robot = rrb.Horizontal(
+        *[
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin=f"/errors/{r}/tracking_mm", name=f"{r} tracking error [mm]"),
+                rrb.TimeSeriesView(origin=f"/errors/{r}/velocity", name=f"{r} observation error [rad/s]"),
+                rrb.TimeSeriesView(origin=f"/torques/{r}", name=f"{r} torques [N m]"),
+                name=r,
+            )
+            for r in robots
+        ]
+    )
     left = rrb.Vertical(
         rrb.Spatial3DView(origin="/world", name="scene"),
         rrb.TextLogView(origin="/phase", name="phase"),
-        row_shares=[4, 1])
+        row_shares=[4, 1],
+    )
     right = rrb.Vertical(forces, per_robot, row_shares=[1, 1])
     return rrb.Blueprint(
         rrb.Horizontal(left, right, column_shares=[2, 3]),

@@ -122,12 +122,19 @@ class LiveDashboard:
         if msg.seq <= self.last_sent_seq or msg.seq in self.pending:
             return  # late or repeated: the timeline already went past it
         rt = msg.robots
-        s = Sample(seq=msg.seq, t=msg.sim_time_s, phase=msg.phase,
-                   q={r: rt[r].q for r in self.robots}, qdot={r: rt[r].qdot for r in self.robots},
-                   tau={r: rt[r].tau for r in self.robots},
-                   force_world={r: rt[r].force_world for r in self.robots},
-                   tip_pos={r: rt[r].tip_pos for r in self.robots},
-                   object_pos=msg.object_pos, object_quat=msg.object_quat, qdot_hat={})
+        s = Sample(
+            seq=msg.seq,
+            t=msg.sim_time_s,
+            phase=msg.phase,
+            q={r: rt[r].q for r in self.robots},
+            qdot={r: rt[r].qdot for r in self.robots},
+            tau={r: rt[r].tau for r in self.robots},
+            force_world={r: rt[r].force_world for r in self.robots},
+            tip_pos={r: rt[r].tip_pos for r in self.robots},
+            object_pos=msg.object_pos,
+            object_quat=msg.object_quat,
+            qdot_hat={},
+        )
         self.pending[msg.seq] = (time.monotonic(), s)
 
     def _wanted(self, seq: int) -> bool:
@@ -147,8 +154,12 @@ class LiveDashboard:
                 if r not in s.qdot_hat and seq in self.diag[r]:
                     s.qdot_hat[r] = self.diag[r][seq]
             missing = [r for r in self.robots if r not in s.qdot_hat]
-            if (missing and not final and now - arrived < PAIR_WAIT_S
-                    and any(self.newest_diag[r] < seq for r in missing)):
+            if (
+                missing
+                and not final
+                and now - arrived < PAIR_WAIT_S
+                and any(self.newest_diag[r] < seq for r in missing)
+            ):
                 break  # keep the order: wait for this one's diagnostics
             if missing:
                 self.unpaired += 1
@@ -198,10 +209,16 @@ class LiveDashboard:
 
     def stats(self) -> dict:
         """Counters for ``DIR/dashboard.json``."""
-        return {"dropped": self.dropped, "unpaired": self.unpaired, "logged_samples": self.logged,
-                "skipped_diag": self.skipped,
-                "rejected": self.rejects.total, "received": dict(self.counts),
-                "worker_busy_s": round(self.busy_s, 3), "lag_s": self.lag_summary()}
+        return {
+            "dropped": self.dropped,
+            "unpaired": self.unpaired,
+            "logged_samples": self.logged,
+            "skipped_diag": self.skipped,
+            "rejected": self.rejects.total,
+            "received": dict(self.counts),
+            "worker_busy_s": round(self.busy_s, 3),
+            "lag_s": self.lag_summary(),
+        }
 
     def lag_summary(self) -> dict | None:
         """p50, p99 and max [s] of the lag from a TruthMsg's arrival to its batch's send
@@ -209,5 +226,8 @@ class LiveDashboard:
         if not self.lags_s:
             return None
         lag = np.asarray(self.lags_s)
-        return {"p50": float(np.percentile(lag, 50)), "p99": float(np.percentile(lag, 99)),
-                "max": float(lag.max())}
+        return {
+            "p50": float(np.percentile(lag, 50)),
+            "p99": float(np.percentile(lag, 99)),
+            "max": float(lag.max()),
+        }

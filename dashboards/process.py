@@ -55,10 +55,13 @@ class DashboardProcess(RunMember):
         # Its row of the bus's topology table: truth, every diag and the end; the plant's token.
         bus = topology.role_keys(run, topology.DASHBOARD, scenario.robot_names)
         subs = bus.subscribes
-        self.subs = [session.declare_subscriber(subs[keys.TRUTH][None], live.on_truth),
-                     session.declare_subscriber(subs[keys.END][None], self._on_end),
-                     session.liveliness().declare_subscriber(
-                         bus.watches[keys.ALIVE][None], self.on_plant, history=True)]
+        self.subs = [
+            session.declare_subscriber(subs[keys.TRUTH][None], live.on_truth),
+            session.declare_subscriber(subs[keys.END][None], self._on_end),
+            session.liveliness().declare_subscriber(
+                bus.watches[keys.ALIVE][None], self.on_plant, history=True
+            ),
+        ]
         for r, key in subs[keys.DIAG].items():
             self.subs.append(session.declare_subscriber(key, live.diag_callback(str(r))))
         self.token = session.liveliness().declare_token(bus.holds[keys.ALIVE][None])
@@ -122,8 +125,7 @@ def main(options: DashboardOptions) -> int:
             if rec is not None:
                 rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
         except RuntimeError as error:  # a viewer that went away; the file sink is flushed first
-            print(f"coop dashboard: warning: the viewer did not take all the data ({error})",
-                  file=sys.stderr)
+            print(f"coop dashboard: warning: the viewer did not take all the data ({error})", file=sys.stderr)
     if rec is None:
         return status
     if url and status == 0 and options.linger > 0:
@@ -135,7 +137,9 @@ def main(options: DashboardOptions) -> int:
     if status == 130:
         return 130
     counts = ", ".join(f"{v} {k}" for k, v in stats["received"].items())
-    print(f"coop dashboard: {dash.message}; received {counts}; {stats['rejected']} payloads rejected, "
-          f"{stats['dropped']} dropped; {stats['logged_samples']} samples in {out / 'recording.rrd'}",
-          file=sys.stderr if status else sys.stdout)
+    print(
+        f"coop dashboard: {dash.message}; received {counts}; {stats['rejected']} payloads rejected, "
+        f"{stats['dropped']} dropped; {stats['logged_samples']} samples in {out / 'recording.rrd'}",
+        file=sys.stderr if status else sys.stdout,
+    )
     return status

@@ -68,22 +68,29 @@ class SceneGeometry:
         if kind == mujoco.mjtGeom.mjGEOM_BOX:
             return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode="solid")
         if kind == mujoco.mjtGeom.mjGEOM_PLANE:
-            return rr.Boxes3D(half_sizes=[FLOOR_HALF_M], centers=[[0.3, 0.0, -FLOOR_HALF_M[2]]],
-                              colors=[color], fill_mode="solid")
+            return rr.Boxes3D(
+                half_sizes=[FLOOR_HALF_M],
+                centers=[[0.3, 0.0, -FLOOR_HALF_M[2]]],
+                colors=[color],
+                fill_mode="solid",
+            )
         if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
             return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode="solid")
         if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:  # Rerun's capsule runs from z = 0 to z = length
-            return rr.Capsules3D(lengths=[2 * size[1]], radii=[size[0]],
-                                 translations=[[0.0, 0.0, -size[1]]], colors=[color])
+            return rr.Capsules3D(
+                lengths=[2 * size[1]], radii=[size[0]], translations=[[0.0, 0.0, -size[1]]], colors=[color]
+            )
         if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:  # centred, along z, as in MuJoCo
-            return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color],
-                                  fill_mode="solid")
+            return rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[color], fill_mode="solid")
         if kind == mujoco.mjtGeom.mjGEOM_MESH:  # vertices in the geom frame, as MuJoCo compiled them
             mesh = m.geom_dataid[g]
             v0, nv = m.mesh_vertadr[mesh], m.mesh_vertnum[mesh]
             f0, nf = m.mesh_faceadr[mesh], m.mesh_facenum[mesh]
-            return rr.Mesh3D(vertex_positions=m.mesh_vert[v0:v0 + nv], triangle_indices=m.mesh_face[f0:f0 + nf],
-                             albedo_factor=color)
+            return rr.Mesh3D(
+                vertex_positions=m.mesh_vert[v0 : v0 + nv],
+                triangle_indices=m.mesh_face[f0 : f0 + nf],
+                albedo_factor=color,
+            )
         return rr.Points3D([[0.0, 0.0, 0.0]], radii=[0.01], colors=[color])  # anything else: a dot
 
     def log_static(self, rec, path_step_s: float = 0.01) -> None:
@@ -92,17 +99,25 @@ class SceneGeometry:
         for g, path in self.static_geoms + self.geoms:
             rec.log(path, self.shape(g), static=True)
         for g, path in self.static_geoms:
-            rec.log(path, rr.Transform3D(translation=self.data.geom_xpos[g],
-                                         mat3x3=self.data.geom_xmat[g].reshape(3, 3)), static=True)
+            rec.log(
+                path,
+                rr.Transform3D(
+                    translation=self.data.geom_xpos[g], mat3x3=self.data.geom_xmat[g].reshape(3, 3)
+                ),
+                static=True,
+            )
         t = np.arange(0.0, self.scenario.duration_s + path_step_s / 2, path_step_s)
         for spec in self.scenario.robots:
             tp = TaskPath(self.scenario, spec.name, models.fingertip_radius_m(spec.model))
-            rec.log(f"world/path/{spec.name}",
-                    rr.LineStrips3D([tp.sample(t)[0]], radii=[0.0008], colors=[[40, 200, 90]]),
-                    static=True)
+            rec.log(
+                f"world/path/{spec.name}",
+                rr.LineStrips3D([tp.sample(t)[0]], radii=[0.0008], colors=[[40, 200, 90]]),
+                static=True,
+            )
 
-    def poses(self, q: dict[str, np.ndarray], object_pos: np.ndarray,
-              object_quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def poses(
+        self, q: dict[str, np.ndarray], object_pos: np.ndarray, object_quat: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
         """World poses of the moving geoms for N samples.
 
         Args:
@@ -121,20 +136,22 @@ class SceneGeometry:
         for k in range(N):
             for r, adr in self.robot_qpos.items():
                 d.qpos[adr] = q[r][k]
-            d.qpos[a:a + 3] = object_pos[k]
-            d.qpos[a + 3:a + 7] = object_quat[k]
+            d.qpos[a : a + 3] = object_pos[k]
+            d.qpos[a + 3 : a + 7] = object_quat[k]
             mujoco.mj_kinematics(m, d)
             pos[:, k] = d.geom_xpos[ids]
             rot[:, k] = d.geom_xmat[ids].reshape(G, 3, 3)
         return pos, rot
 
-    def send_poses(self, rec, t: np.ndarray, q: dict, object_pos: np.ndarray,
-                   object_quat: np.ndarray) -> None:
+    def send_poses(
+        self, rec, t: np.ndarray, q: dict, object_pos: np.ndarray, object_quat: np.ndarray
+    ) -> None:
         """Send the moving geoms' poses at sim times ``t`` [s] as one column per geom."""
         if len(t) == 0:
             return
         pos, rot = self.poses(q, object_pos, object_quat)
         index = [rr.TimeColumn("sim_time", duration=t)]
         for i, (_, path) in enumerate(self.geoms):
-            rec.send_columns(path, indexes=index,
-                             columns=rr.Transform3D.columns(translation=pos[i], mat3x3=rot[i]))
+            rec.send_columns(
+                path, indexes=index, columns=rr.Transform3D.columns(translation=pos[i], mat3x3=rot[i])
+            )

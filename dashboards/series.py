@@ -36,7 +36,12 @@ if TYPE_CHECKING:
 ARROW_M_PER_N = 0.004
 #: The desired force is logged every this many samples, so that it draws as a dotted line.
 DESIRED_EVERY = 4
-MEASURED_COLOR = [[220, 60, 50], [40, 110, 220], [40, 160, 70], [230, 150, 30]]  # per robot, in scenario order
+MEASURED_COLOR = [
+    [220, 60, 50],
+    [40, 110, 220],
+    [40, 160, 70],
+    [230, 150, 30],
+]  # per robot, in scenario order
 DESIRED_COLOR = [[20, 20, 20]]
 AXES = ("x", "y", "z")
 
@@ -76,8 +81,9 @@ class SeriesLogger:
         self.rec, self.scenario, self.geometry = rec, scenario, geometry
         self.robots = tuple(scenario.robot_names)
         self.push = {s.name: np.asarray(s.push_direction_in_world, float) for s in scenario.robots}
-        self.paths = {s.name: TaskPath(scenario, s.name, models.fingertip_radius_m(s.model))
-                      for s in scenario.robots}
+        self.paths = {
+            s.name: TaskPath(scenario, s.name, models.fingertip_radius_m(s.model)) for s in scenario.robots
+        }
         self.force_d = DesiredForce(scenario.force_segments)
         self.last_phase: str | None = None
         self.rows = 0  # samples sent so far
@@ -88,17 +94,30 @@ class SeriesLogger:
         for i, r in enumerate(self.robots):
             color = robot_color(i)
             for a in AXES:
-                rec.log(f"forces/{r}/f{a}/measured",
-                        rr.SeriesLines(names=[f"F_{a} measured"], colors=[color], widths=[1.5]), static=True)
-                rec.log(f"forces/{r}/f{a}/desired",
-                        rr.SeriesPoints(names=[f"F_{a} desired"], colors=DESIRED_COLOR,
-                                        marker_sizes=[1.0], markers=["circle"]), static=True)
+                rec.log(
+                    f"forces/{r}/f{a}/measured",
+                    rr.SeriesLines(names=[f"F_{a} measured"], colors=[color], widths=[1.5]),
+                    static=True,
+                )
+                rec.log(
+                    f"forces/{r}/f{a}/desired",
+                    rr.SeriesPoints(
+                        names=[f"F_{a} desired"], colors=DESIRED_COLOR, marker_sizes=[1.0], markers=["circle"]
+                    ),
+                    static=True,
+                )
             n = n_joints[r]
             joints = [f"joint {j + 1}" for j in range(n)]
-            rec.log(f"errors/{r}/tracking_mm", rr.SeriesLines(names=["tracking error"], colors=[color]),
-                    static=True)
-            rec.log(f"errors/{r}/velocity", rr.SeriesLines(names=[f"{j} qdot_hat - qdot" for j in joints]),
-                    static=True)
+            rec.log(
+                f"errors/{r}/tracking_mm",
+                rr.SeriesLines(names=["tracking error"], colors=[color]),
+                static=True,
+            )
+            rec.log(
+                f"errors/{r}/velocity",
+                rr.SeriesLines(names=[f"{j} qdot_hat - qdot" for j in joints]),
+                static=True,
+            )
             rec.log(f"torques/{r}", rr.SeriesLines(names=[f"tau {j}" for j in joints]), static=True)
 
     def send(self, batch: list[Sample]) -> None:
@@ -119,28 +138,44 @@ class SeriesLogger:
             fd = lam[:, None] * self.push[r]
             tip = np.array([s.tip_pos[r] for s in batch])
             for j, a in enumerate(AXES):
-                rec.send_columns(f"forces/{r}/f{a}/measured", indexes=idx,
-                                 columns=rr.Scalars.columns(scalars=f[:, j]))
+                rec.send_columns(
+                    f"forces/{r}/f{a}/measured", indexes=idx, columns=rr.Scalars.columns(scalars=f[:, j])
+                )
                 if keep_d.any():
-                    rec.send_columns(f"forces/{r}/f{a}/desired", indexes=idx_d,
-                                     columns=rr.Scalars.columns(scalars=fd[keep_d, j]))
+                    rec.send_columns(
+                        f"forces/{r}/f{a}/desired",
+                        indexes=idx_d,
+                        columns=rr.Scalars.columns(scalars=fd[keep_d, j]),
+                    )
             err_mm = 1e3 * np.linalg.norm(tip - self.paths[r].sample(t)[0], axis=1)
-            rec.send_columns(f"errors/{r}/tracking_mm", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=err_mm))
+            rec.send_columns(
+                f"errors/{r}/tracking_mm", indexes=idx, columns=rr.Scalars.columns(scalars=err_mm)
+            )
             qdot = np.array([s.qdot[r] for s in batch])
             qdot_hat = np.array([s.qdot_hat.get(r, np.full(qdot.shape[1], np.nan)) for s in batch])
-            rec.send_columns(f"errors/{r}/velocity", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=qdot_hat - qdot))
+            rec.send_columns(
+                f"errors/{r}/velocity", indexes=idx, columns=rr.Scalars.columns(scalars=qdot_hat - qdot)
+            )
             if keep_tau.any():
-                rec.send_columns(f"torques/{r}", indexes=idx_tau, columns=rr.Scalars.columns(
-                    scalars=np.array([s.tau[r] for s in batch])[keep_tau]))
+                rec.send_columns(
+                    f"torques/{r}",
+                    indexes=idx_tau,
+                    columns=rr.Scalars.columns(scalars=np.array([s.tau[r] for s in batch])[keep_tau]),
+                )
             for kind, vec in (("measured", f), ("desired", fd)):
-                rec.send_columns(f"world/forces/{r}/{kind}", indexes=idx,
-                                 columns=rr.Arrows3D.columns(vectors=ARROW_M_PER_N * vec, origins=tip))
+                rec.send_columns(
+                    f"world/forces/{r}/{kind}",
+                    indexes=idx,
+                    columns=rr.Arrows3D.columns(vectors=ARROW_M_PER_N * vec, origins=tip),
+                )
         if self.geometry is not None:
-            self.geometry.send_poses(rec, t, {r: np.array([s.q[r] for s in batch]) for r in self.robots},
-                                     np.array([s.object_pos for s in batch]),
-                                     np.array([s.object_quat for s in batch]))
+            self.geometry.send_poses(
+                rec,
+                t,
+                {r: np.array([s.q[r] for s in batch]) for r in self.robots},
+                np.array([s.object_pos for s in batch]),
+                np.array([s.object_quat for s in batch]),
+            )
         for s in batch:
             if s.phase != self.last_phase:
                 rec.set_time("sim_time", duration=s.t)
@@ -151,7 +186,13 @@ class SeriesLogger:
     def log_arrow_styles(self) -> None:
         """Static colours of the force arrows (measured: robot colour, desired: dark)."""
         for i, r in enumerate(self.robots):
-            self.rec.log(f"world/forces/{r}/measured",
-                         rr.Arrows3D.from_fields(colors=[robot_color(i)], radii=[0.002]), static=True)
-            self.rec.log(f"world/forces/{r}/desired",
-                         rr.Arrows3D.from_fields(colors=DESIRED_COLOR, radii=[0.0012]), static=True)
+            self.rec.log(
+                f"world/forces/{r}/measured",
+                rr.Arrows3D.from_fields(colors=[robot_color(i)], radii=[0.002]),
+                static=True,
+            )
+            self.rec.log(
+                f"world/forces/{r}/desired",
+                rr.Arrows3D.from_fields(colors=DESIRED_COLOR, radii=[0.0012]),
+                static=True,
+            )

@@ -1,13 +1,12 @@
 """Where the dashboard's recording goes: always ``DIR/recording.rrd``, plus the chosen viewer.
 
-    spawn   the native viewer (``rerun`` executable), fed over gRPC; needs a display
-    web     a gRPC server and the web viewer, both on free ports of 127.0.0.1; the URL is printed
-    none    the file only
+spawn   the native viewer (``rerun`` executable), fed over gRPC; needs a display
+web     a gRPC server and the web viewer, both on free ports of 127.0.0.1; the URL is printed
+none    the file only
 """
 
 from __future__ import annotations
 
-import os
 import socket
 import sys
 import time
@@ -18,6 +17,7 @@ import rerun as rr
 
 from coop.options import VIEWERS, check_viewer, default_viewer  # noqa: F401 (the viewer choice is an option)
 from coop.runtime.session import free_port
+
 RRD_NAME = "recording.rrd"
 #: Memory the web viewer's gRPC server may buffer for late viewers (the file has everything).
 SERVER_MEMORY_LIMIT = "512MiB"
@@ -36,8 +36,9 @@ def _listening(port: int, wait_s: float = 3.0) -> bool:
             time.sleep(0.1)
 
 
-def open_recording(run: str, out_dir: Path, viewer: str, blueprint, web_port: int | None = None,
-                   grpc_port: int | None = None):
+def open_recording(
+    run: str, out_dir: Path, viewer: str, blueprint, web_port: int | None = None, grpc_port: int | None = None
+):
     """A RecordingStream writing ``out_dir/recording.rrd`` and feeding ``viewer``.
 
     Returns ``(rec, url)``: url is the web viewer's address (``web``), else None.
@@ -51,16 +52,19 @@ def open_recording(run: str, out_dir: Path, viewer: str, blueprint, web_port: in
         port = grpc_port or free_port()
         # the venv's own viewer, found even when the venv is not on PATH
         exe = Path(sys.executable).with_name("rerun")
-        rr.spawn(port=port, connect=False, recording=rec,
-                 executable_path=str(exe) if exe.is_file() else None)
+        rr.spawn(port=port, connect=False, recording=rec, executable_path=str(exe) if exe.is_file() else None)
         if _listening(port):
             sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))  # type: ignore[arg-type]
         else:
-            print("coop dashboard: warning: the native viewer did not start (no usable display?); "
-                  f"recording to {out_dir / RRD_NAME} only", file=sys.stderr)
+            print(
+                "coop dashboard: warning: the native viewer did not start (no usable display?); "
+                f"recording to {out_dir / RRD_NAME} only",
+                file=sys.stderr,
+            )
     elif viewer == "web":
-        server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=grpc_port or free_port(),
-                                   server_memory_limit=SERVER_MEMORY_LIMIT)
+        server = rr.GrpcServerSink(
+            bind_ip="127.0.0.1", port=grpc_port or free_port(), server_memory_limit=SERVER_MEMORY_LIMIT
+        )
         sinks.append(server)  # type: ignore[arg-type]
         web_port = web_port or free_port()
         rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=server.uri)

@@ -65,8 +65,7 @@ def safe_stop(loop, k0: int, hold_s: float = HOLD_S) -> dict:
     hold = {}
     for name in names:
         K, D = brake_gains(plant, name)
-        hold[name] = (plant.joint_positions(name), K, D,
-                      plant.robot_truth(name).tau.copy())
+        hold[name] = (plant.joint_positions(name), K, D, plant.robot_truth(name).tau.copy())
     pos0, _ = plant.object_pose()
     v_obj_max, v_arm_max = 0.0, 0.0
     nan = float("nan")
@@ -82,10 +81,15 @@ def safe_stop(loop, k0: int, hold_s: float = HOLD_S) -> dict:
         v_obj_max = max(v_obj_max, object_speed(plant))
         plant.step()
     pos1, _ = plant.object_pose()
-    return {"start_s": k0 * T, "hold_s": steps * T, "steps": steps,
-            "object_displacement_mm": float(np.linalg.norm(pos1 - pos0) * 1e3),
-            "object_drop_mm": float((pos0[2] - pos1[2]) * 1e3),
-            "object_speed_max_m_s": v_obj_max, "arm_speed_max_rad_s": v_arm_max}
+    return {
+        "start_s": k0 * T,
+        "hold_s": steps * T,
+        "steps": steps,
+        "object_displacement_mm": float(np.linalg.norm(pos1 - pos0) * 1e3),
+        "object_drop_mm": float((pos0[2] - pos1[2]) * 1e3),
+        "object_speed_max_m_s": v_obj_max,
+        "arm_speed_max_rad_s": v_arm_max,
+    }
 
 
 def object_speed(plant) -> float:
@@ -93,4 +97,4 @@ def object_speed(plant) -> float:
     m = plant.model
     jnt = int(np.flatnonzero(m.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0])
     adr = int(m.jnt_dofadr[jnt])
-    return float(np.linalg.norm(plant.data.qvel[adr:adr + 3]))
+    return float(np.linalg.norm(plant.data.qvel[adr : adr + 3]))

@@ -20,7 +20,7 @@ class Encoders:
         self.rng = np.random.default_rng(seed)
 
     @classmethod
-    def from_scenario(cls, scenario) -> "Encoders":
+    def from_scenario(cls, scenario) -> Encoders:
         s = scenario.sensing
         return cls(s.encoder_counts_per_deg, s.noise_std_rad, s.seed)
 

@@ -20,5 +20,6 @@ class Exchange(Protocol):
     delayed and the Zenoh exchanges are the three kinds.
     """
 
-    def __call__(self, states: dict[str, StateMsg], truths: dict[str, RobotTruth],
-                 /, *args) -> dict[str, Reply]: ...
+    def __call__(
+        self, states: dict[str, StateMsg], truths: dict[str, RobotTruth], /, *args
+    ) -> dict[str, Reply]: ...

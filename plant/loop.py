@@ -44,8 +44,10 @@ class PlantLoop:
             self.plant.set_joint_positions(name, q0[name])
         # One encoder set per robot, seeded apart, so adding a robot changes no other's noise.
         s = scenario.sensing
-        self.encoders = {name: Encoders(s.encoder_counts_per_deg, s.noise_std_rad, s.seed + i)
-                         for i, name in enumerate(self.plant.robot_names)}
+        self.encoders = {
+            name: Encoders(s.encoder_counts_per_deg, s.noise_std_rad, s.seed + i)
+            for i, name in enumerate(self.plant.robot_names)
+        }
         n = {name: len(self.plant.idx.robot_dof[name]) for name in self.plant.robot_names}
         self.recorder = Recorder(scenario, n)
         self.compute_s: dict[str, list[float]] = {name: [] for name in self.plant.robot_names}
@@ -96,11 +98,11 @@ class PlantLoop:
                 # What the agent estimated at this step: its DiagMsg if the exchange gives one
                 # (a delayed exchange: the undelayed reply), else its torque, which carries it.
                 src = diag if diag is not None else torque
-                rec.record_robot_agent(k, name, applied, getattr(src, "qdot_hat", None),
-                                       getattr(src, "q_d", None))
+                rec.record_robot_agent(
+                    k, name, applied, getattr(src, "qdot_hat", None), getattr(src, "q_d", None)
+                )
                 self.compute_s[name].append(torque.compute_s)
             plant.step()
             if progress is not None:
                 progress(k, t)
         self.wall_s = time.perf_counter() - start
-

@@ -132,8 +132,9 @@ class Plant:
             if warnings.number.any():
                 for w in _WARNINGS:
                     if d.warning[w].number > 0:
-                        raise SimulationError(t_before, f"MuJoCo warning {w.name} "
-                                              f"(info {d.warning[w].lastinfo})")
+                        raise SimulationError(
+                            t_before, f"MuJoCo warning {w.name} (info {d.warning[w].lastinfo})"
+                        )
         self.steps += 1
 
     # -- truth ---------------------------------------------------------------------------
@@ -169,11 +170,11 @@ class Plant:
             qdot=d.qvel[self.idx.robot_dof[name]].copy(),
             tau=self._tau[name].copy(),
             force_world=self.fingertip_force_world(name),
-            ft_force_sensor=d.sensordata[adr:adr + 3].copy(),
+            ft_force_sensor=d.sensordata[adr : adr + 3].copy(),
             tip_pos=d.site_xpos[self.idx.tip_site[name]].copy(),
         )
 
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Object position [m] and orientation quaternion (w, x, y, z), world frame."""
         a = self.idx.object_qpos
-        return self.data.qpos[a:a + 3].copy(), self.data.qpos[a + 3:a + 7].copy()
+        return self.data.qpos[a : a + 3].copy(), self.data.qpos[a + 3 : a + 7].copy()

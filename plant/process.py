@@ -72,16 +72,27 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
     steps = stop_steps(scenario, options.duration)
     out = Path(options.out) if options.out else default_out_dir(scenario.name)
     agents = {keys.agent_role(r): r for r in scenario.robot_names}
-    loop = PlantLoop(scenario, initial_poses(scenario))  # before the wait: MuJoCo's set-up is not on the clock
+    loop = PlantLoop(
+        scenario, initial_poses(scenario)
+    )  # before the wait: MuJoCo's set-up is not on the clock
     n = {r: len(loop.plant.idx.robot_dof[r]) for r in scenario.robot_names}
 
     cpu_latency.hold(options.cpu_dma_latency, "plant")
     priority = rt_priority.apply(options.priority, "plant")  # before the session: its threads inherit it
     startup_timeout = options.startup_timeout
     with open_session(options.endpoints.config(connect_timeout_s=startup_timeout)) as session:
-        exchange = ZenohExchange(session, run, scenario, n, mode=options.mode, timeout_s=options.timeout,
-                                 deadline_s=options.deadline, truth_every=options.truth_every,
-                                 object_pose=loop.plant.object_pose, net=net)
+        exchange = ZenohExchange(
+            session,
+            run,
+            scenario,
+            n,
+            mode=options.mode,
+            timeout_s=options.timeout,
+            deadline_s=options.deadline,
+            truth_every=options.truth_every,
+            object_pose=loop.plant.object_pose,
+            net=net,
+        )
         running = [False]
 
         def on_change(role: str, alive: bool) -> None:
@@ -93,9 +104,12 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
         try:
             if not live.wait_for(lambda roles, seen: set(agents) <= roles, startup_timeout):
                 missing = sorted(set(agents) - live.roles)
-                print(f"coop plant: error: {', '.join(missing)} not on run {run} after "
-                      f"{startup_timeout:g} s; start them with `coop agent --run {run} "
-                      f"--robot NAME` and the same endpoints", file=sys.stderr)
+                print(
+                    f"coop plant: error: {', '.join(missing)} not on run {run} after "
+                    f"{startup_timeout:g} s; start them with `coop agent --run {run} "
+                    f"--robot NAME` and the same endpoints",
+                    file=sys.stderr,
+                )
                 return 1
             pids = {r: query_pid(session, run, r) for r in scenario.robot_names}
         except KeyboardInterrupt:
@@ -112,18 +126,32 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
         try:
             loop.run(exchange, steps=steps)
         except ExchangeFault as error:
-            faults.append(fault_record(error.role, error.kind, error.step * T, str(error),
-                                       step=error.step, detected_unix_s=error.detected_unix_s))
+            faults.append(
+                fault_record(
+                    error.role,
+                    error.kind,
+                    error.step * T,
+                    str(error),
+                    step=error.step,
+                    detected_unix_s=error.detected_unix_s,
+                )
+            )
             reason, status = "fault", 1
             # The exchange raised before row k was recorded: brake from row k on.
             stop_summary = safe_stop(loop, error.step, HOLD_S)
-            print(f"coop plant: fault: {error}; every arm braked for "
-                  f"{stop_summary['hold_s']:g} s (object moved "
-                  f"{stop_summary['object_displacement_mm']:.1f} mm)", file=sys.stderr)
+            print(
+                f"coop plant: fault: {error}; every arm braked for "
+                f"{stop_summary['hold_s']:g} s (object moved "
+                f"{stop_summary['object_displacement_mm']:.1f} mm)",
+                file=sys.stderr,
+            )
         except CoopError as error:
             kind = "simulation" if isinstance(error, SimulationError) else "error"
-            faults.append(fault_record(keys.PLANT_ROLE, kind, max(exchange.k, 0) * T, str(error),
-                                       step=max(exchange.k, 0)))
+            faults.append(
+                fault_record(
+                    keys.PLANT_ROLE, kind, max(exchange.k, 0) * T, str(error), step=max(exchange.k, 0)
+                )
+            )
             reason, status = "fault", 1
             print(f"coop plant: fault: {error}", file=sys.stderr)
         except KeyboardInterrupt:
@@ -133,24 +161,41 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
         exchange.close()
         k_last = max(exchange.k, 0)
         agent_rejects = {r: query_rejects(session, run, r) for r in scenario.robot_names}
-        end = EndMsg(seq=k_last, sim_time_s=k_last * T, reason=reason,
-                     detail=faults[0]["detail"] if faults else "")
+        end = EndMsg(
+            seq=k_last, sim_time_s=k_last * T, reason=reason, detail=faults[0]["detail"] if faults else ""
+        )
         session.put(keys.end(run), end.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
         truth = loop.recorder.truth()
-        metrics = summarize(scenario, truth, transport="zenoh", mode=options.mode,
-                            velocity=scenario.velocity, wall_s=wall_s, plant_pid=os.getpid(),
-                            robot_pids=pids, faults=faults, compute_s=loop.compute_s,
-                            torque_counters=loop.plant.counters,
-                            extra={"loop_wall_s": loop.wall_s or wall_s, "run_id": run,
-                                   "end_reason": reason, "safe_stop": stop_summary, "plant_rt_priority": priority,
-                                   "net_faults": net.as_dict() if net is not None else None,
-                                   **exchange.timing_metrics()})
+        metrics = summarize(
+            scenario,
+            truth,
+            transport="zenoh",
+            mode=options.mode,
+            velocity=scenario.velocity,
+            wall_s=wall_s,
+            plant_pid=os.getpid(),
+            robot_pids=pids,
+            faults=faults,
+            compute_s=loop.compute_s,
+            torque_counters=loop.plant.counters,
+            extra={
+                "loop_wall_s": loop.wall_s or wall_s,
+                "run_id": run,
+                "end_reason": reason,
+                "safe_stop": stop_summary,
+                "plant_rt_priority": priority,
+                "net_faults": net.as_dict() if net is not None else None,
+                **exchange.timing_metrics(),
+            },
+        )
         for r in scenario.robot_names:
             metrics["robots"][r]["agent_bus_rejects"] = agent_rejects[r]
         finish(out, scenario, truth, metrics)
         # Keep the router up until the others got the end (they drop their tokens).
         live.wait_for(lambda roles, seen: roles <= {keys.PLANT_ROLE}, LINGER_S)
         del token
-    print(f"coop plant: {reason}; {metrics['steps']} steps in {wall_s:.2f} s, run directory {out}",
-          file=sys.stderr if status else sys.stdout)
+    print(
+        f"coop plant: {reason}; {metrics['steps']} steps in {wall_s:.2f} s, run directory {out}",
+        file=sys.stderr if status else sys.stdout,
+    )
     return status

@@ -81,17 +81,22 @@ def build_spec(scenario) -> mujoco.MjSpec:
     spec.option.noslip_iterations = NOSLIP_ITERATIONS
 
     world = spec.worldbody
-    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.01],
-                   rgba=[0.55, 0.6, 0.65, 1])
+    world.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2, 2, 0.01], rgba=[0.55, 0.6, 0.65, 1]
+    )
     world.add_light(pos=[0.6, -1.0, 2.5], dir=[0, 0.4, -1])
 
     obj = scenario.object
     center = np.asarray(obj.center_on_stand_m, dtype=float)
     stand_top_z = center[2] - object_geometry.half_height_m(obj)
-    world.add_geom(name=STAND_GEOM, type=mujoco.mjtGeom.mjGEOM_BOX,
-                   size=[*STAND_HALF_SIZE_XY_M, stand_top_z / 2],
-                   pos=[center[0], center[1], stand_top_z / 2], rgba=[0.45, 0.35, 0.25, 1],
-                   friction=[obj.friction[0], 0.005, 0.0001])
+    world.add_geom(
+        name=STAND_GEOM,
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[*STAND_HALF_SIZE_XY_M, stand_top_z / 2],
+        pos=[center[0], center[1], stand_top_z / 2],
+        rgba=[0.45, 0.35, 0.25, 1],
+        friction=[obj.friction[0], 0.005, 0.0001],
+    )
 
     body = world.add_body(name="object", pos=center.tolist())
     body.add_freejoint(name="object")
@@ -104,14 +109,20 @@ def build_spec(scenario) -> mujoco.MjSpec:
 
     for robot in scenario.robots:
         child = mujoco.MjSpec.from_file(str(models.model_path(robot.model)))
-        frame = world.add_frame(pos=list(robot.base_pos_in_world_m),
-                                quat=_yaw_quat(np.deg2rad(robot.base_yaw_deg)))
+        frame = world.add_frame(
+            pos=list(robot.base_pos_in_world_m), quat=_yaw_quat(np.deg2rad(robot.base_yaw_deg))
+        )
         frame.attach_body(child.body("base"), f"{robot.name}/", "")
         mu, torsional, rolling = obj.friction
-        spec.add_pair(name=f"{robot.name}/grip", geomname1=f"{robot.name}/{models.FINGERTIP_GEOM}",
-                      geomname2=OBJECT_GEOM, condim=6,
-                      friction=[mu, mu, torsional, rolling, rolling],
-                      solref=list(FINGERTIP_SOLREF), solimp=list(FINGERTIP_SOLIMP))
+        spec.add_pair(
+            name=f"{robot.name}/grip",
+            geomname1=f"{robot.name}/{models.FINGERTIP_GEOM}",
+            geomname2=OBJECT_GEOM,
+            condim=6,
+            friction=[mu, mu, torsional, rolling, rolling],
+            solref=list(FINGERTIP_SOLREF),
+            solimp=list(FINGERTIP_SOLIMP),
+        )
     return spec
 
 
@@ -129,7 +140,14 @@ def index(model: mujoco.MjModel, robot_names: list[str]) -> SceneIndex:
         tip_site[name] = model.site(f"{name}/{models.TIP_SITE}").id
         ft[name] = int(model.sensor_adr[model.sensor(f"{name}/ft_force").id])
     obj_joint = model.joint("object").id
-    return SceneIndex(qpos, dof, ctrl, tip_geom, tip_site, ft,
-                      object_body=model.body("object").id,
-                      object_geom=model.geom(OBJECT_GEOM).id,
-                      object_qpos=int(model.jnt_qposadr[obj_joint]))
+    return SceneIndex(
+        qpos,
+        dof,
+        ctrl,
+        tip_geom,
+        tip_site,
+        ft,
+        object_body=model.body("object").id,
+        object_geom=model.geom(OBJECT_GEOM).id,
+        object_qpos=int(model.jnt_qposadr[obj_joint]),
+    )

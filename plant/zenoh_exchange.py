@@ -43,10 +43,18 @@ import time
 from collections import deque
 
 import numpy as np
-
 import zenoh
-from bus_schema import (BusSchemaError, RejectCounter, RobotTruth, SequenceGuard,
-                        TorqueMsg, TruthMsg, keys, topology)
+
+from bus_schema import (
+    BusSchemaError,
+    RejectCounter,
+    RobotTruth,
+    SequenceGuard,
+    TorqueMsg,
+    TruthMsg,
+    keys,
+    topology,
+)
 from coop.errors import CoopError
 
 TAU, GONE = "tau", "gone"
@@ -82,8 +90,15 @@ class ExchangeFault(CoopError):
             for "agent_gone", when the liveliness DELETE reached the plant.
     """
 
-    def __init__(self, message: str, *, role: str = "", kind: str = "timeout", step: int = 0,
-                 detected_unix_s: float | None = None):
+    def __init__(
+        self,
+        message: str,
+        *,
+        role: str = "",
+        kind: str = "timeout",
+        step: int = 0,
+        detected_unix_s: float | None = None,
+    ):
         super().__init__(message)
         self.role, self.kind, self.step = role, kind, step
         self.detected_unix_s = time.time() if detected_unix_s is None else detected_unix_s
@@ -105,9 +120,21 @@ class ZenohExchange:
         net: :class:`coop.runtime.netfault.NetFaults` to inject on the state and truth puts, or None.
     """
 
-    def __init__(self, session, run: str, scenario, n: dict[str, int], *, mode: str = "lockstep",
-                 timeout_s: float = 1.0, deadline_s: float | None = None, truth_every: int = 10,
-                 object_pose=None, silence_s: float = SILENCE_S, net=None):
+    def __init__(
+        self,
+        session,
+        run: str,
+        scenario,
+        n: dict[str, int],
+        *,
+        mode: str = "lockstep",
+        timeout_s: float = 1.0,
+        deadline_s: float | None = None,
+        truth_every: int = 10,
+        object_pose=None,
+        silence_s: float = SILENCE_S,
+        net=None,
+    ):
         self._object_pose = object_pose
         self.run, self.scenario, self.n, self.mode = run, scenario, n, mode
         self.names = tuple(scenario.robot_names)
@@ -120,8 +147,10 @@ class ZenohExchange:
         bus = topology.role_keys(run, topology.PLANT, self.names)  # the plant's row of the table
         block = zenoh.CongestionControl.BLOCK  # lockstep must never lose a state silently
         # express: sent at once, not batched with what follows (BENCHMARKS.md, the floor)
-        self.state_pubs = {r: session.declare_publisher(key, congestion_control=block, express=True)
-                           for r, key in bus.publishes[keys.STATE].items()}
+        self.state_pubs = {
+            r: session.declare_publisher(key, congestion_control=block, express=True)
+            for r, key in bus.publishes[keys.STATE].items()
+        }
         self.truth_pub = session.declare_publisher(bus.publishes[keys.TRUTH][None])
         if net is not None:  # injected network faults (coop.runtime.netfault), off by default
             self.state_pubs = {r: net.wrap(p, "state", r) for r, p in self.state_pubs.items()}
@@ -211,7 +240,10 @@ class ZenohExchange:
                 if silent > (self.silence_s if heard is not None else FIRST_REPLY_S):
                     raise ExchangeFault(
                         f"no torque from the agent of {r} for {silent * 1e3:.0f} ms (step {k})",
-                        role=f"agent/{r}", kind="deadline", step=k)
+                        role=f"agent/{r}",
+                        kind="deadline",
+                        step=k,
+                    )
                 tau = self.held.get(r)
                 if tau is None:  # nothing valid yet: no torque rather than a guess
                     # Not held: a late first reply (seq 0 too) replaces it when it comes.
@@ -245,8 +277,12 @@ class ZenohExchange:
                     if realtime:
                         return got
                     missing = ", ".join(f"tau of {r}" for r in sorted(want))
-                    raise ExchangeFault(f"no {missing} for step {k} within {self.timeout_s:g} s",
-                                        role=f"agent/{min(want)}", kind="timeout", step=k)
+                    raise ExchangeFault(
+                        f"no {missing} for step {k} within {self.timeout_s:g} s",
+                        role=f"agent/{min(want)}",
+                        kind="timeout",
+                        step=k,
+                    )
                 if realtime:
                     # Each poll is a wake-up, and wake-ups are what a step costs here: the first
                     # sleep goes to just before the torques usually arrive, then short polls.
@@ -263,8 +299,13 @@ class ZenohExchange:
     def _check_events(self, k: int) -> None:
         if self._events:
             _, r, detected = self._events.popleft()
-            raise ExchangeFault(f"the agent of {r} went away at step {k}", role=f"agent/{r}",
-                                kind="agent_gone", step=k, detected_unix_s=detected)
+            raise ExchangeFault(
+                f"the agent of {r} went away at step {k}",
+                role=f"agent/{r}",
+                kind="agent_gone",
+                step=k,
+                detected_unix_s=detected,
+            )
 
     def _take(self, k: int, r: str, sample, got: dict, want: set) -> None:
         """Handle one sample from robot r's torque channel while collecting step k."""
@@ -319,22 +360,32 @@ class ZenohExchange:
 
     def _publish_truth(self, k: int, truths: dict) -> None:
         t = k * self.T
-        robots = {r: RobotTruth(q=tr.q, qdot=tr.qdot, tau=tr.tau, force_world=tr.force_world,
-                                tip_pos=tr.tip_pos) for r, tr in truths.items()}
+        robots = {
+            r: RobotTruth(q=tr.q, qdot=tr.qdot, tau=tr.tau, force_world=tr.force_world, tip_pos=tr.tip_pos)
+            for r, tr in truths.items()
+        }
         pos, quat = self._object_pose() if self._object_pose else (np.zeros(3), np.array([1.0, 0, 0, 0]))
-        msg = TruthMsg(seq=k, sim_time_s=t, phase=self.scenario.phase_at(t).name, robots=robots,
-                       object_pos=pos, object_quat=quat)
+        msg = TruthMsg(
+            seq=k,
+            sim_time_s=t,
+            phase=self.scenario.phase_at(t).name,
+            robots=robots,
+            object_pos=pos,
+            object_quat=quat,
+        )
         self.truth_pub.put(msg.encode())
 
     # --- for metrics.json ---
     def timing_metrics(self) -> dict:
         """Latency percentiles [µs] and (real time) deadline misses."""
         lat = np.concatenate([np.asarray(v) for v in self.latency_s.values()]) * 1e6
-        out = {"latency_us": {
-            "p50": float(np.percentile(lat, 50)) if lat.size else None,
-            "p99": float(np.percentile(lat, 99)) if lat.size else None,
-            "max": float(lat.max()) if lat.size else None,
-        }}
+        out = {
+            "latency_us": {
+                "p50": float(np.percentile(lat, 50)) if lat.size else None,
+                "p99": float(np.percentile(lat, 99)) if lat.size else None,
+                "max": float(lat.max()) if lat.size else None,
+            }
+        }
         steps = self.k + 1
         if self.mode == "realtime":
             count = sum(self.miss.values())

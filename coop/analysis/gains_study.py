@@ -67,8 +67,17 @@ def theorem1_check(K_R, k_d: float, lambda_h: float) -> Theorem1Check:
         raise ValueError(f"lambda_h must be positive (H is positive definite), got {lambda_h}")
     k_min, k_max, kd = float(K.min()), float(K.max()), float(k_d)
     margin = kd * lambda_h - k_max
-    return Theorem1Check(k_min, k_max, kd, float(lambda_h), kd * lambda_h, margin, k_max / lambda_h,
-                         bool(k_min > 1.0), bool(margin > 0.0))
+    return Theorem1Check(
+        k_min,
+        k_max,
+        kd,
+        float(lambda_h),
+        kd * lambda_h,
+        margin,
+        k_max / lambda_h,
+        bool(k_min > 1.0),
+        bool(margin > 0.0),
+    )
 
 
 def path_inertia_eigs(scenario, robot_name: str, period_s: float = SAMPLE_PERIOD_S):
@@ -98,10 +107,21 @@ def joint_space_inertia_eigs(model_name: str, n: int = JOINT_SAMPLES, seed: int 
 
 def gains_rows(scenario) -> tuple[list[str], list[list[str]], dict]:
     """Header, rows and the path eigenvalue series {robot: (t, lam_min, lam_max)}."""
-    header = ["robot", "model", "lambda_min(K_R) [N m s/rad]", "lambda_max(K_R) [N m s/rad]", "k_d [1/s]",
-              "lambda_h path [kg m^2]", "lambda_H path [kg m^2]", "lambda_h joint space [kg m^2]",
-              "k_d lambda_h [N m s]", "(21) margin k_d lambda_h - lambda_max(K_R) [N m s]",
-              "smallest k_d by (21) [1/s]", "(20) lambda_min(K_R) > 1", "(21) k_d lambda_h > lambda_max(K_R)"]
+    header = [
+        "robot",
+        "model",
+        "lambda_min(K_R) [N m s/rad]",
+        "lambda_max(K_R) [N m s/rad]",
+        "k_d [1/s]",
+        "lambda_h path [kg m^2]",
+        "lambda_H path [kg m^2]",
+        "lambda_h joint space [kg m^2]",
+        "k_d lambda_h [N m s]",
+        "(21) margin k_d lambda_h - lambda_max(K_R) [N m s]",
+        "smallest k_d by (21) [1/s]",
+        "(20) lambda_min(K_R) > 1",
+        "(21) k_d lambda_h > lambda_max(K_R)",
+    ]
     rows, series = [], {}
     for spec in scenario.robots:
         t, lmin, lmax = path_inertia_eigs(scenario, spec.name)
@@ -109,10 +129,23 @@ def gains_rows(scenario) -> tuple[list[str], list[list[str]], dict]:
         js_min, _ = joint_space_inertia_eigs(spec.model)
         lam_h = min(float(lmin.min()), float(js_min.min()))  # the conservative estimate
         c = theorem1_check(spec.gains.K_R, spec.gains.k_d, lam_h)
-        rows.append([spec.name, spec.model, f"{c.lambda_min_K_R:g}", f"{c.lambda_max_K_R:g}", f"{c.k_d:g}",
-                     f"{float(lmin.min()):.5f}", f"{float(lmax.max()):.5f}", f"{float(js_min.min()):.5f}",
-                     f"{c.kd_lambda_h:.4f}", f"{c.margin_21:.3f}", f"{c.smallest_k_d:.1f}",
-                     str(c.holds_20), str(c.holds_21)])
+        rows.append(
+            [
+                spec.name,
+                spec.model,
+                f"{c.lambda_min_K_R:g}",
+                f"{c.lambda_max_K_R:g}",
+                f"{c.k_d:g}",
+                f"{float(lmin.min()):.5f}",
+                f"{float(lmax.max()):.5f}",
+                f"{float(js_min.min()):.5f}",
+                f"{c.kd_lambda_h:.4f}",
+                f"{c.margin_21:.3f}",
+                f"{c.smallest_k_d:.1f}",
+                str(c.holds_20),
+                str(c.holds_21),
+            ]
+        )
     return header, rows, series
 
 
@@ -131,8 +164,12 @@ def gains_study(scenario, study_dir: Path) -> str:
     for ax, spec in zip(axes, scenario.robots):
         t, lmin, _ = series[spec.name]
         ax.plot(t, lmin, label="lambda_min(H(q_d(t)))")
-        ax.axhline(max(spec.gains.K_R) / spec.gains.k_d, color="r", ls="--",
-                   label="lambda_max(K_R) / k_d: (21) needs lambda_h above")
+        ax.axhline(
+            max(spec.gains.K_R) / spec.gains.k_d,
+            color="r",
+            ls="--",
+            label="lambda_max(K_R) / k_d: (21) needs lambda_h above",
+        )
         ax.set_ylabel(f"{spec.name} [kg m^2]")
         ax.set_yscale("log")
         ax.legend(fontsize=8)
@@ -142,10 +179,13 @@ def gains_study(scenario, study_dir: Path) -> str:
     fig.tight_layout()
     fig.savefig(Path(study_dir) / "figure.png", dpi=110)
     plt.close(fig)
-    note = ("Conditions (20) and (21) of Theorem 1, the computable parts (coop/analysis/gains_study.py): "
-            "lambda_h = min lambda_min(H(q)) along the desired joint path (every "
-            f"{SAMPLE_PERIOD_S} s) and over {JOINT_SAMPLES} joint configurations uniform in the "
-            f"limits (seed {SEED}); k_d lambda_h uses the smaller. (21) holds at best if "
-            "k_d lambda_h > lambda_max(K_R) (omega_i > 0 is unknown, so the margin must exceed it). "
-            f"Figure: [{Path(study_dir).name}/figure.png]({Path(study_dir).parent.name}/{Path(study_dir).name}/figure.png).\n\n")
+    note = (
+        "Conditions (20) and (21) of Theorem 1, the computable parts (coop/analysis/gains_study.py): "
+        "lambda_h = min lambda_min(H(q)) along the desired joint path (every "
+        f"{SAMPLE_PERIOD_S} s) and over {JOINT_SAMPLES} joint configurations uniform in the "
+        f"limits (seed {SEED}); k_d lambda_h uses the smaller. (21) holds at best if "
+        "k_d lambda_h > lambda_max(K_R) (omega_i > 0 is unknown, so the margin must exceed it). "
+        f"Figure: [{Path(study_dir).name}/figure.png]"
+        f"({Path(study_dir).parent.name}/{Path(study_dir).name}/figure.png).\n\n"
+    )
     return note + md

@@ -37,8 +37,9 @@ def load_run(run_dir: Path):
     run_dir = Path(run_dir)
     for name in (rundir.SCENARIO, "truth.npz", "metrics.json"):
         if not (run_dir / name).is_file():
-            raise ConfigError("DIR", str(run_dir), f"give a run directory written by `coop run` "
-                                                   f"(it has no {name})")
+            raise ConfigError(
+                "DIR", str(run_dir), f"give a run directory written by `coop run` (it has no {name})"
+            )
     return load_scenario(run_dir / rundir.SCENARIO), rundir.read_truth(run_dir), rundir.read_metrics(run_dir)
 
 
@@ -71,7 +72,7 @@ def plot_figure1(scenario, truth: dict, path: Path) -> dict[str, tuple[int, int,
         n = np.asarray(scenario.robot(r).push_direction_in_world, float)
         f, fd = truth[f"{r}.force_world"], truth[f"{r}.force_desired"][:, None] * n
         for j, a in enumerate(AXES):
-            ax = fig.add_subplot(grid[i, per_axis * j:per_axis * (j + 1)])
+            ax = fig.add_subplot(grid[i, per_axis * j : per_axis * (j + 1)])
             ax.plot(t, f[:, j], lw=0.9, color=f"C{i}", label="measured")
             ax.plot(t, fd[:, j], lw=1.1, color="k", ls="--", label="desired")
             _phase_lines(ax, scenario)
@@ -81,12 +82,12 @@ def plot_figure1(scenario, truth: dict, path: Path) -> dict[str, tuple[int, int,
                 ax.legend(loc="upper left", fontsize=8)
     for i, r in enumerate(robots):
         e_mm = 1e3 * np.linalg.norm(truth[f"{r}.tip_pos"] - truth[f"{r}.tip_pos_desired"], axis=1)
-        ax = fig.add_subplot(grid[len(robots), i * half:(i + 1) * half])
+        ax = fig.add_subplot(grid[len(robots), i * half : (i + 1) * half])
         ax.plot(t, e_mm, lw=0.9, color=f"C{i}")
         _phase_lines(ax, scenario)
         ax.set_title(f"{r}: tracking error ||p - p_d|| [mm]")
         ax.set_xlabel("t [s]")
-        ax = fig.add_subplot(grid[len(robots) + 1, i * half:(i + 1) * half])
+        ax = fig.add_subplot(grid[len(robots) + 1, i * half : (i + 1) * half])
         v = truth[f"{r}.qdot_est"] - truth[f"{r}.qdot"]
         for k in range(v.shape[1]):
             ax.plot(t, v[:, k], lw=0.8, label=f"joint {k + 1}")
@@ -94,15 +95,21 @@ def plot_figure1(scenario, truth: dict, path: Path) -> dict[str, tuple[int, int,
         ax.set_title(f"{r}: observation error qdot_est - qdot [rad/s]")
         ax.set_xlabel("t [s]")
         ax.legend(loc="upper right", fontsize=7, ncol=3)
-    fig.suptitle(f"{scenario.name}: contact forces, measured (solid) and desired (dashed); "
-                 f"tracking and observation errors")
+    fig.suptitle(
+        f"{scenario.name}: contact forces, measured (solid) and desired (dashed); "
+        f"tracking and observation errors"
+    )
     fig.savefig(Path(path), dpi=DPI)
     width, height = FIG_SIZE_PX
     boxes = {}
     for ax in fig.axes:
         b = ax.get_position()  # figure fraction, origin at the bottom left
-        boxes[ax.get_title()] = (round(b.x0 * width), round((1 - b.y1) * height),
-                                 round(b.x1 * width), round((1 - b.y0) * height))
+        boxes[ax.get_title()] = (
+            round(b.x0 * width),
+            round((1 - b.y1) * height),
+            round(b.x1 * width),
+            round((1 - b.y0) * height),
+        )
     plt.close(fig)
     return boxes
 
@@ -117,8 +124,16 @@ def _cell(value) -> str:
 
 def metrics_markdown(metrics: dict) -> str:
     """The metrics as two Markdown tables: the run, then one row per robot."""
-    lines = [f"# Run report: {metrics.get('scenario', '?')}", "", f"![Figure 1]({FIGURE})", "",
-             "## Run", "", "| metric | value |", "|---|---|"]
+    lines = [
+        f"# Run report: {metrics.get('scenario', '?')}",
+        "",
+        f"![Figure 1]({FIGURE})",
+        "",
+        "## Run",
+        "",
+        "| metric | value |",
+        "|---|---|",
+    ]
     for k, v in metrics.items():
         if not isinstance(v, (dict, list)):
             lines.append(f"| {k} | {_cell(v)} |")
@@ -127,8 +142,7 @@ def metrics_markdown(metrics: dict) -> str:
     for r in robots.values():
         cols += [k for k, v in r.items() if not isinstance(v, (dict, list)) and k not in cols]
     if robots:
-        lines += ["", "## Robots", "", "| robot | " + " | ".join(cols) + " |",
-                  "|---" * (len(cols) + 1) + "|"]
+        lines += ["", "## Robots", "", "| robot | " + " | ".join(cols) + " |", "|---" * (len(cols) + 1) + "|"]
         for name, r in robots.items():
             lines.append(f"| {name} | " + " | ".join(_cell(r.get(k)) for k in cols) + " |")
     faults = metrics.get("faults") or []

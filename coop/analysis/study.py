@@ -33,15 +33,21 @@ from tqdm import tqdm
 
 from coop.analysis.gains_study import gains_study
 from coop.analysis.readme_tables import update_readme
+
 # The variants and the table columns of each study live in coop.analysis.study_variants.
-from coop.analysis.study_variants import (COLUMNS, NUMERIC_STUDIES, ROBOT_COLUMNS, STUDIES, Variant,  # noqa: F401 (re-exported)
-                                          delay_variants, mismatch_variants, sweep_variants,
-                                          velocity_variants)
+from coop.analysis.study_variants import (
+    COLUMNS,
+    NUMERIC_STUDIES,
+    ROBOT_COLUMNS,
+    STUDIES,
+    Variant,  # noqa: F401 (re-exported)
+    )
 from coop.analysis.tables import markdown_table, write_table  # noqa: F401 (re-exported)
 from coop.errors import ConfigError, SimulationError
 from coop.launch.inproc import run_inproc
 from coop.results import rundir
 from coop.scenario import with_overrides
+
 
 def _run_one(job):
     """Worker: run one variant in process; returns (label, metrics dict)."""
@@ -58,8 +64,14 @@ def _run_one(job):
     return variant.label, metrics
 
 
-def run_variants(scenario, variants: list[Variant], out_dir: Path, jobs: int = 2,
-                 keep_truth: bool = False, progress: bool = True) -> list[dict]:
+def run_variants(
+    scenario,
+    variants: list[Variant],
+    out_dir: Path,
+    jobs: int = 2,
+    keep_truth: bool = False,
+    progress: bool = True,
+) -> list[dict]:
     """Run every variant (``jobs`` processes, a tqdm bar over variants); metrics in variant order."""
     if not isinstance(jobs, int) or jobs < 1:
         raise ConfigError("--jobs", jobs, "give a positive whole number of processes")
@@ -87,8 +99,9 @@ def _cell(fmt: str, value) -> str:
     return "-" if value is None else fmt.format(value)  # None: e.g. an object never lost
 
 
-def table_rows(scenario, variants: list[Variant], metrics: list[dict], robot_columns=ROBOT_COLUMNS,
-               object_columns=()) -> tuple[list[str], list[list[str]]]:
+def table_rows(
+    scenario, variants: list[Variant], metrics: list[dict], robot_columns=ROBOT_COLUMNS, object_columns=()
+) -> tuple[list[str], list[list[str]]]:
     """Header and rows: the parameter columns, per robot ``robot_columns``, then
     ``object_columns`` (top-level metrics.json keys), then object_held."""
     header = list(variants[0].params)
@@ -106,8 +119,9 @@ def table_rows(scenario, variants: list[Variant], metrics: list[dict], robot_col
     return header, rows
 
 
-def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: list[dict],
-                 robot_columns=ROBOT_COLUMNS) -> None:
+def write_figure(
+    study_dir: Path, scenario, variants: list[Variant], metrics: list[dict], robot_columns=ROBOT_COLUMNS
+) -> None:
     """figure.png: one panel per robot column metric, one bar per variant and robot (log y)."""
     # Here, not at the top: the headless backend must be chosen before pyplot is imported.
     import matplotlib
@@ -118,7 +132,9 @@ def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: li
     names = scenario.robot_names
     x = np.arange(len(variants))
     width = 0.8 / len(names)
-    fig, axes = plt.subplots(len(robot_columns), 1, figsize=(max(8, 0.55 * len(variants) + 3), 11), sharex=True)
+    fig, axes = plt.subplots(
+        len(robot_columns), 1, figsize=(max(8, 0.55 * len(variants) + 3), 11), sharex=True
+    )
     for ax, (key, head, _) in zip(axes, robot_columns):
         for j, r in enumerate(names):
             vals = [np.nan if m["robots"][r][key] is None else m["robots"][r][key] for m in metrics]
@@ -130,8 +146,13 @@ def write_figure(study_dir: Path, scenario, variants: list[Variant], metrics: li
             ax.set_yscale("log")
         ax.grid(True, axis="y", alpha=0.3)
     axes[0].legend()
-    axes[-1].set_xticks(x, [" / ".join(str(p) for p in v.params.values()) for v in variants],
-                        rotation=60, ha="right", fontsize=7)
+    axes[-1].set_xticks(
+        x,
+        [" / ".join(str(p) for p in v.params.values()) for v in variants],
+        rotation=60,
+        ha="right",
+        fontsize=7,
+    )
     axes[-1].set_xlabel(" / ".join(variants[0].params), fontsize=8)
     fig.suptitle(f"study {study_dir.name} ({scenario.name} scenario)")
     fig.tight_layout()
@@ -149,11 +170,20 @@ def update_studies_md(path: Path, name: str, body: str) -> None:
     A hand-written block between ``<!-- findings:NAME -->`` and ``<!-- /findings:NAME -->``
     inside the old section is kept, at the end of the new one."""
     start, end = f"<!-- study:{name} -->", f"<!-- /study:{name} -->"
-    text = path.read_text() if path.exists() else "# Studies\n\nMade by `coop study NAME` (coop/analysis/study.py).\n\n"
+    text = (
+        path.read_text()
+        if path.exists()
+        else "# Studies\n\nMade by `coop study NAME` (coop/analysis/study.py).\n\n"
+    )
     pattern = re.compile(re.escape(start) + r".*?" + re.escape(end) + r"\n?", re.S)
     old = pattern.search(text)
-    kept = re.search(rf"<!-- findings:{re.escape(name)} -->.*?<!-- /findings:{re.escape(name)} -->",
-                     old.group(0), re.S) if old else None
+    kept = (
+        re.search(
+            rf"<!-- findings:{re.escape(name)} -->.*?<!-- /findings:{re.escape(name)} -->", old.group(0), re.S
+        )
+        if old
+        else None
+    )
     body = body.rstrip() + (f"\n\n{kept.group(0)}" if kept else "")
     section = f"{start}\n## {name}\n\n{body}\n{end}\n"
     if old:
@@ -166,9 +196,17 @@ def update_studies_md(path: Path, name: str, body: str) -> None:
     path.write_text(text)
 
 
-def run_study(name: str, scenario, out: Path, jobs: int = 2, command: str | None = None,
-              variants: list[Variant] | None = None, keep_truth: bool = False,
-              progress: bool = True, studies_md: Path | None = None) -> dict:
+def run_study(
+    name: str,
+    scenario,
+    out: Path,
+    jobs: int = 2,
+    command: str | None = None,
+    variants: list[Variant] | None = None,
+    keep_truth: bool = False,
+    progress: bool = True,
+    studies_md: Path | None = None,
+) -> dict:
     """Run study ``name`` (or the given ``variants``) and write its files; returns a summary
     {"dir", "header", "rows", "metrics"}. STUDIES.md defaults to next to ``out``."""
     out = Path(out)
@@ -191,8 +229,15 @@ def run_study(name: str, scenario, out: Path, jobs: int = 2, command: str | None
     return write_study_files(name, scenario, variants, metrics, out, command, studies_md)
 
 
-def write_study_files(name: str, scenario, variants: list[Variant], metrics: list[dict], out: Path,
-                      command: str, studies_md: Path) -> dict:
+def write_study_files(
+    name: str,
+    scenario,
+    variants: list[Variant],
+    metrics: list[dict],
+    out: Path,
+    command: str,
+    studies_md: Path,
+) -> dict:
     """table.md, table.csv, figure.png and the STUDIES.md section of a study whose runs are
     done (``metrics`` in variant order, e.g. read back from OUT/NAME/runs/*/metrics.json)."""
     study_dir = Path(out) / name
@@ -200,9 +245,11 @@ def write_study_files(name: str, scenario, variants: list[Variant], metrics: lis
     header, rows = table_rows(scenario, variants, metrics, robot_columns, object_columns)
     md = write_table(study_dir, header, rows)
     write_figure(study_dir, scenario, variants, metrics, robot_columns)
-    body = (f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {len(variants)} runs in process "
-            f"(lockstep), metrics from each run's truth (coop/results/metrics.py). Figure: "
-            f"[{name}/figure.png]({Path(out).name}/{name}/figure.png).\n\n{md}")
+    body = (
+        f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {len(variants)} runs in process "
+        f"(lockstep), metrics from each run's truth (coop/results/metrics.py). Figure: "
+        f"[{name}/figure.png]({Path(out).name}/{name}/figure.png).\n\n{md}"
+    )
     update_studies_md(studies_md, name, body)
     update_readme(Path(studies_md).parent / "README.md", Path(out), name)  # its copies of this table
     return {"dir": study_dir, "header": header, "rows": rows, "metrics": metrics}

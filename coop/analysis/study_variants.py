@@ -78,21 +78,28 @@ class Variant:
 def velocity_variants(scenario) -> list[Variant]:
     """Observer, difference (no filter; 20, 50, 100 Hz first-order filter) and oracle, each with
     ideal sensing, 200 counts/deg, and 200 counts/deg plus 1e-4 rad noise (seed 0)."""
-    estimators = [("observer", {"velocity": "observer"}),
-                  ("difference", {"velocity": "difference", "difference__filter_cutoff_hz": 0.0})]
-    estimators += [(f"difference {hz:g} Hz", {"velocity": "difference", "difference__filter_cutoff_hz": hz})
-                   for hz in (20.0, 50.0, 100.0)]
+    estimators = [
+        ("observer", {"velocity": "observer"}),
+        ("difference", {"velocity": "difference", "difference__filter_cutoff_hz": 0.0}),
+    ]
+    estimators += [
+        (f"difference {hz:g} Hz", {"velocity": "difference", "difference__filter_cutoff_hz": hz})
+        for hz in (20.0, 50.0, 100.0)
+    ]
     estimators.append(("oracle", {"velocity": "oracle"}))
-    sensings = [("ideal", {"sensing__encoder_counts_per_deg": 0.0, "sensing__noise_std_rad": 0.0}),
-                ("200 counts/deg", {"sensing__encoder_counts_per_deg": 200.0, "sensing__noise_std_rad": 0.0}),
-                ("200 counts/deg + 1e-4 rad noise", {"sensing__encoder_counts_per_deg": 200.0,
-                                                      "sensing__noise_std_rad": 1e-4})]
+    sensings = [
+        ("ideal", {"sensing__encoder_counts_per_deg": 0.0, "sensing__noise_std_rad": 0.0}),
+        ("200 counts/deg", {"sensing__encoder_counts_per_deg": 200.0, "sensing__noise_std_rad": 0.0}),
+        (
+            "200 counts/deg + 1e-4 rad noise",
+            {"sensing__encoder_counts_per_deg": 200.0, "sensing__noise_std_rad": 1e-4},
+        ),
+    ]
     out = []
     for sname, s in sensings:
         for ename, e in estimators:
             label = re.sub(r"[^A-Za-z0-9]+", "-", f"{ename}-{sname}").strip("-").lower()
-            out.append(Variant(label, {"velocity": ename, "sensing": sname},
-                               {**e, **s, "sensing__seed": 0}))  # type: ignore[dict-item]
+            out.append(Variant(label, {"velocity": ename, "sensing": sname}, {**e, **s, "sensing__seed": 0}))  # type: ignore[dict-item]
     return out
 
 
@@ -112,8 +119,11 @@ def sweep_variants(scenario) -> list[Variant]:
 def _period_and_delay(T: float, d: int) -> dict:
     """Overrides for control period T [s] (physics timestep kept at PHYSICS_TIMESTEP_S) and a
     torque delay of d periods."""
-    return {"control_period_s": T, "physics_substeps": round(T / PHYSICS_TIMESTEP_S),
-            "torque_delay_periods": d}
+    return {
+        "control_period_s": T,
+        "physics_substeps": round(T / PHYSICS_TIMESTEP_S),
+        "torque_delay_periods": d,
+    }
 
 
 def delay_variants(scenario) -> list[Variant]:
@@ -122,9 +132,13 @@ def delay_variants(scenario) -> list[Variant]:
     for T in DELAY_CONTROL_PERIODS_S:
         for d in DELAY_PERIODS:
             ms = round(T * 1000, 6)
-            out.append(Variant(f"T{ms:g}ms-d{d}",
-                               {"T [ms]": f"{ms:g}", "delay [periods]": d, "delay [ms]": f"{d * ms:g}"},
-                               _period_and_delay(T, d)))
+            out.append(
+                Variant(
+                    f"T{ms:g}ms-d{d}",
+                    {"T [ms]": f"{ms:g}", "delay [periods]": d, "delay [ms]": f"{d * ms:g}"},
+                    _period_and_delay(T, d),
+                )
+            )
     return out
 
 
@@ -138,10 +152,19 @@ def delay_gains_variants(scenario) -> list[Variant]:
             ov = _period_and_delay(T, d)
             for i, r in enumerate(scenario.robots):
                 ov[f"robots[{i}].gains.K_R"] = [scale * k for k in r.gains.K_R]
-            out.append(Variant(f"kr{scale:g}-d{d}",
-                               {"K_R scale": f"{scale:g}", "T [ms]": f"{ms:g}", "delay [periods]": d,
-                                "delay [ms]": f"{d * ms:g}", "effective delay d T + T/2 [ms]": f"{(d + 0.5) * ms:g}"},
-                               ov))
+            out.append(
+                Variant(
+                    f"kr{scale:g}-d{d}",
+                    {
+                        "K_R scale": f"{scale:g}",
+                        "T [ms]": f"{ms:g}",
+                        "delay [periods]": d,
+                        "delay [ms]": f"{d * ms:g}",
+                        "effective delay d T + T/2 [ms]": f"{(d + 0.5) * ms:g}",
+                    },
+                    ov,
+                )
+            )
     return out
 
 
@@ -161,9 +184,15 @@ def mismatch_variants(scenario) -> list[Variant]:
 
 def mass_variants(scenario) -> list[Variant]:
     """object.mass_kg in MASSES_KG x force.tangential in TANGENTIAL_FORCES."""
-    return [Variant(f"m{m:g}kg-{t.replace('_', '-')}", {"mass [kg]": m, "force.tangential": t},
-                    {"object__mass_kg": m, "force.tangential": t})
-            for m in MASSES_KG for t in TANGENTIAL_FORCES]
+    return [
+        Variant(
+            f"m{m:g}kg-{t.replace('_', '-')}",
+            {"mass [kg]": m, "force.tangential": t},
+            {"object__mass_kg": m, "force.tangential": t},
+        )
+        for m in MASSES_KG
+        for t in TANGENTIAL_FORCES
+    ]
 
 
 #: Robot and object columns of the mass study.
@@ -174,9 +203,18 @@ MASS_OBJECT_COLUMNS = LOSS_COLUMNS[:3]
 NUMERIC_STUDIES = ("gains",)
 
 #: Simulation studies: name -> function(scenario) -> variants.
-STUDIES = {"velocity": velocity_variants, "gains-sweep": sweep_variants,
-           "delay": delay_variants, "delay-gains": delay_gains_variants, "mismatch": mismatch_variants,
-           "mass": mass_variants}
+STUDIES = {
+    "velocity": velocity_variants,
+    "gains-sweep": sweep_variants,
+    "delay": delay_variants,
+    "delay-gains": delay_gains_variants,
+    "mismatch": mismatch_variants,
+    "mass": mass_variants,
+}
 #: Table columns of a study, (robot columns, object columns); ROBOT_COLUMNS and none otherwise.
-COLUMNS = {"delay": (DELAY_ROBOT_COLUMNS, LOSS_COLUMNS), "delay-gains": (DELAY_ROBOT_COLUMNS, LOSS_COLUMNS),
-           "mismatch": (ROBUSTNESS_COLUMNS, LOSS_COLUMNS), "mass": (MASS_ROBOT_COLUMNS, MASS_OBJECT_COLUMNS)}
+COLUMNS = {
+    "delay": (DELAY_ROBOT_COLUMNS, LOSS_COLUMNS),
+    "delay-gains": (DELAY_ROBOT_COLUMNS, LOSS_COLUMNS),
+    "mismatch": (ROBUSTNESS_COLUMNS, LOSS_COLUMNS),
+    "mass": (MASS_ROBOT_COLUMNS, MASS_OBJECT_COLUMNS),
+}

@@ -13,18 +13,29 @@ from coop.scenario.overrides import ScenarioOptions, load_with_overrides
 
 def add_access_arguments(p: argparse.ArgumentParser) -> None:
     """Flags of ``coop access``."""
-    p.add_argument("--scenario", default="paper",
-                   help="name of a bundled scenario (paper, short, three, ...) or path to a TOML file "
-                        "(default: paper)")
+    p.add_argument(
+        "--scenario",
+        default="paper",
+        help="name of a bundled scenario (paper, short, three, ...) or path to a TOML file (default: paper)",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="directory to write the files into")
-    p.add_argument("--run", default="*", metavar="RUN_ID",
-                   help="run id the rules allow (default '*': any run id)")
-    p.add_argument("--tls", action="store_true",
-                   help="also write a private CA (ca.pem, ca.key) and the router's certificate "
-                        "(router.pem, router.key); the configs then use tls/ links only")
-    p.add_argument("--tls-host", action="append", default=[], metavar="HOST",
-                   help="a host name or IP of the plant's host that clients connect to, added "
-                        "to the certificate's localhost and 127.0.0.1 (repeatable; implies --tls)")
+    p.add_argument(
+        "--run", default="*", metavar="RUN_ID", help="run id the rules allow (default '*': any run id)"
+    )
+    p.add_argument(
+        "--tls",
+        action="store_true",
+        help="also write a private CA (ca.pem, ca.key) and the router's certificate "
+        "(router.pem, router.key); the configs then use tls/ links only",
+    )
+    p.add_argument(
+        "--tls-host",
+        action="append",
+        default=[],
+        metavar="HOST",
+        help="a host name or IP of the plant's host that clients connect to, added "
+        "to the certificate's localhost and 127.0.0.1 (repeatable; implies --tls)",
+    )
 
 
 def tls_hosts_of(tls: bool, tls_host: list[str]) -> tuple | None:
@@ -45,10 +56,14 @@ def cmd_access(args) -> int:
     print(f"  (the router's dictionary: {files.credentials}; keep these files private)")
     if files.tls is not None:
         t = files.tls
-        print(f"TLS: endpoints are tls/HOST:PORT, HOST one of {', '.join(t.hosts)} "
-              f"(the router's certificate {t.router_cert.name}, key {t.router_key.name});")
-        print(f"  copy {t.ca_cert} to every client host (the configs name it by this path), "
-              f"and keep {t.ca_key} off the robots")
+        print(
+            f"TLS: endpoints are tls/HOST:PORT, HOST one of {', '.join(t.hosts)} "
+            f"(the router's certificate {t.router_cert.name}, key {t.router_key.name});"
+        )
+        print(
+            f"  copy {t.ca_cert} to every client host (the configs name it by this path), "
+            f"and keep {t.ca_key} off the robots"
+        )
     return 0
 
 
@@ -65,11 +80,17 @@ def add_security_parsers(sub) -> None:
     ``coop agent``."""
     main_parser(sub)
     run = sub.choices["run"]
-    run.add_argument("--access-control", action="store_true",
-                     help="zenoh: per-role credentials and access-control rules (coop/runtime/access.py), "
-                          "generated in a private temporary directory for this run")
-    run.add_argument("--tls", action="store_true",
-                     help="zenoh: encrypt the bus with TLS (tls/127.0.0.1:PORT, a CA and a router "
-                          "certificate made for this run, coop/runtime/tls.py); implies --access-control")
+    run.add_argument(
+        "--access-control",
+        action="store_true",
+        help="zenoh: per-role credentials and access-control rules (coop/runtime/access.py), "
+        "generated in a private temporary directory for this run",
+    )
+    run.add_argument(
+        "--tls",
+        action="store_true",
+        help="zenoh: encrypt the bus with TLS (tls/127.0.0.1:PORT, a CA and a router "
+        "certificate made for this run, coop/runtime/tls.py); implies --access-control",
+    )
     for name in ("run", "plant", "agent"):
         add_net_arguments(sub.choices[name])

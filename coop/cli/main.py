@@ -97,8 +97,9 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise ConfigError("--jobs", args.jobs, "give a positive whole number of processes")
     scenario = load_scenario(resolve_scenario_path(args.scenario))
     command = f"coop study {args.name} --scenario {args.scenario} --jobs {args.jobs} --out {args.out}"
-    res = study.run_study(args.name, scenario, Path(args.out), jobs=args.jobs, command=command,
-                          keep_truth=args.keep_truth)
+    res = study.run_study(
+        args.name, scenario, Path(args.out), jobs=args.jobs, command=command, keep_truth=args.keep_truth
+    )
     print(f"wrote {res['dir']}/table.md")
     return 0
 
@@ -108,8 +109,13 @@ class _VersionAction(argparse.Action):
     looked up only when asked for."""
 
     def __init__(self, option_strings, dest, **kwargs):
-        super().__init__(option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, nargs=0,
-                         help="print the versions of coop-control, zenoh, mujoco, pin and rerun, and exit")
+        super().__init__(
+            option_strings,
+            dest=argparse.SUPPRESS,
+            default=argparse.SUPPRESS,
+            nargs=0,
+            help="print the versions of coop-control, zenoh, mujoco, pin and rerun, and exit",
+        )
 
     def __call__(self, parser, namespace, values, option_string=None):
         print(version_text())
@@ -117,23 +123,34 @@ class _VersionAction(argparse.Action):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="coop", description=(
-        "Decentralized control of cooperative robots without velocity-force measurements."))
+    parser = argparse.ArgumentParser(
+        prog="coop",
+        description=("Decentralized control of cooperative robots without velocity-force measurements."),
+    )
     parser.add_argument("--version", action=_VersionAction)
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="run an experiment and write its run directory")
     flags.add_scenario_arguments(run)
-    run.add_argument("--transport", choices=("inproc", "zenoh"), default="zenoh",
-                     help="inproc: one process; zenoh (default): plant, agents and dashboard "
-                          "as processes")
-    run.add_argument("--mode", choices=flags.MODES, default="lockstep",
-                     help="lockstep: the plant waits for every torque; realtime: wall clock")
+    run.add_argument(
+        "--transport",
+        choices=("inproc", "zenoh"),
+        default="zenoh",
+        help="inproc: one process; zenoh (default): plant, agents and dashboard as processes",
+    )
+    run.add_argument(
+        "--mode",
+        choices=flags.MODES,
+        default="lockstep",
+        help="lockstep: the plant waits for every torque; realtime: wall clock",
+    )
     run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     flags.add_timing_arguments(run)
     flags.add_realtime_arguments(run)
-    run.add_argument("--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)")
+    run.add_argument(
+        "--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)"
+    )
     run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
     flags.add_viewer_argument(run)
     run.set_defaults(func=cmd_run)
@@ -148,8 +165,12 @@ def add_role_parsers(sub) -> None:
     flags.add_scenario_arguments(plant)
     flags.add_role_arguments(plant)
     plant.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
-    plant.add_argument("--mode", choices=flags.MODES, default="lockstep",
-                       help="lockstep: wait for every torque; realtime: wall clock, zero-order hold")
+    plant.add_argument(
+        "--mode",
+        choices=flags.MODES,
+        default="lockstep",
+        help="lockstep: wait for every torque; realtime: wall clock, zero-order hold",
+    )
     flags.add_timing_arguments(plant)
     flags.add_realtime_arguments(plant)
     plant.set_defaults(func=cmd_plant)
@@ -158,11 +179,20 @@ def add_role_parsers(sub) -> None:
     flags.add_scenario_arguments(agent)
     flags.add_role_arguments(agent)
     agent.add_argument("--robot", required=True, help="name of the robot in the scenario, e.g. a465")
-    agent.add_argument("--mode", choices=flags.MODES, default="lockstep",
-                       help="realtime: compute on the newest state only, skipping stale ones")
-    agent.add_argument("--diag-every", type=int, default=10, metavar="STEPS",
-                       help="publish a DiagMsg for the dashboard every STEPS steps (default 10, "
-                            "the plant's --truth-every, with which they pair)")
+    agent.add_argument(
+        "--mode",
+        choices=flags.MODES,
+        default="lockstep",
+        help="realtime: compute on the newest state only, skipping stale ones",
+    )
+    agent.add_argument(
+        "--diag-every",
+        type=int,
+        default=10,
+        metavar="STEPS",
+        help="publish a DiagMsg for the dashboard every STEPS steps (default 10, "
+        "the plant's --truth-every, with which they pair)",
+    )
     flags.add_realtime_arguments(agent)
     agent.set_defaults(func=cmd_agent)
 

@@ -24,13 +24,26 @@ if TYPE_CHECKING:
     from coop.scenario import Scenario
 
 
-def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robots,
-                  options: RunOptions, net: NetFaults | None = None) -> dict[str, list[str]]:
+def role_commands(
+    scenario_file: Path,
+    out: Path,
+    run: str,
+    endpoint: str,
+    robots,
+    options: RunOptions,
+    net: NetFaults | None = None,
+) -> dict[str, list[str]]:
     """Command line of every role, by name ("plant", "agent <robot>", "dashboard")."""
     base = [sys.executable, "-m", "coop.cli"]
     common = ["--run", run, "--scenario", str(scenario_file)]
-    timing = ["--mode", options.mode, "--timeout", str(options.timeout),
-              "--truth-every", str(options.truth_every)]
+    timing = [
+        "--mode",
+        options.mode,
+        "--timeout",
+        str(options.timeout),
+        "--truth-every",
+        str(options.truth_every),
+    ]
     if options.duration is not None:  # stop early: the plant's business only
         timing += ["--duration", str(options.duration)]
     if options.deadline is not None:
@@ -44,9 +57,20 @@ def role_commands(scenario_file: Path, out: Path, run: str, endpoint: str, robot
     diag_every = options.truth_every or 10
     cmds = {"plant": base + ["plant", *common, "--out", str(out), "--listen", endpoint, *timing, *faults]}
     for r in robots:
-        cmds[f"agent {r}"] = base + ["agent", *common, "--robot", r, "--connect", endpoint,
-                                     "--mode", options.mode, *prio,
-                                     "--diag-every", str(diag_every), *faults]
+        cmds[f"agent {r}"] = base + [
+            "agent",
+            *common,
+            "--robot",
+            r,
+            "--connect",
+            endpoint,
+            "--mode",
+            options.mode,
+            *prio,
+            "--diag-every",
+            str(diag_every),
+            *faults,
+        ]
     if not options.no_dashboard:
         cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint, "--out", str(out)]
         if options.viewer:
@@ -69,8 +93,9 @@ class RunAccess:
         shutil.rmtree(self.files.directory, ignore_errors=True)
 
 
-def secure_role_commands(cmds: dict, scenario: Scenario, run: str,
-                         options: RunOptions) -> tuple[dict, RunAccess | None]:
+def secure_role_commands(
+    cmds: dict, scenario: Scenario, run: str, options: RunOptions
+) -> tuple[dict, RunAccess | None]:
     """Add ``--zenoh-config`` (``--access-control``, ``--tls``) to the role commands.
 
     Returns the new commands and the :class:`RunAccess` (None without --access-control);
@@ -80,5 +105,7 @@ def secure_role_commands(cmds: dict, scenario: Scenario, run: str,
         return cmds, None
     hosts = tls_files.DEFAULT_HOSTS if options.tls else None  # the roles are local
     access = RunAccess(write_access_files(scenario, tempfile.mkdtemp(prefix="coop-access-"), run, hosts))
-    return {name: [*cmd, "--zenoh-config", str(access.files.config_of(role_user(name)))]
-            for name, cmd in cmds.items()}, access
+    return {
+        name: [*cmd, "--zenoh-config", str(access.files.config_of(role_user(name)))]
+        for name, cmd in cmds.items()
+    }, access

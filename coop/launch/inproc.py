@@ -46,8 +46,11 @@ class InprocExchange:
             if not np.all(np.isfinite(torque.tau)):
                 # The bus would reject it (and a lockstep Zenoh run time out); in process the
                 # diverged closed loop ends the run as an unstable simulation, recorded so far.
-                raise SimulationError(msg.sim_time_s, f"the agent of {name} computed a non-finite "
-                                      f"torque at step {msg.seq} (the closed loop diverged)")
+                raise SimulationError(
+                    msg.sim_time_s,
+                    f"the agent of {name} computed a non-finite "
+                    f"torque at step {msg.seq} (the closed loop diverged)",
+                )
             torque = TorqueMsg.decode(torque.encode(), key=keys.torque(self.run, name), n=agent.n)
             # The diagnostics feed no control path: they are handed over as they are.
             replies[name] = (torque, diag)
@@ -65,17 +68,33 @@ def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: f
         loop.run(exchange, progress=progress, steps=steps)
     except SimulationError as error:
         # Recorded in metrics.json (written below with the rows up to the failure), then raised.
-        faults.append(fault_record(keys.PLANT_ROLE, "simulation", error.time_s, str(error),
-                                   step=int(error.time_s / scenario.control_period_s + 1e-9)))
+        faults.append(
+            fault_record(
+                keys.PLANT_ROLE,
+                "simulation",
+                error.time_s,
+                str(error),
+                step=int(error.time_s / scenario.control_period_s + 1e-9),
+            )
+        )
         raise
     finally:
         truth = loop.recorder.truth()
         wall_s = time.perf_counter() - start
         pid = os.getpid()
-        metrics = summarize(scenario, truth, transport="inproc", mode="lockstep",
-                            velocity=exchange.velocity, wall_s=wall_s, plant_pid=pid,
-                            robot_pids={n: pid for n in scenario.robot_names}, faults=faults,
-                            compute_s=loop.compute_s, torque_counters=loop.plant.counters,
-                            extra={"loop_wall_s": loop.wall_s})
+        metrics = summarize(
+            scenario,
+            truth,
+            transport="inproc",
+            mode="lockstep",
+            velocity=exchange.velocity,
+            wall_s=wall_s,
+            plant_pid=pid,
+            robot_pids={n: pid for n in scenario.robot_names},
+            faults=faults,
+            compute_s=loop.compute_s,
+            torque_counters=loop.plant.counters,
+            extra={"loop_wall_s": loop.wall_s},
+        )
         finish(out_dir, scenario, truth, metrics)
     return metrics

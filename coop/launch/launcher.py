@@ -5,9 +5,9 @@ The launcher
     child, so command-line overrides reach all of them identically;
   - picks a free TCP port on 127.0.0.1 and a fresh run id; the plant listens (router), the
     others connect (clients);
-  - starts each child in its own process group (``sys.executable -m coop.cli <role> ...``, :mod:`coop.launch.commands`),
-    so that a Ctrl-C in the terminal reaches the launcher only, which forwards SIGINT to its
-    children and to nothing else;
+  - starts each child in its own process group (``sys.executable -m coop.cli <role> ...``,
+    :mod:`coop.launch.commands`), so that a Ctrl-C in the terminal reaches the launcher only,
+    which forwards SIGINT to its children and to nothing else;
   - shows the progress bar from the plant's TruthMsg (sim time, real-time factor, phase);
   - waits for every child, and fails with one sentence if any of them failed;
   - writes the children's real pids (``Popen.pid``) into metrics.json: "plant_pid", each
@@ -94,13 +94,16 @@ class _TruthWatcher:
 
 
 def _dashboard_counters(out: Path) -> dict:
-    """"dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired" and
+    """ "dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired" and
     "dashboard_lag_s" (p50/p99/max [s] from a truth's arrival to its send to Rerun) from
     ``out/dashboard.json``; None if the dashboard wrote no such file."""
     try:
         stats = json.loads((out / "dashboard.json").read_text())
-        return {"dashboard_dropped": int(stats["dropped"]), "dashboard_unpaired": int(stats["unpaired"]),
-                "dashboard_lag_s": stats.get("lag_s")}
+        return {
+            "dashboard_dropped": int(stats["dropped"]),
+            "dashboard_unpaired": int(stats["unpaired"]),
+            "dashboard_lag_s": stats.get("lag_s"),
+        }
     except (OSError, ValueError, KeyError, TypeError):
         return {"dashboard_dropped": None, "dashboard_unpaired": None, "dashboard_lag_s": None}
 
@@ -121,8 +124,11 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     progress = None
     status, failed = 0, []
     try:
-        with open_session(make_config(access.launcher_config if access else None,
-                                      connect=[endpoint], connect_timeout_s=30.0)) as session:
+        with open_session(
+            make_config(
+                access.launcher_config if access else None, connect=[endpoint], connect_timeout_s=30.0
+            )
+        ) as session:
             watcher = _TruthWatcher(session, run, scenario.robot_names)
             plant_done_at = None
             while any(p.poll() is None for p in procs.values()):
@@ -157,8 +163,11 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
         print("coop: interrupted; the children were stopped", file=sys.stderr)
         return 130
     if failed:
-        print(describe_fault(out) or f"coop: error: {', '.join(failed)} failed; see the messages "
-              f"above (run directory: {out})", file=sys.stderr)
+        print(
+            describe_fault(out)
+            or f"coop: error: {', '.join(failed)} failed; see the messages above (run directory: {out})",
+            file=sys.stderr,
+        )
         return 1
     metrics = rundir.read_metrics(out)
     metrics["plant_pid"] = procs["plant"].pid

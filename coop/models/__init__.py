@@ -6,7 +6,7 @@ Each ``<name>.xml`` is a standalone MJCF file whose world frame is the robot's b
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from coop.errors import ConfigError
@@ -33,7 +33,7 @@ def model_path(name: str) -> Path:
     return path
 
 
-@lru_cache(maxsize=None)
+@cache
 def fingertip_radius_m(name: str) -> float:
     """Radius [m] of the robot's spherical fingertip, read from its MJCF file."""
     root = ET.parse(model_path(name)).getroot()

@@ -22,8 +22,14 @@ from coop.results import rundir
 FAULT_KINDS = ("agent_gone", "timeout", "deadline", "simulation", "error")
 
 
-def fault_record(role: str, kind: str, time_s: float, detail: str, step: int | None = None,
-                 detected_unix_s: float | None = None) -> dict:
+def fault_record(
+    role: str,
+    kind: str,
+    time_s: float,
+    detail: str,
+    step: int | None = None,
+    detected_unix_s: float | None = None,
+) -> dict:
     """One entry of metrics.json's "faults" (see the module docstring)."""
     if kind not in FAULT_KINDS:
         raise ValueError(f"fault kind {kind!r} is not one of {FAULT_KINDS}")
@@ -45,7 +51,13 @@ def describe_fault(out) -> str | None:
     except Exception:  # no metrics yet, or an older format: the caller says it plainly
         return None
     stop = metrics.get("safe_stop")
-    braked = (f"; every arm was braked for {stop['hold_s']:g} s (object moved "
-              f"{stop['object_displacement_mm']:.1f} mm)" if isinstance(stop, dict) else "")
-    return (f"coop: error: the run stopped on a fault of {role} ({kind}) at t = {t:.3f} s: "
-            f"{detail}{braked}; run directory kept: {out}")
+    braked = (
+        f"; every arm was braked for {stop['hold_s']:g} s (object moved "
+        f"{stop['object_displacement_mm']:.1f} mm)"
+        if isinstance(stop, dict)
+        else ""
+    )
+    return (
+        f"coop: error: the run stopped on a fault of {role} ({kind}) at t = {t:.3f} s: "
+        f"{detail}{braked}; run directory kept: {out}"
+    )

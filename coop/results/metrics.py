@@ -86,9 +86,13 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
         "force_max_err_N": peak(f_err),
         "track_rms_mm": rms(e_mm),
         "track_max_mm": peak(e_mm),
-        "velocity_rms_err_rad_s": float(np.sqrt(np.mean(np.sum(v_err**2, axis=1)))) if v_err.size else float("nan"),
+        "velocity_rms_err_rad_s": float(np.sqrt(np.mean(np.sum(v_err**2, axis=1))))
+        if v_err.size
+        else float("nan"),
         "torque_max_Nm": peak(truth[f"{name}.tau"]),
-        "torque_chatter_Nm_s": float(np.sqrt(np.mean(np.sum(tau_rate**2, axis=1)))) if tau_rate.size else float("nan"),
+        "torque_chatter_Nm_s": float(np.sqrt(np.mean(np.sum(tau_rate**2, axis=1))))
+        if tau_rate.size
+        else float("nan"),
         "track_max_run_mm": peak(e_all_mm),
         "track_diverged_s": float(t[diverged[0]]) if diverged.size else None,
     }
@@ -117,10 +121,16 @@ def object_metrics(scenario, truth: dict) -> dict:
     rel = _object_in_grasp(scenario, truth)
     period = 2 * np.pi / path.circle_omega_rad_s if path.circle_omega_rad_s > 0 else np.inf
     span = path.circle_end_s - path.circle_start_s
-    marks = path.circle_start_s + period * np.arange(int(np.floor(span / period + 1e-9)) + 1) if np.isfinite(period) else np.array([path.circle_start_s, path.circle_end_s])
+    marks = (
+        path.circle_start_s + period * np.arange(int(np.floor(span / period + 1e-9)) + 1)
+        if np.isfinite(period)
+        else np.array([path.circle_start_s, path.circle_end_s])
+    )
     rows = np.searchsorted(t, marks - 1e-9)
     rows = rows[rows < len(t)]
-    slip = float(1000 * np.max(np.linalg.norm(rel[rows] - rel[rows[0]], axis=1))) if rows.size else float("nan")
+    slip = (
+        float(1000 * np.max(np.linalg.norm(rel[rows] - rel[rows[0]], axis=1))) if rows.size else float("nan")
+    )
     hold, ok = _held_rows(scenario, truth)
     return {"object_held": bool(hold.any() and ok[hold].all()), "object_slip_mm": slip}
 

@@ -63,9 +63,21 @@ class Recorder:
         cols = self._cols.get(name)
         if cols is None:  # the arrays of one robot, looked up once rather than every row
             a = self.arrays
-            cols = self._cols[name] = tuple(a[f"{name}.{c}"] for c in (
-                "q", "qdot", "force_world", "force_normal", "ft_force", "tip_pos", "q_measured",
-                "tau", "qdot_est", "q_d"))
+            cols = self._cols[name] = tuple(
+                a[f"{name}.{c}"]
+                for c in (
+                    "q",
+                    "qdot",
+                    "force_world",
+                    "force_normal",
+                    "ft_force",
+                    "tip_pos",
+                    "q_measured",
+                    "tau",
+                    "qdot_est",
+                    "q_d",
+                )
+            )
         return cols
 
     def record_robot_truth(self, k: int, name: str, truth, q_measured) -> None:

@@ -11,14 +11,26 @@ from pathlib import Path
 
 import numpy as np
 
-from coop.results import rundir
 from coop.errors import ConfigError
+from coop.results import rundir
 from coop.results.metrics import loss_metrics, object_metrics, robot_metrics
 
 
-def summarize(scenario, truth: dict, *, transport: str, mode: str, velocity: str, wall_s: float,
-              plant_pid: int, robot_pids: dict[str, int], faults: list, extra: dict | None = None,
-              compute_s: dict[str, list] | None = None, torque_counters: dict | None = None) -> dict:
+def summarize(
+    scenario,
+    truth: dict,
+    *,
+    transport: str,
+    mode: str,
+    velocity: str,
+    wall_s: float,
+    plant_pid: int,
+    robot_pids: dict[str, int],
+    faults: list,
+    extra: dict | None = None,
+    compute_s: dict[str, list] | None = None,
+    torque_counters: dict | None = None,
+) -> dict:
     """metrics.json of a run, computed from its truth arrays (see :mod:`coop.results.metrics`)."""
     steps = int(truth["t"].shape[0])
     sim_time_s = steps * scenario.control_period_s

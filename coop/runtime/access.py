@@ -49,8 +49,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from bus_schema import keys, topology
-from coop.runtime import tls as tls_files
 from coop.errors import ConfigError
+from coop.runtime import tls as tls_files
 
 PLANT_USER, DASHBOARD_USER = "plant", "dashboard"
 CREDENTIALS = "credentials.txt"
@@ -67,8 +67,13 @@ def users(robots) -> list[str]:
 
 
 def _rule(rule_id: str, flow: str, messages: list[str], key_exprs: list[str]) -> dict:
-    return {"id": rule_id, "permission": "allow", "flows": [flow], "messages": messages,
-            "key_exprs": key_exprs}
+    return {
+        "id": rule_id,
+        "permission": "allow",
+        "flows": [flow],
+        "messages": messages,
+        "key_exprs": key_exprs,
+    }
 
 
 #: Verb of the topology table -> the rules that let a client do it: (suffix of the rule id,
@@ -80,8 +85,10 @@ VERB_RULES: dict[str, tuple[tuple[str, str, list[str]], ...]] = {
     "subscribes": (("subscribe-in", "ingress", ["declare_subscriber"]), ("subscribe-out", "egress", ["put"])),
     "serves": (("serve-in", "ingress", ["declare_queryable", "reply"]), ("serve-out", "egress", ["query"])),
     "queries": (("query-in", "ingress", ["query"]), ("query-out", "egress", ["reply"])),
-    "watches": (("watch-in", "ingress", ["declare_liveliness_subscriber", "liveliness_query"]),
-                ("watch-out", "egress", ["liveliness_token"])),
+    "watches": (
+        ("watch-in", "ingress", ["declare_liveliness_subscriber", "liveliness_query"]),
+        ("watch-out", "egress", ["liveliness_token"]),
+    ),
     "holds": (("token", "ingress", ["liveliness_token"]),),
 }
 
@@ -103,9 +110,12 @@ def user_rules(run: str, robots, user: str) -> list[dict]:
     ``run`` may be :data:`bus_schema.keys.ANY_RUN` (``"*"``: rules for any run id)."""
     role, robot = _user_role(robots, user)
     bus = topology.role_keys(run, role, robots, robot)
-    return [_rule(f"{user}:{suffix}", flow, messages, bus.keys_of(verb))
-            for verb in topology.VERBS if bus.keys_of(verb)
-            for suffix, flow, messages in VERB_RULES[verb]]
+    return [
+        _rule(f"{user}:{suffix}", flow, messages, bus.keys_of(verb))
+        for verb in topology.VERBS
+        if bus.keys_of(verb)
+        for suffix, flow, messages in VERB_RULES[verb]
+    ]
 
 
 def access_control(run: str, robots) -> dict:
@@ -116,26 +126,35 @@ def access_control(run: str, robots) -> dict:
         own = user_rules(run, robots, user)
         rules += own
         subjects.append({"id": f"user:{user}", "usernames": [user]})
-        policies.append({"id": f"policy:{user}", "rules": [r["id"] for r in own],
-                         "subjects": [f"user:{user}"]})
-    return {"enabled": True, "default_permission": "deny", "rules": rules,
-            "subjects": subjects, "policies": policies}
+        policies.append(
+            {"id": f"policy:{user}", "rules": [r["id"] for r in own], "subjects": [f"user:{user}"]}
+        )
+    return {
+        "enabled": True,
+        "default_permission": "deny",
+        "rules": rules,
+        "subjects": subjects,
+        "policies": policies,
+    }
 
 
 def _common(mode: str) -> dict:
     # Multicast and gossip off: a peer that finds another one directly bypasses the router,
     # and so its filtering (api-facts: "peers connected directly are not filtered").
-    return {"mode": mode, "scouting": {"multicast": {"enabled": False},
-                                      "gossip": {"enabled": False}}}
+    return {"mode": mode, "scouting": {"multicast": {"enabled": False}, "gossip": {"enabled": False}}}
 
 
-def router_config(run: str, robots, dictionary_file: Path, password: str,
-                  tls: tls_files.TlsFiles | None = None) -> dict:
+def router_config(
+    run: str, robots, dictionary_file: Path, password: str, tls: tls_files.TlsFiles | None = None
+) -> dict:
     """The plant's (router's) config: its own credentials, the dictionary, access control,
     and with ``tls`` its certificate and key (TLS links only)."""
     conf = _common("router")
-    conf["transport"] = {"auth": {"usrpwd": {"user": PLANT_USER, "password": password,
-                                             "dictionary_file": str(dictionary_file)}}}
+    conf["transport"] = {
+        "auth": {
+            "usrpwd": {"user": PLANT_USER, "password": password, "dictionary_file": str(dictionary_file)}
+        }
+    }
     if tls is not None:
         conf["transport"]["link"] = tls_files.router_link(tls)
     conf["access_control"] = access_control(run, robots)
@@ -198,8 +217,11 @@ def write_access_files(scenario, out_dir, run: str = "*", tls_hosts=None) -> Acc
     _write_private(credentials, "".join(f"{u}:{p}\n" for u, p in passwords.items()))
     configs = {}
     for user, password in passwords.items():
-        conf = (router_config(run, robots, credentials, password, tls) if user == PLANT_USER
-                else client_config(user, password, tls.ca_cert if tls else None))
+        conf = (
+            router_config(run, robots, credentials, password, tls)
+            if user == PLANT_USER
+            else client_config(user, password, tls.ca_cert if tls else None)
+        )
         configs[user] = out / f"{user}.json5"
         _write_private(configs[user], json.dumps(conf, indent=2) + "\n")
     return AccessFiles(out, credentials, configs, tls)

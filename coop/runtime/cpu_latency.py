@@ -52,8 +52,11 @@ def hold(us: int | None, role: str) -> int | None:
     try:
         fd = os.open(PATH, os.O_WRONLY)
     except OSError as e:
-        print(f"coop {role}: CPU idle states left to the OS, {PATH} could not be opened "
-              f"({e.strerror}): run as root to keep the CPUs awake", file=sys.stderr)
+        print(
+            f"coop {role}: CPU idle states left to the OS, {PATH} could not be opened "
+            f"({e.strerror}): run as root to keep the CPUs awake",
+            file=sys.stderr,
+        )
         return None
     os.write(fd, struct.pack("i", us))
     _held.append(fd)

@@ -12,8 +12,10 @@ import time
 
 from bus_schema import BusSchemaError, keys
 
+
 def sigterm_as_interrupt() -> None:
     """Make SIGTERM end a role like Ctrl-C, so that it still closes its Zenoh session."""
+
     def handler(signum, frame):
         raise KeyboardInterrupt
 
@@ -37,7 +39,8 @@ class Liveliness:
         self.changed = threading.Condition()
         self.on_change = on_change
         self.sub = session.liveliness().declare_subscriber(
-            key_expr or keys.alive_all(run), self._callback, history=True)
+            key_expr or keys.alive_all(run), self._callback, history=True
+        )
 
     def _callback(self, sample) -> None:
         try:
@@ -86,8 +89,7 @@ class RunMember:
         if sample.kind == zenoh.SampleKind.PUT:
             self.plant_seen = True
         elif self.plant_seen:
-            self.finish(1, "the plant went away (its liveliness token disappeared) "
-                           "before the end of the run")
+            self.finish(1, "the plant went away (its liveliness token disappeared) before the end of the run")
 
     def wait(self, startup_timeout_s: float) -> int:
         """Block until the run ends, or no plant appeared in ``startup_timeout_s``; the status."""

@@ -65,8 +65,11 @@ class NetFaults:
         if self.delay_s < 0 or self.delay_s > 1.0:
             raise ConfigError("--net-delay-ms", self.delay_s * 1e3, "give 0 to 1000 ms")
         if self.jitter_s < 0 or self.jitter_s > self.delay_s:
-            raise ConfigError("--net-jitter-ms", self.jitter_s * 1e3,
-                              "give 0 up to --net-delay-ms (a delay is never negative)")
+            raise ConfigError(
+                "--net-jitter-ms",
+                self.jitter_s * 1e3,
+                "give 0 up to --net-delay-ms (a delay is never negative)",
+            )
         bad = [k for k in self.kinds if k not in NET_KINDS]
         if bad:
             raise ConfigError("--net-keys", ",".join(self.kinds), f"use kinds among {list(NET_KINDS)}")
@@ -85,8 +88,14 @@ class NetFaults:
 
     def as_dict(self) -> dict:
         """The settings and this process's counts, for metrics.json ("net_faults")."""
-        return {"loss": self.loss, "delay_ms": self.delay_s * 1e3, "jitter_ms": self.jitter_s * 1e3,
-                "kinds": list(self.kinds), "seed": self.seed, "counts": self.stats}
+        return {
+            "loss": self.loss,
+            "delay_ms": self.delay_s * 1e3,
+            "jitter_ms": self.jitter_s * 1e3,
+            "kinds": list(self.kinds),
+            "seed": self.seed,
+            "counts": self.stats,
+        }
 
 
 class DelayLine:
@@ -179,11 +188,19 @@ class NetOptions:
         kinds = tuple(k.strip() for k in self.keys.split(",") if k.strip())
         if not kinds and self.requested:
             raise ConfigError("--net-keys", "", f"name the kinds to fault, among {','.join(NET_KINDS)}")
-        faults = NetFaults(loss=self.loss, delay_s=self.delay_ms * 1e-3, jitter_s=self.jitter_ms * 1e-3,
-                           kinds=kinds, seed=self.seed)
+        faults = NetFaults(
+            loss=self.loss,
+            delay_s=self.delay_ms * 1e-3,
+            jitter_s=self.jitter_ms * 1e-3,
+            kinds=kinds,
+            seed=self.seed,
+        )
         if faults.active and faults.loss > 0 and mode == "lockstep":
-            raise ConfigError("--net-loss", self.loss, "lockstep waits for every message, so a lost "
-                                                        "one stops the run: use --mode realtime")
+            raise ConfigError(
+                "--net-loss",
+                self.loss,
+                "lockstep waits for every message, so a lost one stops the run: use --mode realtime",
+            )
         return faults if faults.active else None
 
 
@@ -191,6 +208,15 @@ def net_argv(faults: NetFaults | None) -> list[str]:
     """The flags of ``faults`` as a command line for a child role ([] when off)."""
     if faults is None:
         return []
-    return ["--net-loss", repr(faults.loss), "--net-delay-ms", repr(faults.delay_s * 1e3),
-            "--net-jitter-ms", repr(faults.jitter_s * 1e3), "--net-keys", ",".join(faults.kinds),
-            "--net-seed", str(faults.seed)]
+    return [
+        "--net-loss",
+        repr(faults.loss),
+        "--net-delay-ms",
+        repr(faults.delay_s * 1e3),
+        "--net-jitter-ms",
+        repr(faults.jitter_s * 1e3),
+        "--net-keys",
+        ",".join(faults.kinds),
+        "--net-seed",
+        str(faults.seed),
+    ]

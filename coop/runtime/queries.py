@@ -33,7 +33,8 @@ def serve_rejects(session, run: str, robot: str, counter):
     """Declare the queryable answering ``counter.as_dict()``; keep the returned object alive."""
     key = keys.rejects(run, robot)
     return session.declare_queryable(
-        key, lambda query: query.reply(key, RejectsReply(counter.as_dict()).encode()))
+        key, lambda query: query.reply(key, RejectsReply(counter.as_dict()).encode())
+    )
 
 
 def _ask(session, key: str, reply_type, timeout_s: float):

@@ -30,8 +30,11 @@ def requested(mode: str, rt_priority: int | None) -> int:
     if rt_priority is None:
         return DEFAULT_PRIORITY if mode == "realtime" else 0
     if rt_priority != 0 and not 1 <= rt_priority <= 99:
-        raise ConfigError("--rt-priority", rt_priority,
-                          "give a SCHED_FIFO priority from 1 to 99, or 0 for normal scheduling")
+        raise ConfigError(
+            "--rt-priority",
+            rt_priority,
+            "give a SCHED_FIFO priority from 1 to 99, or 0 for normal scheduling",
+        )
     return rt_priority
 
 
@@ -43,8 +46,11 @@ def apply(prio: int, role: str) -> int:
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
     except OSError as e:
-        print(f"coop {role}: running with normal scheduling, SCHED_FIFO {prio} was refused "
-              f"({e.strerror}): run as root, or grant CAP_SYS_NICE or an rtprio limit", file=sys.stderr)
+        print(
+            f"coop {role}: running with normal scheduling, SCHED_FIFO {prio} was refused "
+            f"({e.strerror}): run as root, or grant CAP_SYS_NICE or an rtprio limit",
+            file=sys.stderr,
+        )
         return 0
     return prio
 

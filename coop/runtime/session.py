@@ -52,13 +52,18 @@ LATENCY_RUNTIME = "(app: (worker_threads: 1), rx: (handover: app), acc: (handove
 def _check_endpoint(flag: str, ep: object) -> str:
     # Zenoh's own error for "127.0.0.1:7447" is a long Rust chain; one sentence is better.
     if not isinstance(ep, str) or "/" not in ep or ep.startswith("/") or ep.endswith("/"):
-        raise ConfigError(flag, ep, "write an endpoint as <protocol>/<address>, "
-                                    "e.g. tcp/127.0.0.1:7447")
+        raise ConfigError(flag, ep, "write an endpoint as <protocol>/<address>, e.g. tcp/127.0.0.1:7447")
     return ep
 
 
-def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: str | None = None,
-                connect_timeout_s: float = 30.0, low_latency: bool = False):
+def make_config(
+    zenoh_config: str | None = None,
+    listen=(),
+    connect=(),
+    mode: str | None = None,
+    connect_timeout_s: float = 30.0,
+    low_latency: bool = False,
+):
     """A zenoh.Config for one role.
 
     Args:
@@ -94,12 +99,14 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
             for flag, eps in (("--listen", listen), ("--connect", connect)):
                 for ep in eps:
                     if not ep.startswith("tls/"):
-                        raise ConfigError(flag, ep, f"{zenoh_config} allows TLS links only: "
-                                                    f"write tls/{ep.split('/', 1)[1]}")
+                        raise ConfigError(
+                            flag, ep, f"{zenoh_config} allows TLS links only: write tls/{ep.split('/', 1)[1]}"
+                        )
     else:
         if not listen and not connect:
-            raise ConfigError("--connect", None, "give --listen or --connect endpoints, "
-                                                 "or a --zenoh-config file")
+            raise ConfigError(
+                "--connect", None, "give --listen or --connect endpoints, or a --zenoh-config file"
+            )
         conf = zenoh.Config()
         conf.insert_json5("scouting/multicast/enabled", "false")
         mode = mode or ("router" if listen else "client")
@@ -115,9 +122,12 @@ def make_config(zenoh_config: str | None = None, listen=(), connect=(), mode: st
         # Start-order independence: a client's open() retries until the plant listens,
         # for at most connect_timeout_s, then fails (Zenoh's default fails at once).
         conf.insert_json5("connect/timeout_ms", json.dumps(round(connect_timeout_s * 1000)))
-        conf.insert_json5("connect/retry", json.dumps(
-            {"period_init_ms": RETRY_PERIOD_MS, "period_max_ms": 1000,
-             "period_increase_factor": 1.5}))
+        conf.insert_json5(
+            "connect/retry",
+            json.dumps(
+                {"period_init_ms": RETRY_PERIOD_MS, "period_max_ms": 1000, "period_increase_factor": 1.5}
+            ),
+        )
     return conf
 
 
@@ -161,10 +171,11 @@ def open_session(conf, latency_runtime: bool = True):
     except Exception as e:
         fix = "check the endpoints and the config file (is the port free?)"
         if config_uses_tls(conf):  # a TLS handshake that fails looks like a timeout
-            fix = ("check the endpoints and the config file; with TLS, the client's ca.pem must "
-                   "be the router's CA and the endpoint's host a name in router.pem")
-        raise ConfigError("zenoh", str(e).splitlines()[0] if str(e) else type(e).__name__,
-                          fix) from None
+            fix = (
+                "check the endpoints and the config file; with TLS, the client's ca.pem must "
+                "be the router's CA and the endpoint's host a name in router.pem"
+            )
+        raise ConfigError("zenoh", str(e).splitlines()[0] if str(e) else type(e).__name__, fix) from None
     try:
         yield session
     finally:

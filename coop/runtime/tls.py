@@ -48,8 +48,13 @@ DEFAULT_HOSTS = ("localhost", "127.0.0.1")
 #: Validity of the generated certificates [days].
 VALID_DAYS = 825
 #: The config keys (under ``transport/link/tls``) that name a file, and who uses them.
-FILE_KEYS = ("root_ca_certificate", "listen_certificate", "listen_private_key",
-             "connect_certificate", "connect_private_key")
+FILE_KEYS = (
+    "root_ca_certificate",
+    "listen_certificate",
+    "listen_private_key",
+    "connect_certificate",
+    "connect_private_key",
+)
 
 
 @dataclass(frozen=True)
@@ -85,9 +90,13 @@ def check_hosts(hosts) -> tuple:
     for h in hosts:
         ok = isinstance(h, str) and h and all(c.isalnum() or c in ".-:" for c in h)
         if not ok or h.startswith(("-", ".")):
-            raise ConfigError("--tls-host", h, "give a host name (e.g. plant.lab) or an IP "
-                                               "address (e.g. 10.0.0.5) as it appears in the "
-                                               "clients' --connect tls/HOST:PORT")
+            raise ConfigError(
+                "--tls-host",
+                h,
+                "give a host name (e.g. plant.lab) or an IP "
+                "address (e.g. 10.0.0.5) as it appears in the "
+                "clients' --connect tls/HOST:PORT",
+            )
         if h not in out:
             out.append(h)
     return tuple(out)
@@ -97,8 +106,12 @@ def _name(common_name: str):
     from cryptography import x509
     from cryptography.x509.oid import NameOID
 
-    return x509.Name([x509.NameAttribute(NameOID.ORGANIZATION_NAME, "coop"),
-                      x509.NameAttribute(NameOID.COMMON_NAME, common_name)])
+    return x509.Name(
+        [
+            x509.NameAttribute(NameOID.ORGANIZATION_NAME, "coop"),
+            x509.NameAttribute(NameOID.COMMON_NAME, common_name),
+        ]
+    )
 
 
 def make_ca(common_name: str = "coop run CA"):
@@ -110,19 +123,32 @@ def make_ca(common_name: str = "coop run CA"):
     key = ec.generate_private_key(ec.SECP256R1())
     now = datetime.datetime.now(datetime.timezone.utc)
     name = _name(common_name)
-    cert = (x509.CertificateBuilder().subject_name(name).issuer_name(name)
-            .public_key(key.public_key()).serial_number(x509.random_serial_number())
-            .not_valid_before(now - datetime.timedelta(minutes=5))
-            .not_valid_after(now + datetime.timedelta(days=VALID_DAYS))
-            .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
-            .add_extension(x509.KeyUsage(digital_signature=False, content_commitment=False,
-                                         key_encipherment=False, data_encipherment=False,
-                                         key_agreement=False, key_cert_sign=True,
-                                         crl_sign=True, encipher_only=False,
-                                         decipher_only=False), critical=True)
-            .add_extension(x509.SubjectKeyIdentifier.from_public_key(key.public_key()),
-                           critical=False)
-            .sign(key, hashes.SHA256()))
+    cert = (
+        x509.CertificateBuilder()
+        .subject_name(name)
+        .issuer_name(name)
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - datetime.timedelta(minutes=5))
+        .not_valid_after(now + datetime.timedelta(days=VALID_DAYS))
+        .add_extension(x509.BasicConstraints(ca=True, path_length=0), critical=True)
+        .add_extension(
+            x509.KeyUsage(
+                digital_signature=False,
+                content_commitment=False,
+                key_encipherment=False,
+                data_encipherment=False,
+                key_agreement=False,
+                key_cert_sign=True,
+                crl_sign=True,
+                encipher_only=False,
+                decipher_only=False,
+            ),
+            critical=True,
+        )
+        .add_extension(x509.SubjectKeyIdentifier.from_public_key(key.public_key()), critical=False)
+        .sign(key, hashes.SHA256())
+    )
     return cert, key
 
 
@@ -136,23 +162,36 @@ def make_server_cert(ca_cert, ca_key, hosts, common_name: str = "coop plant rout
     hosts = check_hosts(hosts)
     key = ec.generate_private_key(ec.SECP256R1())
     now = datetime.datetime.now(datetime.timezone.utc)
-    cert = (x509.CertificateBuilder().subject_name(_name(common_name))
-            .issuer_name(ca_cert.subject).public_key(key.public_key())
-            .serial_number(x509.random_serial_number())
-            .not_valid_before(now - datetime.timedelta(minutes=5))
-            .not_valid_after(now + datetime.timedelta(days=VALID_DAYS))
-            .add_extension(x509.SubjectAlternativeName([_san(h) for h in hosts]), critical=False)
-            .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
-            .add_extension(x509.KeyUsage(digital_signature=True, content_commitment=False,
-                                         key_encipherment=False, data_encipherment=False,
-                                         key_agreement=False, key_cert_sign=False,
-                                         crl_sign=False, encipher_only=False,
-                                         decipher_only=False), critical=True)
-            .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH]),
-                           critical=False)
-            .add_extension(x509.AuthorityKeyIdentifier.from_issuer_public_key(
-                ca_key.public_key()), critical=False)
-            .sign(ca_key, hashes.SHA256()))
+    cert = (
+        x509.CertificateBuilder()
+        .subject_name(_name(common_name))
+        .issuer_name(ca_cert.subject)
+        .public_key(key.public_key())
+        .serial_number(x509.random_serial_number())
+        .not_valid_before(now - datetime.timedelta(minutes=5))
+        .not_valid_after(now + datetime.timedelta(days=VALID_DAYS))
+        .add_extension(x509.SubjectAlternativeName([_san(h) for h in hosts]), critical=False)
+        .add_extension(x509.BasicConstraints(ca=False, path_length=None), critical=True)
+        .add_extension(
+            x509.KeyUsage(
+                digital_signature=True,
+                content_commitment=False,
+                key_encipherment=False,
+                data_encipherment=False,
+                key_agreement=False,
+                key_cert_sign=False,
+                crl_sign=False,
+                encipher_only=False,
+                decipher_only=False,
+            ),
+            critical=True,
+        )
+        .add_extension(x509.ExtendedKeyUsage([ExtendedKeyUsageOID.SERVER_AUTH]), critical=False)
+        .add_extension(
+            x509.AuthorityKeyIdentifier.from_issuer_public_key(ca_key.public_key()), critical=False
+        )
+        .sign(ca_key, hashes.SHA256())
+    )
     return cert, key
 
 
@@ -165,8 +204,9 @@ def _pem_cert(cert) -> bytes:
 def _pem_key(key) -> bytes:
     from cryptography.hazmat.primitives import serialization
 
-    return key.private_bytes(serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8,
-                             serialization.NoEncryption())
+    return key.private_bytes(
+        serialization.Encoding.PEM, serialization.PrivateFormat.PKCS8, serialization.NoEncryption()
+    )
 
 
 def write_ca(out_dir, common_name: str = "coop run CA") -> tuple[Path, Path]:
@@ -203,9 +243,10 @@ def write_tls_files(out_dir, hosts=DEFAULT_HOSTS) -> TlsFiles:
 
 def router_link(files: TlsFiles) -> dict:
     """The router's ``transport/link`` section: TLS only, with its certificate and key."""
-    return {"protocols": ["tls"],
-            "tls": {"listen_certificate": str(files.router_cert),
-                    "listen_private_key": str(files.router_key)}}
+    return {
+        "protocols": ["tls"],
+        "tls": {"listen_certificate": str(files.router_cert), "listen_private_key": str(files.router_key)},
+    }
 
 
 def client_link(ca_cert: Path) -> dict:
@@ -234,16 +275,18 @@ def check_config_files(conf, source: str) -> None:
         if value is None:
             continue
         field = f"{source}: transport/link/tls/{name}"
-        hint = ("copy the run's ca.pem (from `coop access --tls`) to this host and point "
-                "root_ca_certificate at it" if name == "root_ca_certificate" else
-                "give the path of the PEM file `coop access --tls` wrote (router.pem / "
-                "router.key on the plant's host), or regenerate them")
+        hint = (
+            "copy the run's ca.pem (from `coop access --tls`) to this host and point "
+            "root_ca_certificate at it"
+            if name == "root_ca_certificate"
+            else "give the path of the PEM file `coop access --tls` wrote (router.pem / "
+            "router.key on the plant's host), or regenerate them"
+        )
         try:
             with open(value, "rb") as f:
                 text = f.read(1 << 20)
         except OSError as e:
-            raise ConfigError(field, value,
-                              f"the file cannot be read ({e.strerror}): {hint}") from None
+            raise ConfigError(field, value, f"the file cannot be read ({e.strerror}): {hint}") from None
         if b"-----BEGIN " not in text:
             raise ConfigError(field, value, f"the file holds no PEM block: {hint}")
 

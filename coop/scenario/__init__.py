@@ -13,11 +13,44 @@ The names users look for are re-exported here.
 """
 
 from coop.scenario.io import load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
-from coop.scenario.spec import (FORCE_KINDS, KNOWN_MODELS, OBJECT_SHAPES, TANGENTIAL_FORCES,
-                                VELOCITY_VARIANTS, Difference, ForceSegment, Gains, ModelError,
-                                ObjectSpec, PathSpec, Phase, RobotSpec, Scenario, Sensing, Vec3)
+from coop.scenario.spec import (
+    FORCE_KINDS,
+    KNOWN_MODELS,
+    OBJECT_SHAPES,
+    TANGENTIAL_FORCES,
+    VELOCITY_VARIANTS,
+    Difference,
+    ForceSegment,
+    Gains,
+    ModelError,
+    ObjectSpec,
+    PathSpec,
+    Phase,
+    RobotSpec,
+    Scenario,
+    Sensing,
+    Vec3,
+)
 
-__all__ = ["VELOCITY_VARIANTS", "KNOWN_MODELS", "OBJECT_SHAPES", "FORCE_KINDS", "TANGENTIAL_FORCES",
-           "Vec3", "Sensing", "Difference", "Phase", "ForceSegment", "ObjectSpec", "PathSpec", "Gains",
-           "ModelError", "RobotSpec", "Scenario", "load_scenario", "scenario_from_dict",
-           "scenario_to_dict", "with_overrides"]
+__all__ = [
+    "VELOCITY_VARIANTS",
+    "KNOWN_MODELS",
+    "OBJECT_SHAPES",
+    "FORCE_KINDS",
+    "TANGENTIAL_FORCES",
+    "Vec3",
+    "Sensing",
+    "Difference",
+    "Phase",
+    "ForceSegment",
+    "ObjectSpec",
+    "PathSpec",
+    "Gains",
+    "ModelError",
+    "RobotSpec",
+    "Scenario",
+    "load_scenario",
+    "scenario_from_dict",
+    "scenario_to_dict",
+    "with_overrides",
+]

@@ -10,29 +10,70 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import fields, is_dataclass
 from pathlib import Path
 from typing import Any, get_type_hints
 
 import numpy as np
+import tomllib
 
-from coop.scenario import object_geometry
 from coop.errors import ConfigError
-from coop.scenario.spec import (FORCE_KINDS, KNOWN_MODELS, OBJECT_SHAPES, TANGENTIAL_FORCES, VELOCITY_VARIANTS,
-                           ForceSegment, ModelError, ObjectSpec, PathSpec, Phase, RobotSpec, Scenario, Vec3)
+from coop.scenario import object_geometry
+from coop.scenario.spec import (
+    FORCE_KINDS,
+    KNOWN_MODELS,
+    OBJECT_SHAPES,
+    TANGENTIAL_FORCES,
+    VELOCITY_VARIANTS,
+    ForceSegment,
+    ModelError,
+    ObjectSpec,
+    PathSpec,
+    Phase,
+    RobotSpec,
+    Scenario,
+    Vec3,
+)
 
 # --- reading: every leaf is checked by its annotated type, and by these tables by name ---
 
 _LOWER = {  # field name -> (lower bound, strict): a number below (or at, if strict) it is rejected
-    "duration_s": (0, True), "control_period_s": (0, True), "physics_substeps": (1, False), "seed": (0, False),
-    "encoder_counts_per_deg": (0, False), "noise_std_rad": (0, False), "filter_cutoff_hz": (0, False),
-    "start_s": (0, False), "mass_kg": (0, True), "half_size_m": (0, True), "friction": (0, False),
-    "circle_radius_m": (0, False), "half_height_m": (0, True), "Lambda": (0, True), "K_R": (0, True), "k_d": (0, True), "beta": (0, True),
-    "mass_scale": (0, True), "damping_scale": (0, False)}
+    "duration_s": (0, True),
+    "control_period_s": (0, True),
+    "physics_substeps": (1, False),
+    "seed": (0, False),
+    "encoder_counts_per_deg": (0, False),
+    "noise_std_rad": (0, False),
+    "filter_cutoff_hz": (0, False),
+    "start_s": (0, False),
+    "mass_kg": (0, True),
+    "half_size_m": (0, True),
+    "friction": (0, False),
+    "circle_radius_m": (0, False),
+    "half_height_m": (0, True),
+    "Lambda": (0, True),
+    "K_R": (0, True),
+    "k_d": (0, True),
+    "beta": (0, True),
+    "mass_scale": (0, True),
+    "damping_scale": (0, False),
+}
 _CHOICES = {"velocity": VELOCITY_VARIANTS, "model": KNOWN_MODELS, "shape": tuple(OBJECT_SHAPES)}
-_TOP = ("name", "duration_s", "control_period_s", "physics_substeps", "velocity", "sensing",
-        "difference", "phases", "force", "object", "path", "robots", "torque_delay_periods")
+_TOP = (
+    "name",
+    "duration_s",
+    "control_period_s",
+    "physics_substeps",
+    "velocity",
+    "sensing",
+    "difference",
+    "phases",
+    "force",
+    "object",
+    "path",
+    "robots",
+    "torque_delay_periods",
+)
 _TOP_DEFAULTS = {"torque_delay_periods": 0}  # optional top-level keys and their values if absent
 
 
@@ -41,7 +82,9 @@ def _table(d: Any, field: str, keys: tuple[str, ...]) -> dict:
         raise ConfigError(field or "scenario", d, "write a TOML table")
     for k in d:
         if k not in keys:
-            raise ConfigError(f"{field}.{k}".lstrip("."), d[k], f"unknown key; allowed keys are {', '.join(keys)}")
+            raise ConfigError(
+                f"{field}.{k}".lstrip("."), d[k], f"unknown key; allowed keys are {', '.join(keys)}"
+            )
     for k in keys:
         if k not in d:
             raise ConfigError(f"{field}.{k}".lstrip("."), None, "this key is required; add it")
@@ -110,7 +153,9 @@ def _phases(v: Any, duration: float) -> tuple[Phase, ...]:
         if i == 0 and p.start_s != 0.0:
             raise ConfigError(f"{f}.start_s", p.start_s, "the first phase must start at 0")
         if out and p.start_s <= out[-1].start_s:
-            raise ConfigError(f"{f}.start_s", p.start_s, f"must be > {out[-1].start_s:g}, the previous start_s")
+            raise ConfigError(
+                f"{f}.start_s", p.start_s, f"must be > {out[-1].start_s:g}, the previous start_s"
+            )
         if p.start_s >= duration:
             raise ConfigError(f"{f}.start_s", p.start_s, f"must be < duration_s = {duration:g}")
         out.append(_unique(p, out, f))
@@ -123,8 +168,12 @@ _TANGENTIAL_DEFAULT = TANGENTIAL_FORCES[0]  # "zero", the paper
 def _tangential(v: Any) -> str:
     """force.tangential, optional: one of TANGENTIAL_FORCES (checked here only)."""
     if not (isinstance(v, str) and v in TANGENTIAL_FORCES):
-        raise ConfigError("force.tangential", v, f"use one of {', '.join(TANGENTIAL_FORCES)} "
-                          f"(the desired tangential force of each finger; {_TANGENTIAL_DEFAULT} if absent)")
+        raise ConfigError(
+            "force.tangential",
+            v,
+            f"use one of {', '.join(TANGENTIAL_FORCES)} "
+            f"(the desired tangential force of each finger; {_TANGENTIAL_DEFAULT} if absent)",
+        )
     return v
 
 
@@ -132,17 +181,26 @@ def _force(v: Any, duration: float) -> tuple[ForceSegment, ...]:
     out: list[ForceSegment] = []
     if isinstance(v, dict) and "tangential" not in v:  # optional, checked by _tangential
         v = {**v, "tangential": _TANGENTIAL_DEFAULT}
-    for i, s in enumerate(_array(_table(v, "force", ("segments", "tangential"))["segments"], "force.segments", True)):
+    for i, s in enumerate(
+        _array(_table(v, "force", ("segments", "tangential"))["segments"], "force.segments", True)
+    ):
         f = f"force.segments[{i}]"
         if not isinstance(s, dict) or s.get("kind") not in FORCE_KINDS:
-            raise ConfigError(f"{f}.kind", s.get("kind") if isinstance(s, dict) else s,
-                              f"use one of {', '.join(FORCE_KINDS)}")
+            raise ConfigError(
+                f"{f}.kind",
+                s.get("kind") if isinstance(s, dict) else s,
+                f"use one of {', '.join(FORCE_KINDS)}",
+            )
         s = _build(ForceSegment, s, f, ("kind", "start_s", "end_s", "value_N") + FORCE_KINDS[s["kind"]])
         if not s.start_s < s.end_s <= duration:
             raise ConfigError(f"{f}.end_s", s.end_s, f"must be > start_s = {s.start_s:g} and <= duration_s")
         if out and s.start_s < out[-1].end_s:
-            raise ConfigError(f"{f}.start_s", s.start_s, f"must be >= {out[-1].end_s:g}, the previous end_s "
-                              "(segments may not overlap and must be listed in time order)")
+            raise ConfigError(
+                f"{f}.start_s",
+                s.start_s,
+                f"must be >= {out[-1].end_s:g}, the previous end_s "
+                "(segments may not overlap and must be listed in time order)",
+            )
         out.append(s)
     return tuple(out)
 
@@ -156,7 +214,9 @@ def _path(v: Any, duration: float) -> PathSpec:
         vb = duration if b == "duration_s" else getattr(p, b)
         if vb < va:
             bad = a if b == "duration_s" else b
-            raise ConfigError(f"path.{bad}", getattr(p, bad), f"{b} = {vb:g} must be >= {a} = {va:g} ({rule})")
+            raise ConfigError(
+                f"path.{bad}", getattr(p, bad), f"{b} = {vb:g} must be >= {a} = {va:g} ({rule})"
+            )
     return p
 
 
@@ -169,37 +229,57 @@ def _object(v: Any) -> ObjectSpec:
     keys = ("mass_kg", "center_on_stand_m", "friction") + OBJECT_SHAPES[shape]
     _table(v, "object", keys + (("shape",) if "shape" in v else ()))
     hints = get_type_hints(ObjectSpec)
-    out = {k: _value(Vec3 if k == "half_size_m" else hints[k], k, v[k], f"object.{k}")
-           for k in keys if k != "prism_vertices_xy_m"}
+    out = {
+        k: _value(Vec3 if k == "half_size_m" else hints[k], k, v[k], f"object.{k}")
+        for k in keys
+        if k != "prism_vertices_xy_m"
+    }
     if shape == "prism":
         field, xy = "object.prism_vertices_xy_m", v["prism_vertices_xy_m"]
-        if not isinstance(xy, list) or len(xy) < 3 or not all(isinstance(p, list) and len(p) == 2 for p in xy):
+        if (
+            not isinstance(xy, list)
+            or len(xy) < 3
+            or not all(isinstance(p, list) and len(p) == 2 for p in xy)
+        ):
             raise ConfigError(field, xy, "write a list of at least 3 [x, y] pairs")
         out["prism_vertices_xy_m"] = tuple(
-            tuple(_num(c, f"{field}[{i}][{j}]") for j, c in enumerate(p)) for i, p in enumerate(xy))
+            tuple(_num(c, f"{field}[{i}][{j}]") for j, c in enumerate(p)) for i, p in enumerate(xy)
+        )
         if not object_geometry.polygon_is_convex_ccw(np.array(out["prism_vertices_xy_m"])):
-            raise ConfigError(field, xy, "list the vertices of a convex polygon, counter-clockwise seen from +z")
+            raise ConfigError(
+                field, xy, "list the vertices of a convex polygon, counter-clockwise seen from +z"
+            )
     return ObjectSpec(shape=shape, **out)
 
 
 def _contacts(robots: tuple[RobotSpec, ...], obj: ObjectSpec) -> None:
     for i, r in enumerate(robots):
         if object_geometry.contact_face(obj, r.contact_offset_m, r.push_direction_in_world) is None:
-            raise ConfigError(f"robots[{i}].contact_offset_m", list(r.contact_offset_m),
-                              "put the contact point on a face of the object, with push_direction_in_world "
-                              f"that face's inward normal (within {object_geometry.CONTACT_TOLERANCE_M:g} m)")
+            raise ConfigError(
+                f"robots[{i}].contact_offset_m",
+                list(r.contact_offset_m),
+                "put the contact point on a face of the object, with push_direction_in_world "
+                f"that face's inward normal (within {object_geometry.CONTACT_TOLERANCE_M:g} m)",
+            )
 
 
 def _robots(v: Any) -> tuple[RobotSpec, ...]:
     out: list[RobotSpec] = []
     for i, r in enumerate(_array(v, "robots")):
         if isinstance(r, dict):  # [robots.model_error] and each of its keys are optional
-            r = {**r, "model_error": {**_plain(ModelError()), **r.get("model_error", {})}
-                 if isinstance(r.get("model_error", {}), dict) else r["model_error"]}
+            r = {
+                **r,
+                "model_error": {**_plain(ModelError()), **r.get("model_error", {})}
+                if isinstance(r.get("model_error", {}), dict)
+                else r["model_error"],
+            }
         f, r = f"robots[{i}]", _build(RobotSpec, r, f"robots[{i}]")
         if abs(math.hypot(*r.push_direction_in_world) - 1.0) > 1e-6:
-            raise ConfigError(f"{f}.push_direction_in_world", list(r.push_direction_in_world),
-                              "write a unit vector (norm 1 within 1e-6)")
+            raise ConfigError(
+                f"{f}.push_direction_in_world",
+                list(r.push_direction_in_world),
+                "write a unit vector (norm 1 within 1e-6)",
+            )
         out.append(_unique(r, out, f))
     return tuple(out)
 
@@ -209,20 +289,35 @@ def scenario_from_dict(d: dict) -> Scenario:
     d = {**_TOP_DEFAULTS, **d} if isinstance(d, dict) else d
     _table(d, "", _TOP)
     hints = get_type_hints(Scenario)
-    top = {k: _value(hints[k], k, d[k], k) for k in _TOP
-           if k in hints and k not in ("phases", "path", "robots", "object")}
+    top = {
+        k: _value(hints[k], k, d[k], k)
+        for k in _TOP
+        if k in hints and k not in ("phases", "path", "robots", "object")
+    }
     period, duration = top["control_period_s"], top["duration_s"]
     if abs(duration / period - round(duration / period)) > 1e-6 or period > duration:
-        raise ConfigError("control_period_s", period, f"duration_s = {duration:g} must be a whole number of periods")
+        raise ConfigError(
+            "control_period_s", period, f"duration_s = {duration:g} must be a whole number of periods"
+        )
     if top["difference"].filter_cutoff_hz >= 0.5 / period:  # a sampled filter cannot cut above Nyquist
-        raise ConfigError("difference.filter_cutoff_hz", top["difference"].filter_cutoff_hz,
-                          f"write 0 or a value < {0.5 / period:g} Hz (the Nyquist frequency)")
+        raise ConfigError(
+            "difference.filter_cutoff_hz",
+            top["difference"].filter_cutoff_hz,
+            f"write 0 or a value < {0.5 / period:g} Hz (the Nyquist frequency)",
+        )
     obj, robots = _object(d["object"]), _robots(d["robots"])
     _contacts(robots, obj)
     segments = _force(d["force"], duration)  # checks that [force] is a table first
     tangential = _tangential(d["force"].get("tangential", _TANGENTIAL_DEFAULT))
-    return Scenario(**top, object=obj, phases=_phases(d["phases"], duration), force_segments=segments,
-                    force_tangential=tangential, path=_path(d["path"], duration), robots=robots)
+    return Scenario(
+        **top,
+        object=obj,
+        phases=_phases(d["phases"], duration),
+        force_segments=segments,
+        force_tangential=tangential,
+        path=_path(d["path"], duration),
+        robots=robots,
+    )
 
 
 def _plain(x: Any) -> Any:
@@ -234,8 +329,8 @@ def _plain(x: Any) -> Any:
 def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     """Plain dict in the TOML layout (tomli_w.dumps-able); scenario_from_dict inverts it.
 
-    The optional fields (torque_delay_periods, robots[i].model_error, force.tangential) are left out where they
-    have their default value, as a hand-written file has, unless ``full``."""
+    The optional fields (torque_delay_periods, robots[i].model_error, force.tangential) are left
+    out where they have their default value, as a hand-written file has, unless ``full``."""
     d = _plain(s)
     d.pop("fingers")  # not a file field: see Scenario.fingers
     if not full:

@@ -7,8 +7,9 @@ so a value changed on the command line is checked exactly like the file's.
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import dataclass
+
+import tomllib
 
 from coop.errors import ConfigError
 from coop.scenario.io import load_scenario, with_overrides
@@ -58,8 +59,13 @@ def load_with_overrides(options: ScenarioOptions) -> Scenario:
     """The scenario named by ``options.scenario``, with the command line's overrides applied."""
     scenario = load_scenario(resolve_scenario_path(options.scenario))
     changes = dict(parse_set(item) for item in options.set)
-    changes.update({field: getattr(options, flag) for flag, field in OVERRIDES.items()
-                    if getattr(options, flag) is not None})
+    changes.update(
+        {
+            field: getattr(options, flag)
+            for flag, field in OVERRIDES.items()
+            if getattr(options, flag) is not None
+        }
+    )
     if options.control_period is not None and options.physics_substeps is None:
         # A new control period keeps the physics timestep: the contact model is tuned for it.
         changes["physics_substeps"] = max(1, round(options.control_period / scenario.physics_timestep_s))

@@ -24,20 +24,29 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 
-def quintic_coefficients(duration_s: float, p0: ArrayLike, v0: ArrayLike, a0: ArrayLike,
-                         p1: ArrayLike, v1: ArrayLike, a1: ArrayLike) -> np.ndarray:
+def quintic_coefficients(
+    duration_s: float,
+    p0: ArrayLike,
+    v0: ArrayLike,
+    a0: ArrayLike,
+    p1: ArrayLike,
+    v1: ArrayLike,
+    a1: ArrayLike,
+) -> np.ndarray:
     """The (6, d) coefficients c0..c5 in the normalised time tau (module docstring)."""
     T = float(duration_s)
     p0, v0, a0, p1, v1, a1 = (np.atleast_1d(np.asarray(x, dtype=float)) for x in (p0, v0, a0, p1, v1, a1))
     h, V0, V1, A0, A1 = p1 - p0, v0 * T, v1 * T, a0 * T * T / 2.0, a1 * T * T / 2.0
-    return np.stack([
-        p0,
-        V0,
-        A0,
-        10.0 * h - 6.0 * V0 - 4.0 * V1 - 3.0 * A0 + A1,
-        -15.0 * h + 8.0 * V0 + 7.0 * V1 + 3.0 * A0 - 2.0 * A1,
-        6.0 * h - 3.0 * V0 - 3.0 * V1 - A0 + A1,
-    ])
+    return np.stack(
+        [
+            p0,
+            V0,
+            A0,
+            10.0 * h - 6.0 * V0 - 4.0 * V1 - 3.0 * A0 + A1,
+            -15.0 * h + 8.0 * V0 + 7.0 * V1 + 3.0 * A0 - 2.0 * A1,
+            6.0 * h - 3.0 * V0 - 3.0 * V1 - A0 + A1,
+        ]
+    )
 
 
 class QuinticSegment:
@@ -47,8 +56,17 @@ class QuinticSegment:
     owner of a piecewise path picks the segment, this just never extrapolates a quintic.
     """
 
-    def __init__(self, t0_s: float, t1_s: float, p0: ArrayLike, v0: ArrayLike, a0: ArrayLike,
-                 p1: ArrayLike, v1: ArrayLike, a1: ArrayLike):
+    def __init__(
+        self,
+        t0_s: float,
+        t1_s: float,
+        p0: ArrayLike,
+        v0: ArrayLike,
+        a0: ArrayLike,
+        p1: ArrayLike,
+        v1: ArrayLike,
+        a1: ArrayLike,
+    ):
         if not t1_s > t0_s:
             raise ValueError(f"a quintic segment needs t1_s > t0_s, got [{t0_s}, {t1_s}]")
         self.t0_s, self.t1_s = float(t0_s), float(t1_s)
@@ -84,8 +102,16 @@ class QuinticSegment:
         return p, v, a
 
 
-def quintic_hermite(t: float, t0_s: float, p0: ArrayLike, v0: ArrayLike, a0: ArrayLike,
-                    t1_s: float, p1: ArrayLike, v1: ArrayLike, a1: ArrayLike
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def quintic_hermite(
+    t: float,
+    t0_s: float,
+    p0: ArrayLike,
+    v0: ArrayLike,
+    a0: ArrayLike,
+    t1_s: float,
+    p1: ArrayLike,
+    v1: ArrayLike,
+    a1: ArrayLike,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One-shot form of QuinticSegment(t0_s, t1_s, p0, v0, a0, p1, v1, a1)(t)."""
     return QuinticSegment(t0_s, t1_s, p0, v0, a0, p1, v1, a1)(t)

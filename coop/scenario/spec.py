@@ -158,8 +158,9 @@ class Scenario:
     path: PathSpec
     robots: tuple[RobotSpec, ...]
     # Optional, default 0: the torque computed from the state of step n reaches the plant at
-    # step n + torque_delay_periods (a deterministic bus delay, applied by the plant loop, plant.torque_delay); before
-    # the first one arrives the plant holds the torque of step 0. A whole number >= 0.
+    # step n + torque_delay_periods (a deterministic bus delay, applied by the plant loop,
+    # plant.torque_delay); before the first one arrives the plant holds the torque of step 0.
+    # A whole number >= 0.
     torque_delay_periods: int = 0
     # Optional, default "zero": the TOML ``force.tangential``, one of TANGENTIAL_FORCES.
     force_tangential: str = "zero"
@@ -199,6 +200,21 @@ class Scenario:
         return self.phase_at(t).constrained
 
 
-__all__ = ["VELOCITY_VARIANTS", "KNOWN_MODELS", "OBJECT_SHAPES", "FORCE_KINDS", "TANGENTIAL_FORCES", "Vec3", "Sensing",
-           "Difference", "Phase", "ForceSegment", "ObjectSpec", "PathSpec", "Gains", "ModelError",
-           "RobotSpec", "Scenario"]
+__all__ = [
+    "VELOCITY_VARIANTS",
+    "KNOWN_MODELS",
+    "OBJECT_SHAPES",
+    "FORCE_KINDS",
+    "TANGENTIAL_FORCES",
+    "Vec3",
+    "Sensing",
+    "Difference",
+    "Phase",
+    "ForceSegment",
+    "ObjectSpec",
+    "PathSpec",
+    "Gains",
+    "ModelError",
+    "RobotSpec",
+    "Scenario",
+]

@@ -57,8 +57,7 @@ def weight_blend(scenario: Scenario, t: ArrayLike) -> np.ndarray:
     """sigma(t) in [0, 1]: the weight blended in over the lift and out over the put-down."""
     t = np.asarray(t, dtype=float)
     P = scenario.path
-    return (_ramp(t, P.lift_start_s, P.lift_end_s)
-            - _ramp(t, P.put_down_start_s, P.put_down_end_s))
+    return _ramp(t, P.lift_start_s, P.lift_end_s) - _ramp(t, P.put_down_start_s, P.put_down_end_s)
 
 
 def weight_share_N(scenario: Scenario) -> float:
@@ -95,8 +94,9 @@ class TangentialForce:
     def __init__(self, scenario: Scenario, robot_name: str):
         scenario.robot(robot_name)  # every finger gets the same share today; checks the name
         if scenario.force_tangential not in _PROFILES:
-            raise ConfigError("force.tangential", scenario.force_tangential,
-                              f"use one of {', '.join(TANGENTIAL_FORCES)}")
+            raise ConfigError(
+                "force.tangential", scenario.force_tangential, f"use one of {', '.join(TANGENTIAL_FORCES)}"
+            )
         self.scenario, self.robot_name = scenario, robot_name
         self.kind = scenario.force_tangential
         self.active = self.kind != "zero"

@@ -135,35 +135,52 @@ class TaskPath:
     """
 
     def __init__(self, scenario: Scenario, robot_name: str, fingertip_radius_m: float):
-        if not (isinstance(fingertip_radius_m, (int, float)) and math.isfinite(fingertip_radius_m)
-                and fingertip_radius_m >= 0.0):
+        if not (
+            isinstance(fingertip_radius_m, (int, float))
+            and math.isfinite(fingertip_radius_m)
+            and fingertip_radius_m >= 0.0
+        ):
             raise ConfigError("fingertip_radius_m", fingertip_radius_m, "write a finite number >= 0")
         robot, P = scenario.robot(robot_name), scenario.path
-        self.scenario, self.robot_name, self.fingertip_radius_m = scenario, robot_name, float(fingertip_radius_m)
+        self.scenario, self.robot_name, self.fingertip_radius_m = (
+            scenario,
+            robot_name,
+            float(fingertip_radius_m),
+        )
         cs = np.array(scenario.object.center_on_stand_m, dtype=float)
         c0 = np.array([cs[0], cs[1], P.circle_top_z_m])
-        circle = _Circle(cs[0], cs[1], P.circle_top_z_m, P.circle_radius_m, P.circle_omega_rad_s, P.circle_start_s)
+        circle = _Circle(
+            cs[0], cs[1], P.circle_top_z_m, P.circle_radius_m, P.circle_omega_rad_s, P.circle_start_s
+        )
         rest, at = _rest, _state_at
 
-        pieces = [(-math.inf, _Hold(cs)),
-                  (P.lift_start_s, _blend(P.lift_start_s, P.lift_end_s, rest(cs), rest(c0))),
-                  (P.lift_end_s, _blend(P.lift_end_s, P.circle_start_s, rest(c0), at(circle, P.circle_start_s))),
-                  (P.circle_start_s, circle),
-                  (P.circle_end_s, _blend(P.circle_end_s, P.put_down_start_s, at(circle, P.circle_end_s), rest(c0))),
-                  (P.put_down_start_s, _blend(P.put_down_start_s, P.put_down_end_s, rest(c0), rest(cs))),
-                  (P.put_down_end_s, _Hold(cs))]
+        pieces = [
+            (-math.inf, _Hold(cs)),
+            (P.lift_start_s, _blend(P.lift_start_s, P.lift_end_s, rest(cs), rest(c0))),
+            (P.lift_end_s, _blend(P.lift_end_s, P.circle_start_s, rest(c0), at(circle, P.circle_start_s))),
+            (P.circle_start_s, circle),
+            (
+                P.circle_end_s,
+                _blend(P.circle_end_s, P.put_down_start_s, at(circle, P.circle_end_s), rest(c0)),
+            ),
+            (P.put_down_start_s, _blend(P.put_down_start_s, P.put_down_end_s, rest(c0), rest(cs))),
+            (P.put_down_end_s, _Hold(cs)),
+        ]
         self._grasp = _Piecewise([(s, seg) for s, seg in pieces if seg is not None])
 
-        self.hold_offset_m = (np.array(robot.contact_offset_m, dtype=float)
-                              - self.fingertip_radius_m * np.array(robot.push_direction_in_world, dtype=float))
+        self.hold_offset_m = np.array(
+            robot.contact_offset_m, dtype=float
+        ) - self.fingertip_radius_m * np.array(robot.push_direction_in_world, dtype=float)
         hold = _Shifted(self._grasp, self.hold_offset_m)
         tip0 = np.array(robot.initial_tip_pos_in_world_m, dtype=float)
         h_grasp, h_release = at(hold, P.lift_start_s)[0], at(hold, P.put_down_end_s)[0]
-        pieces = [(-math.inf, _Hold(tip0)),
-                  (P.approach_start_s, _blend(P.approach_start_s, P.lift_start_s, rest(tip0), rest(h_grasp))),
-                  (P.lift_start_s, hold),  # type: ignore[list-item]
-                  (P.put_down_end_s, _blend(P.put_down_end_s, P.return_end_s, rest(h_release), rest(tip0))),
-                  (P.return_end_s, _Hold(tip0))]
+        pieces = [
+            (-math.inf, _Hold(tip0)),
+            (P.approach_start_s, _blend(P.approach_start_s, P.lift_start_s, rest(tip0), rest(h_grasp))),
+            (P.lift_start_s, hold),  # type: ignore[list-item]
+            (P.put_down_end_s, _blend(P.put_down_end_s, P.return_end_s, rest(h_release), rest(tip0))),
+            (P.return_end_s, _Hold(tip0)),
+        ]
         self._tip = _Piecewise([(s, seg) for s, seg in pieces if seg is not None])
 
     @property

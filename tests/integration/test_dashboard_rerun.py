@@ -53,9 +53,25 @@ def read_rrd(path: Path) -> dict[str, dict]:
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("dash-short")
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--out", str(out),
-                        "--no-progress", "--viewer", "none"], env=ENV, capture_output=True, text=True,
-                       timeout=180)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            "--scenario",
+            "short",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--viewer",
+            "none",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert p.returncode == 0, p.stderr[-3000:]
     return out, read_rrd(out / "recording.rrd")
 
@@ -74,9 +90,14 @@ def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):
             assert rrd[f"/forces/{r}/f{a}/desired"]["rows"] == -(-n // 4)  # every 4th: dotted
         has_k0 = rrd[f"/forces/{r}/fx/measured"]["t"][0] == 0.0  # the dashboard may join late
         assert rrd[f"/torques/{r}"]["rows"] == n - has_k0  # not at k = 0 (no torque yet)
-        for e in (f"/errors/{r}/tracking_mm", f"/errors/{r}/velocity",
-                  f"/world/forces/{r}/measured", f"/world/forces/{r}/desired",
-                  f"/world/geoms/{r}/forearm_geom", f"/world/geoms/{r}/fingertip"):
+        for e in (
+            f"/errors/{r}/tracking_mm",
+            f"/errors/{r}/velocity",
+            f"/world/forces/{r}/measured",
+            f"/world/forces/{r}/desired",
+            f"/world/geoms/{r}/forearm_geom",
+            f"/world/geoms/{r}/fingertip",
+        ):
             assert rrd[e]["rows"] == n, e
         assert rrd[f"/world/path/{r}"]["static"] == 1
         assert len(rrd[f"/errors/{r}/velocity"]["values"][0]) == 3  # one series per joint
@@ -130,14 +151,30 @@ class _Logger:
 def _truth(k: int) -> bytes:
     z = np.zeros(3)
     rob = {r: RobotTruth(q=z + k, qdot=z + 1, tau=z, force_world=z, tip_pos=z) for r in ROBOTS}
-    return TruthMsg(seq=k, sim_time_s=k * 1e-3, phase="lift", robots=rob, object_pos=z,
-                    object_quat=np.array([1.0, 0, 0, 0])).encode()
+    return TruthMsg(
+        seq=k,
+        sim_time_s=k * 1e-3,
+        phase="lift",
+        robots=rob,
+        object_pos=z,
+        object_quat=np.array([1.0, 0, 0, 0]),
+    ).encode()
 
 
 def _diag(k: int, v: float) -> bytes:
     z = np.zeros(3)
-    return DiagMsg(seq=k, sim_time_s=k * 1e-3, q_hat=z, qdot_hat=z + v, z=z, s=z, r=z, q_d=z,
-                   lambda_d=np.zeros(1), compute_s=0.0).encode()
+    return DiagMsg(
+        seq=k,
+        sim_time_s=k * 1e-3,
+        q_hat=z,
+        qdot_hat=z + v,
+        z=z,
+        s=z,
+        r=z,
+        q_d=z,
+        lambda_d=np.zeros(1),
+        compute_s=0.0,
+    ).encode()
 
 
 def _live():
@@ -212,7 +249,23 @@ def test_worker_drops_and_counts_when_the_queue_is_full(monkeypatch):
 def test_wrong_viewer_is_one_sentence(tmp_path):
     env = {k: v for k, v in ENV.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     for viewer, words in (("bogus", "use one of spawn, web, none"), ("spawn", "no display")):
-        p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--viewer", viewer,
-                            "--out", str(tmp_path / viewer)], env=env, capture_output=True, text=True, timeout=60)
+        p = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "coop.cli",
+                "run",
+                "--scenario",
+                "short",
+                "--viewer",
+                viewer,
+                "--out",
+                str(tmp_path / viewer),
+            ],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
         assert p.returncode == 2 and words in p.stderr and "Traceback" not in p.stderr, p.stderr
         assert len(p.stderr.strip().splitlines()) == 1

@@ -14,35 +14,68 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coop.results import rundir
 from coop.cli import main
+from coop.results import rundir
 from coop.results.metrics import object_metrics, robot_metrics
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 
 SHORT = load_scenario(bundled("short"))
-TOP_KEYS = ("scenario", "transport", "mode", "velocity", "control_period_s", "sim_time_s", "steps",
-            "wall_s", "real_time_factor", "object_held", "object_slip_mm", "plant_pid", "faults",
-            "robots")
-ROBOT_KEYS = ("force_rms_err_N", "force_max_err_N", "track_rms_mm", "track_max_mm",
-              "velocity_rms_err_rad_s", "torque_max_Nm", "pid")
+TOP_KEYS = (
+    "scenario",
+    "transport",
+    "mode",
+    "velocity",
+    "control_period_s",
+    "sim_time_s",
+    "steps",
+    "wall_s",
+    "real_time_factor",
+    "object_held",
+    "object_slip_mm",
+    "plant_pid",
+    "faults",
+    "robots",
+)
+ROBOT_KEYS = (
+    "force_rms_err_N",
+    "force_max_err_N",
+    "track_rms_mm",
+    "track_max_mm",
+    "velocity_rms_err_rad_s",
+    "torque_max_Nm",
+    "pid",
+)
 #: Arrays of truth.npz (issue 2, section 6) with their trailing shape; N rows each.
-ROBOT_ARRAYS = {"q": (3,), "qdot": (3,), "qdot_est": (3,), "tau": (3,), "force_normal": (),
-                "force_desired": (), "force_world": (3,), "tip_pos": (3,), "tip_pos_desired": (3,)}
+ROBOT_ARRAYS = {
+    "q": (3,),
+    "qdot": (3,),
+    "qdot_est": (3,),
+    "tau": (3,),
+    "force_normal": (),
+    "force_desired": (),
+    "force_world": (3,),
+    "tip_pos": (3,),
+    "tip_pos_desired": (3,),
+}
 OBJECT_ARRAYS = {"object.pos": (3,), "object.quat": (4,)}
 #: Closed-loop quality of the short run, per robot: metric -> bound, ~1.25x the measured value
 #: (issue 2 asked for 1 N and 1 mm; the product's goals are 0.5 N and 0.5 mm).
 QUALITY_MAX = {
-    "a465": {"force_rms_err_N": 0.50,          # measured 0.3989
-             "force_max_err_N": 0.60,          # measured 0.4769
-             "track_rms_mm": 0.161,            # measured 0.1288
-             "track_max_mm": 0.185,            # measured 0.1481
-             "velocity_rms_err_rad_s": 0.00133},  # measured 0.001064
-    "a255": {"force_rms_err_N": 0.50,          # measured 0.3989
-             "force_max_err_N": 0.60,          # measured 0.4769
-             "track_rms_mm": 0.124,            # measured 0.0994
-             "track_max_mm": 0.142,            # measured 0.1134
-             "velocity_rms_err_rad_s": 0.0017},   # measured 0.001355
+    "a465": {
+        "force_rms_err_N": 0.50,  # measured 0.3989
+        "force_max_err_N": 0.60,  # measured 0.4769
+        "track_rms_mm": 0.161,  # measured 0.1288
+        "track_max_mm": 0.185,  # measured 0.1481
+        "velocity_rms_err_rad_s": 0.00133,
+    },  # measured 0.001064
+    "a255": {
+        "force_rms_err_N": 0.50,  # measured 0.3989
+        "force_max_err_N": 0.60,  # measured 0.4769
+        "track_rms_mm": 0.124,  # measured 0.0994
+        "track_max_mm": 0.142,  # measured 0.1134
+        "velocity_rms_err_rad_s": 0.0017,
+    },  # measured 0.001355
 }
 #: The object's slip in the grasp over the short run [mm]: measured 0.001836.
 SLIP_MAX_MM = 0.0023
@@ -67,7 +100,12 @@ def test_metrics_keys_and_values(run_dir):
     m = rundir.read_metrics(run_dir)
     for key in TOP_KEYS:
         assert key in m, key
-    assert (m["scenario"], m["transport"], m["mode"], m["velocity"]) == ("short", "inproc", "lockstep", "observer")
+    assert (m["scenario"], m["transport"], m["mode"], m["velocity"]) == (
+        "short",
+        "inproc",
+        "lockstep",
+        "observer",
+    )
     assert m["control_period_s"] == SHORT.control_period_s
     assert m["steps"] == SHORT.n_steps == 6000
     assert m["sim_time_s"] == pytest.approx(SHORT.duration_s, abs=1e-9)
@@ -135,12 +173,15 @@ def test_two_runs_are_bit_identical(run_dir, tmp_path):
         assert a[key].tobytes() == b[key].tobytes(), key
 
 
-@pytest.mark.parametrize("args", [
-    ["--scenario", "no-such-scenario"],
-    ["--scenario", "missing.toml"],
-    ["--scenario", "short", "--control-period", "-1"],
-    ["--scenario", "short", "--control-period", "0.0007"],  # 6 s is not a whole number of periods
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--scenario", "no-such-scenario"],
+        ["--scenario", "missing.toml"],
+        ["--scenario", "short", "--control-period", "-1"],
+        ["--scenario", "short", "--control-period", "0.0007"],  # 6 s is not a whole number of periods
+    ],
+)
 def test_cli_errors_exit_2_with_one_line(args, tmp_path, capsys):
     out = tmp_path / "out"
     status = main(["run", "--transport", "inproc", "--out", str(out), "--no-progress", *args])
@@ -163,8 +204,20 @@ def test_oracle_is_refused_over_the_bus(tmp_path, capsys, monkeypatch):
     fake.run_distributed = lambda *a, **k: started.append(a) or 0
     monkeypatch.setitem(sys.modules, "coop.launch.launcher", fake)
     monkeypatch.setattr("coop.launch.launcher", fake, raising=False)
-    status = main(["run", "--transport", "zenoh", "--velocity", "oracle", "--scenario", "short",
-                   "--out", str(tmp_path / "out"), "--no-progress"])
+    status = main(
+        [
+            "run",
+            "--transport",
+            "zenoh",
+            "--velocity",
+            "oracle",
+            "--scenario",
+            "short",
+            "--out",
+            str(tmp_path / "out"),
+            "--no-progress",
+        ]
+    )
     err = capsys.readouterr().err
     assert started == []
     assert status == 2 and len(err.strip().splitlines()) == 1
@@ -172,8 +225,20 @@ def test_oracle_is_refused_over_the_bus(tmp_path, capsys, monkeypatch):
 
 def test_duration_stops_the_run_early(tmp_path, capsys):
     out = tmp_path / "early"
-    status = main(["run", "--transport", "inproc", "--scenario", "short", "--duration", "1.0",
-                   "--out", str(out), "--no-progress"])
+    status = main(
+        [
+            "run",
+            "--transport",
+            "inproc",
+            "--scenario",
+            "short",
+            "--duration",
+            "1.0",
+            "--out",
+            str(out),
+            "--no-progress",
+        ]
+    )
     assert status == 0, capsys.readouterr().err
     m = rundir.read_metrics(out)
     assert m["steps"] == 1000 and m["sim_time_s"] == pytest.approx(1.0)

@@ -7,16 +7,15 @@ the controller-observer, so the test sees which step's torque the exchange hands
 The last test runs the real plant loop, which applies the delay whatever the exchange.
 """
 
-
 import numpy as np
 import pytest
 
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
 from coop.errors import SimulationError
 from coop.launch.inproc import InprocExchange
-from plant.torque_delay import TorqueDelay, with_torque_delay
 from coop.scenario import load_scenario, with_overrides
 from coop.scenarios import bundled
+from plant.torque_delay import TorqueDelay, with_torque_delay
 
 SHORT = load_scenario(bundled("short"))
 
@@ -31,9 +30,18 @@ class FakeAgent:
 
     def on_state(self, msg, qdot_true=None, diag=True):
         value = np.nan if self.nan_at is not None and msg.seq >= self.nan_at else float(msg.seq)
-        diag = DiagMsg(seq=msg.seq, sim_time_s=msg.sim_time_s, q_hat=msg.q, qdot_hat=np.zeros(3),
-                       z=np.zeros(3), s=np.zeros(3), r=np.zeros(3), q_d=msg.q,
-                       lambda_d=np.zeros(1), compute_s=0.0)
+        diag = DiagMsg(
+            seq=msg.seq,
+            sim_time_s=msg.sim_time_s,
+            q_hat=msg.q,
+            qdot_hat=np.zeros(3),
+            z=np.zeros(3),
+            s=np.zeros(3),
+            r=np.zeros(3),
+            q_d=msg.q,
+            lambda_d=np.zeros(1),
+            compute_s=0.0,
+        )
         return TorqueMsg(seq=msg.seq, tau=np.full(3, value), compute_s=0.0), diag
 
 
@@ -44,8 +52,10 @@ def _exchange(delay, nan_at=None):
 
 
 def _step(ex, k):
-    states = {name: StateMsg(seq=k, sim_time_s=k * SHORT.control_period_s, q=np.full(3, 0.1))
-              for name in SHORT.robot_names}
+    states = {
+        name: StateMsg(seq=k, sim_time_s=k * SHORT.control_period_s, q=np.full(3, 0.1))
+        for name in SHORT.robot_names
+    }
     return ex(states, truths={})
 
 

@@ -11,20 +11,24 @@ from __future__ import annotations
 
 import pytest
 
-from coop.scenarios import resolve_scenario_path
 from coop.launch.inproc import run_inproc
 from coop.scenario import load_scenario, with_overrides
+from coop.scenarios import resolve_scenario_path
 
 #: The observer run's figures, per robot: metric -> bound (~1.25x the measured value).
 OBSERVER_MAX = {
-    "a465": {"force_rms_err_N": 0.30,     # measured 0.242
-             "force_max_err_N": 0.45,     # measured 0.36
-             "track_rms_mm": 0.18,        # measured 0.144
-             "track_max_mm": 0.225},      # measured 0.18
-    "a255": {"force_rms_err_N": 0.30,     # measured 0.242
-             "force_max_err_N": 0.45,     # measured 0.36
-             "track_rms_mm": 0.22,        # measured 0.174
-             "track_max_mm": 0.31},       # measured 0.25
+    "a465": {
+        "force_rms_err_N": 0.30,  # measured 0.242
+        "force_max_err_N": 0.45,  # measured 0.36
+        "track_rms_mm": 0.18,  # measured 0.144
+        "track_max_mm": 0.225,
+    },  # measured 0.18
+    "a255": {
+        "force_rms_err_N": 0.30,  # measured 0.242
+        "force_max_err_N": 0.45,  # measured 0.36
+        "track_rms_mm": 0.22,  # measured 0.174
+        "track_max_mm": 0.31,
+    },  # measured 0.25
 }
 #: The object's slip in the grasp over the circles [mm]: measured 0.105.
 SLIP_MAX_MM = 0.13

@@ -1,6 +1,5 @@
 """plant/plant.py (and plant/scene.py): torque guarding, instability as an error, contact force sign."""
 
-
 import mujoco
 import numpy as np
 import pytest
@@ -11,8 +10,8 @@ from agents.robot_model import RobotModel
 from coop import models
 from coop.errors import SimulationError
 from coop.scenario import load_scenario
-from coop.scenarios import bundled
 from coop.scenario.task_path import TaskPath
+from coop.scenarios import bundled
 from plant.plant import Plant
 
 SHORT = load_scenario(bundled("short"))

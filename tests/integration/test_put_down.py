@@ -16,12 +16,11 @@ holding still while the force ramps out made the paper's spikes larger (7.3-12.5
 see README.md, "Known limitations".
 """
 
-
 import numpy as np
 import pytest
 
-from coop.results import rundir
 from coop.cli import main
+from coop.results import rundir
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 
@@ -37,16 +36,30 @@ FZ_MAX_N = 0.6
 OFFSET_MAX_MM = 0.05
 #: Only a failed assertion is the known failure: a crash of the run (the fixture raises
 #: RuntimeError) or any other exception is reported as a failure, not as the expected one.
-KNOWN = pytest.mark.xfail(strict=True, raises=AssertionError,
-                          reason="the box turns in the grasp during the circles and is "
-                          "flattened on its edge at the put-down (see the module docstring)")
+KNOWN = pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="the box turns in the grasp during the circles and is "
+    "flattened on its edge at the put-down (see the module docstring)",
+)
 
 
 @pytest.fixture(scope="module")
 def truth(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "short"
-    status = main(["run", "--transport", "inproc", "--scenario", "short", "--out", str(out), "--no-progress",
-                   "--no-dashboard"])
+    status = main(
+        [
+            "run",
+            "--transport",
+            "inproc",
+            "--scenario",
+            "short",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--no-dashboard",
+        ]
+    )
     if status != 0:  # not an AssertionError: it must not pass for the known failure
         raise RuntimeError(f"coop run --scenario short exited {status}")
     return dict(np.load(out / rundir.TRUTH))

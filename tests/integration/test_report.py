@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from coop.analysis import report
-from coop.results import rundir
 from coop.launch.inproc import run_inproc
+from coop.results import rundir
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 
@@ -43,19 +43,23 @@ def test_figure1_has_the_expected_size_and_ten_non_blank_panels(short_dir, tmp_p
     titles += [f"{r}: observation error qdot_est - qdot [rad/s]" for r in ("a465", "a255")]
     assert sorted(boxes) == sorted(titles)
     for title, (x0, y0, x1, y1) in boxes.items():
-        inner = img[y0 + 3:y1 - 3, x0 + 3:x1 - 3]
+        inner = img[y0 + 3 : y1 - 3, x0 + 3 : x1 - 3]
         assert inner.size, title
         assert _colored(inner).sum() > 300, f"panel {title!r} has no data line"
     # the desired force is drawn (black, dashed) in the F_x panels, where it is non-zero
     x0, y0, x1, y1 = boxes["a465: F_x [N]"]
-    inner = img[y0 + 3:y1 - 3, x0 + 3:x1 - 3]
+    inner = img[y0 + 3 : y1 - 3, x0 + 3 : x1 - 3]
     assert (inner.max(axis=-1) < 0.15).sum() > 200
 
 
 def test_report_command_writes_figure_and_metrics_table(short_dir):
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "report", str(short_dir)],
-                       capture_output=True, text=True, timeout=120,
-                       env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+    p = subprocess.run(
+        [sys.executable, "-m", "coop.cli", "report", str(short_dir)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"},
+    )
     assert p.returncode == 0, p.stderr
     assert (short_dir / "figure1.png").stat().st_size > 20_000
     md = (short_dir / "report.md").read_text()
@@ -67,7 +71,12 @@ def test_report_command_writes_figure_and_metrics_table(short_dir):
 
 
 def test_report_of_a_directory_that_is_not_a_run_is_one_sentence(tmp_path):
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "report", str(tmp_path)],
-                       capture_output=True, text=True, timeout=60, env={"PYTHONPATH": str(REPO)})
+    p = subprocess.run(
+        [sys.executable, "-m", "coop.cli", "report", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={"PYTHONPATH": str(REPO)},
+    )
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert "give a run directory" in p.stderr and len(p.stderr.strip().splitlines()) == 1

@@ -50,8 +50,9 @@ def test_damping_scale_scales_only_the_friction(name):
     q = _configurations(true, 1)[0]
     v, a = np.array([0.3, -0.2, 0.5]), np.array([1.0, 0.5, -2.0])
     # (1): the only difference is (2 - 1) D v
-    np.testing.assert_allclose(agent.inverse_dynamics(q, v, a) - true.inverse_dynamics(q, v, a),
-                               true.damping * v, rtol=0, atol=TOL)
+    np.testing.assert_allclose(
+        agent.inverse_dynamics(q, v, a) - true.inverse_dynamics(q, v, a), true.damping * v, rtol=0, atol=TOL
+    )
     assert np.array_equal(RobotModel(name, damping_scale=0.0).damping, np.zeros(true.n))
 
 

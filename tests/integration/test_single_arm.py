@@ -12,14 +12,13 @@ Measured (in-process lockstep, deterministic): in 4..5 s the force error is at m
 written beside it, per robot.
 """
 
-
 import numpy as np
 import pytest
 
+from agents.node import initial_poses
 from coop.launch.inproc import InprocExchange
 from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict
 from coop.scenarios import bundled
-from agents.node import initial_poses
 from plant.loop import PlantLoop
 
 DURATION_S = 5.0
@@ -27,20 +26,30 @@ CONTACT_S = 2.0  # constrained from here (the fingertip reaches the face at lift
 FORCE_N = 15.0
 #: Convergence criteria over the last second (4..5 s), per robot:
 #: max |force_normal - force_desired| [N]
-FORCE_TOL_N = {"a465": 0.061,    # measured 0.04909
-               "a255": 0.021}    # measured 0.01640
+FORCE_TOL_N = {
+    "a465": 0.061,  # measured 0.04909
+    "a255": 0.021,
+}  # measured 0.01640
 #: max |tip_pos - tip_pos_desired| [m]
-TRACK_TOL_M = {"a465": 2.5e-6,   # measured 1.974e-06
-               "a255": 1.22e-6}  # measured 0.977e-06
+TRACK_TOL_M = {
+    "a465": 2.5e-6,  # measured 1.974e-06
+    "a255": 1.22e-6,
+}  # measured 0.977e-06
 #: max |tip_pos - tip_pos_desired| over the whole run (its largest is in free motion) [m]
-TRACK_RUN_TOL_M = {"a465": 6.2e-5,   # measured 4.965e-05
-                   "a255": 5.8e-5}   # measured 4.623e-05
+TRACK_RUN_TOL_M = {
+    "a465": 6.2e-5,  # measured 4.965e-05
+    "a255": 5.8e-5,
+}  # measured 4.623e-05
 #: max |qdot_hat - qdot| at rest against the face [rad/s]
-VELOCITY_TOL = {"a465": 8.6e-9,   # measured 6.88e-09
-                "a255": 1.5e-8}   # measured 1.186e-08
+VELOCITY_TOL = {
+    "a465": 8.6e-9,  # measured 6.88e-09
+    "a255": 1.5e-8,
+}  # measured 1.186e-08
 #: The rigid face does not move while pushed: max displacement from 1.5 s [m]
-OBJECT_STILL_M = {"a465": 2.2e-7,   # measured 1.786e-07
-                  "a255": 4.9e-7}   # measured 3.953e-07
+OBJECT_STILL_M = {
+    "a465": 2.2e-7,  # measured 1.786e-07
+    "a255": 4.9e-7,
+}  # measured 3.953e-07
 
 
 def single_arm_scenario(robot: str):
@@ -49,13 +58,22 @@ def single_arm_scenario(robot: str):
     d["duration_s"] = DURATION_S
     d["robots"] = [r for r in d["robots"] if r["name"] == robot]
     d["object"]["mass_kg"] = 1000.0
-    d["path"].update(circle_radius_m=0.0, circle_top_z_m=d["object"]["center_on_stand_m"][2],
-                     put_down_end_s=DURATION_S, return_end_s=DURATION_S)
-    d["phases"] = [{"name": "approach", "start_s": 0.0, "constrained": False},
-                   {"name": "push", "start_s": CONTACT_S, "constrained": True}]
-    d["force"] = {"segments": [
-        {"kind": "ramp", "start_s": CONTACT_S, "end_s": 3.0, "value_N": 0.0, "slope_N_per_s": FORCE_N},
-        {"kind": "ramp", "start_s": 3.0, "end_s": DURATION_S, "value_N": FORCE_N, "slope_N_per_s": 0.0}]}
+    d["path"].update(
+        circle_radius_m=0.0,
+        circle_top_z_m=d["object"]["center_on_stand_m"][2],
+        put_down_end_s=DURATION_S,
+        return_end_s=DURATION_S,
+    )
+    d["phases"] = [
+        {"name": "approach", "start_s": 0.0, "constrained": False},
+        {"name": "push", "start_s": CONTACT_S, "constrained": True},
+    ]
+    d["force"] = {
+        "segments": [
+            {"kind": "ramp", "start_s": CONTACT_S, "end_s": 3.0, "value_N": 0.0, "slope_N_per_s": FORCE_N},
+            {"kind": "ramp", "start_s": 3.0, "end_s": DURATION_S, "value_N": FORCE_N, "slope_N_per_s": 0.0},
+        ]
+    }
     sc = scenario_from_dict(d)
     assert sc.velocity == "observer"
     return sc

@@ -12,22 +12,35 @@ import re
 
 import pytest
 
+from coop.analysis.study import STUDIES, Variant, run_study, run_variants, table_rows, update_studies_md
 from coop.cli import main
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, with_overrides
 from coop.scenarios import bundled
-from coop.analysis.study import STUDIES, Variant, run_study, run_variants, table_rows, update_studies_md
 
 SHORT = load_scenario(bundled("short"))
 
 
 def test_tiny_study_writes_its_files_and_rows(tmp_path):
-    variants = [Variant("observer", {"velocity": "observer"}, {"velocity": "observer"}),
-                Variant("difference-q200", {"velocity": "difference, 200 counts/deg"},
-                        {"velocity": "difference", "sensing__encoder_counts_per_deg": 200.0})]
+    variants = [
+        Variant("observer", {"velocity": "observer"}, {"velocity": "observer"}),
+        Variant(
+            "difference-q200",
+            {"velocity": "difference, 200 counts/deg"},
+            {"velocity": "difference", "sensing__encoder_counts_per_deg": 200.0},
+        ),
+    ]
     md_path = tmp_path / "STUDIES.md"
-    res = run_study("tiny", SHORT, tmp_path / "studies", jobs=2, variants=variants,
-                    progress=False, studies_md=md_path, command="coop study tiny")
+    res = run_study(
+        "tiny",
+        SHORT,
+        tmp_path / "studies",
+        jobs=2,
+        variants=variants,
+        progress=False,
+        studies_md=md_path,
+        command="coop study tiny",
+    )
     d = tmp_path / "studies" / "tiny"
     for f in ("table.md", "table.csv", "figure.png"):
         assert (d / f).stat().st_size > 0, f
@@ -73,7 +86,9 @@ def test_a_new_study_goes_above_the_conclusions(tmp_path):
 def test_hand_written_findings_survive_a_rerun(tmp_path):
     p = tmp_path / "STUDIES.md"
     update_studies_md(p, "a", "table v1")
-    p.write_text(p.read_text().replace("table v1", "table v1\n\n<!-- findings:a -->\nIt slips.\n<!-- /findings:a -->"))
+    p.write_text(
+        p.read_text().replace("table v1", "table v1\n\n<!-- findings:a -->\nIt slips.\n<!-- /findings:a -->")
+    )
     update_studies_md(p, "a", "table v2")
     update_studies_md(p, "b", "other")
     text = p.read_text()
@@ -121,7 +136,9 @@ def test_delay_gains_grid_scales_every_k_r_at_4_ms():
     for v in variants:
         sc = with_overrides(PAPER, **v.overrides)
         assert sc.control_period_s == 0.004 and sc.physics_timestep_s == pytest.approx(0.0005, rel=1e-12)
-        scales = {k / k0 for r, r0 in zip(sc.robots, PAPER.robots) for k, k0 in zip(r.gains.K_R, r0.gains.K_R)}
+        scales = {
+            k / k0 for r, r0 in zip(sc.robots, PAPER.robots) for k, k0 in zip(r.gains.K_R, r0.gains.K_R)
+        }
         assert len(scales) == 1  # one scale for every joint of every robot
         seen.add((scales.pop(), sc.torque_delay_periods))
     assert seen == {(s, d) for s in (1.0, 0.5, 0.25) for d in (0, 1, 2, 3)}
@@ -136,9 +153,15 @@ def test_mismatch_grid_changes_only_the_agents_belief():
         assert len(errs) == 1  # both arms alike
         (e,) = errs
         got.add((e.mass_scale, e.damping_scale))
-        assert scenario_to_dict(with_overrides(sc, **{f"robots[{i}].model_error": {"mass_scale": 1.0, "damping_scale": 1.0}
-                                                      for i in range(2)})) == scenario_to_dict(PAPER)
-    assert got == {(m, 1.0) for m in (0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2)} | {(1.0, d) for d in (0.0, 0.5, 2.0)}
+        assert scenario_to_dict(
+            with_overrides(
+                sc,
+                **{f"robots[{i}].model_error": {"mass_scale": 1.0, "damping_scale": 1.0} for i in range(2)},
+            )
+        ) == scenario_to_dict(PAPER)
+    assert got == {(m, 1.0) for m in (0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2)} | {
+        (1.0, d) for d in (0.0, 0.5, 2.0)
+    }
 
 
 def test_table_cells_of_a_lost_object_and_missing_figures():
@@ -146,8 +169,15 @@ def test_table_cells_of_a_lost_object_and_missing_figures():
 
     v = [Variant("a", {"p": 1})]
     robot = {key: None for key, _, _ in ROBUSTNESS_COLUMNS}
-    m = {"robots": {r: robot for r in SHORT.robot_names}, "object_held": False, "object_slip_mm": None,
-         "object_creep_max_mm": 12.345, "object_lost_s": 2.5, "sim_time_s": 17.5, "run_complete": False}
+    m = {
+        "robots": {r: robot for r in SHORT.robot_names},
+        "object_held": False,
+        "object_slip_mm": None,
+        "object_creep_max_mm": 12.345,
+        "object_lost_s": 2.5,
+        "sim_time_s": 17.5,
+        "run_complete": False,
+    }
     header, rows = table_rows(SHORT, v, [m], ROBUSTNESS_COLUMNS, LOSS_COLUMNS)
     assert len(header) == len(rows[0]) == 1 + 2 * len(ROBUSTNESS_COLUMNS) + len(LOSS_COLUMNS) + 1
     assert rows[0][-6:] == ["-", "12.35", "2.500", "17.50", "False", "False"]

@@ -41,9 +41,22 @@ import msgpack
 
 from bus_schema import MAX_PAYLOAD_BYTES, MESSAGE_TYPES, SCHEMA_VERSION, EndMsg, keys
 
-CATEGORIES = ("not_msgpack", "truncated", "not_a_map", "schema_version", "missing_field",
-              "bad_type", "shape", "dtype", "non_finite", "too_large", "bad_seq",
-              "duplicate", "stale", "future")
+CATEGORIES = (
+    "not_msgpack",
+    "truncated",
+    "not_a_map",
+    "schema_version",
+    "missing_field",
+    "bad_type",
+    "shape",
+    "dtype",
+    "non_finite",
+    "too_large",
+    "bad_seq",
+    "duplicate",
+    "stale",
+    "future",
+)
 #: Key kinds the generator spreads its messages over.
 KEY_KINDS = ("state", "torque", "diag", "truth", "end", "unrouted")
 _END_CATEGORIES = tuple(c for c in CATEGORIES if c != "duplicate")  # nothing to replay
@@ -72,11 +85,17 @@ class HostileGenerator:
         self._lock = threading.Lock()
         self.targets = []  # (key, key kind)
         for r in self.robots:
-            self.targets += [(keys.state(run, r), "state"), (keys.torque(run, r), "torque"),
-                             (keys.diag(run, r), "diag")]
-        self.targets += [(keys.truth(run), "truth"), (keys.end(run), "end"),
-                         (f"coop/{run}/{self.robots[0]}/bogus", "unrouted"),
-                         (f"coop/{run}/nobody/q", "unrouted")]
+            self.targets += [
+                (keys.state(run, r), "state"),
+                (keys.torque(run, r), "torque"),
+                (keys.diag(run, r), "diag"),
+            ]
+        self.targets += [
+            (keys.truth(run), "truth"),
+            (keys.end(run), "end"),
+            (f"coop/{run}/{self.robots[0]}/bogus", "unrouted"),
+            (f"coop/{run}/nobody/q", "unrouted"),
+        ]
 
     def observe(self, key: str, payload: bytes) -> None:
         """Keep ``payload`` as the template of ``key`` if it is a genuine, newer message.
@@ -151,7 +170,7 @@ class HostileGenerator:
                 f = rng.choice(arrays)
                 a = bytearray(m[f])
                 i = 8 * rng.randrange(len(a) // 8)
-                a[i:i + 8] = msgpack.packb(bad)[1:][::-1]  # big-endian float64 -> little
+                a[i : i + 8] = msgpack.packb(bad)[1:][::-1]  # big-endian float64 -> little
                 m[f] = bytes(a)
             elif floats:
                 m[rng.choice(floats)] = bad
@@ -190,6 +209,7 @@ def main(argv=None) -> int:
     sent = {"total": 0, "by_key": dict.fromkeys(KEY_KINDS, 0), "by_category": dict.fromkeys(CATEGORIES, 0)}
     block = zenoh.CongestionControl.BLOCK  # every hostile message is delivered, none dropped
     with open_session(make_config(connect=[a.connect], connect_timeout_s=a.wait)) as s:
+
         def on_plant(sample):
             if sample.kind == zenoh.SampleKind.DELETE:
                 ended.set()
@@ -197,8 +217,11 @@ def main(argv=None) -> int:
         # Templates only need the newest genuine message of each key: one-slot ring channels,
         # read by this loop. Callbacks on every message (4 kHz of states and torques) fell
         # seconds behind on 2 busy cores, and saw the run's first truth only at its end.
-        rings = [s.declare_subscriber(k, zenoh.handlers.RingChannel(1)) for r in robots
-                 for k in (keys.state(a.run, r), keys.torque(a.run, r), keys.diag(a.run, r))]
+        rings = [
+            s.declare_subscriber(k, zenoh.handlers.RingChannel(1))
+            for r in robots
+            for k in (keys.state(a.run, r), keys.torque(a.run, r), keys.diag(a.run, r))
+        ]
         rings.append(s.declare_subscriber(keys.truth(a.run), zenoh.handlers.RingChannel(1)))
         subs = [*rings, s.liveliness().declare_subscriber(keys.alive(a.run, keys.PLANT_ROLE), on_plant)]
 
@@ -210,9 +233,10 @@ def main(argv=None) -> int:
                     if str(sample.key_expr) == keys.truth(a.run):
                         started.set()
 
-        pubs = {k: s.declare_publisher(k, congestion_control=block,
-                                       allowed_destination=zenoh.Locality.REMOTE)
-                for k, _ in gen.targets}
+        pubs = {
+            k: s.declare_publisher(k, congestion_control=block, allowed_destination=zenoh.Locality.REMOTE)
+            for k, _ in gen.targets
+        }
         print("fuzz_bus: connected", file=sys.stderr, flush=True)  # the test starts the agents now
         deadline = time.monotonic() + a.wait
         while not started.is_set() and time.monotonic() < deadline:

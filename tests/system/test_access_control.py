@@ -21,13 +21,19 @@ import numpy as np
 import pytest
 
 from bus_schema import StateMsg, TorqueMsg, keys
-from coop.results import rundir
-from coop.runtime.access import (DASHBOARD_USER, PLANT_USER, agent_user, client_config, users,
-                         write_access_files)
-from coop.scenarios import resolve_scenario_path
 from coop.errors import ConfigError
-from coop.scenario import load_scenario
+from coop.results import rundir
+from coop.runtime.access import (
+    DASHBOARD_USER,
+    PLANT_USER,
+    agent_user,
+    client_config,
+    users,
+    write_access_files,
+)
 from coop.runtime.session import free_port, local_endpoint, make_config
+from coop.scenario import load_scenario
+from coop.scenarios import resolve_scenario_path
 
 REPO = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -169,10 +175,12 @@ def test_an_agent_cannot_read_the_other_robots_state(bus):
     a255 = open_client(files.config_of(agent_user("a255")), ep)
     assert a465 is not None and a255 is not None
     spy, spy_wild, spy_truth, genuine = Counter(), Counter(), Counter(), Counter()
-    subs = [a465.declare_subscriber(keys.state(run, "a255"), spy),
-            a465.declare_subscriber(f"coop/{run}/**", spy_wild),
-            a465.declare_subscriber(keys.truth(run), spy_truth),
-            a255.declare_subscriber(keys.state(run, "a255"), genuine)]
+    subs = [
+        a465.declare_subscriber(keys.state(run, "a255"), spy),
+        a465.declare_subscriber(f"coop/{run}/**", spy_wild),
+        a465.declare_subscriber(keys.truth(run), spy_truth),
+        a255.declare_subscriber(keys.state(run, "a255"), genuine),
+    ]
     time.sleep(0.3)
     msg = StateMsg(seq=0, sim_time_s=0.0, q=np.zeros(3)).encode()
     for _ in range(N):
@@ -197,9 +205,24 @@ def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
     from coop.launch.inproc import run_inproc
 
     out = tmp_path / "secure"
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short",
-                        "--access-control", "--out", str(out), "--no-progress"], env=ENV,
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            "--scenario",
+            "short",
+            "--access-control",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stdout + p.stderr
     m = rundir.read_metrics(out)
     assert m["steps"] == 6000 and m["object_held"] is True
@@ -214,13 +237,31 @@ def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
 
 
 def test_coop_access_command(tmp_path):
-    ok = subprocess.run([sys.executable, "-m", "coop.cli", "access", "--scenario", "short",
-                         "--out", str(tmp_path / "a")], env=ENV, capture_output=True, text=True)
+    ok = subprocess.run(
+        [sys.executable, "-m", "coop.cli", "access", "--scenario", "short", "--out", str(tmp_path / "a")],
+        env=ENV,
+        capture_output=True,
+        text=True,
+    )
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "a" / "agent-a465.json5").is_file()
-    bad = subprocess.run([sys.executable, "-m", "coop.cli", "access", "--scenario", "short",
-                          "--out", str(tmp_path / "b"), "--run", "a/b"], env=ENV,
-                         capture_output=True, text=True)
+    bad = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "access",
+            "--scenario",
+            "short",
+            "--out",
+            str(tmp_path / "b"),
+            "--run",
+            "a/b",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "run" in bad.stderr
 
 
@@ -234,14 +275,18 @@ def test_unknown_user_is_a_config_error():
 def test_agent_rules_name_exactly_the_keys_the_code_uses():
     """A key renamed in bus_schema.keys or bus_schema.topology must show up here, not as a silent
     denial in a secure run."""
-    from coop.runtime.access import user_rules
     from agents.process import agent_keys
+    from coop.runtime.access import user_rules
 
     run = keys.new_run_id()
     for robot in ("a465", "a255"):
-        allowed = {k for r in user_rules(run, ("a465", "a255"), agent_user(robot))
-                   for k in r["key_exprs"]}
+        allowed = {k for r in user_rules(run, ("a465", "a255"), agent_user(robot)) for k in r["key_exprs"]}
         used = {k for ks in agent_keys(run, robot).values() for k in ks}
-        used |= {keys.torque(run, robot), keys.diag(run, robot), keys.pid(run, robot),
-                 keys.rejects(run, robot), keys.alive(run, keys.agent_role(robot))}
+        used |= {
+            keys.torque(run, robot),
+            keys.diag(run, robot),
+            keys.pid(run, robot),
+            keys.rejects(run, robot),
+            keys.alive(run, keys.agent_role(robot)),
+        }
         assert allowed == used

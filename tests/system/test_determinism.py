@@ -21,8 +21,21 @@ from tests.system.test_faults import _wait_for_steps
 
 def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path):
     first = tmp_path / "first"
-    code, log = finish(coop("run", "--scenario", "short", "--seed", "3", "--noise", "1e-4",
-                            "--out", str(first), "--no-progress"), 120)
+    code, log = finish(
+        coop(
+            "run",
+            "--scenario",
+            "short",
+            "--seed",
+            "3",
+            "--noise",
+            "1e-4",
+            "--out",
+            str(first),
+            "--no-progress",
+        ),
+        120,
+    )
     assert code == 0, log
 
     second = tmp_path / "second"

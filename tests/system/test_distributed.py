@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from agents.process import agent_keys
 from bus_schema import keys
 from coop.results import rundir
-from agents.process import agent_keys
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 
 REPO = Path(__file__).resolve().parents[2]
@@ -30,8 +30,14 @@ ROBOTS = ("a465", "a255")
 
 def coop(*argv: str, **kw) -> subprocess.Popen:
     """``python -m coop.cli ARGV`` as a child process."""
-    return subprocess.Popen([sys.executable, "-m", "coop.cli", *argv], env=ENV,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+    return subprocess.Popen(
+        [sys.executable, "-m", "coop.cli", *argv],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
 
 
 def finish(p: subprocess.Popen, timeout: float = 60) -> tuple[int, str]:
@@ -129,10 +135,14 @@ def test_an_agent_session_receives_nothing_of_the_other_robot(tmp_path):
     agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     like_a465, spy, lock = [], [], threading.Lock()
     with open_session(make_config(connect=[local_endpoint(port)])) as s:
+
         def collect(into):
             return lambda sample: (lock.acquire(), into.append(str(sample.key_expr)), lock.release())
-        subs = [s.declare_subscriber(k, collect(like_a465))
-                for k in agent_keys(run, "a465")["data"] + agent_keys(run, "a465")["control"]]
+
+        subs = [
+            s.declare_subscriber(k, collect(like_a465))
+            for k in agent_keys(run, "a465")["data"] + agent_keys(run, "a465")["control"]
+        ]
         subs.append(s.declare_subscriber(f"coop/{run}/**", collect(spy)))
         results = [finish(p) for p in (plant, *agents)]
         time.sleep(0.2)
@@ -146,8 +156,17 @@ def test_an_agent_session_receives_nothing_of_the_other_robot(tmp_path):
 @pytest.mark.parametrize("plant_first", [False, True], ids=["agents-first", "plant-first"])
 def test_start_order_does_not_matter(tmp_path, plant_first):
     run, port = keys.new_run_id(), free_port()
-    start_plant = lambda: coop(*role_args(run, port, "plant", "--duration", "0.2",  # noqa: E731
-                                          "--out", str(tmp_path)))
+    start_plant = lambda: coop(
+        *role_args(
+            run,
+            port,
+            "plant",
+            "--duration",
+            "0.2",  # noqa: E731
+            "--out",
+            str(tmp_path),
+        )
+    )
     procs = [start_plant()] if plant_first else []
     procs += [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     procs.append(coop(*role_args(run, port, "dashboard")))
@@ -176,15 +195,15 @@ def test_agent_exits_within_a_second_when_the_plant_dies(tmp_path):
 
 def test_oracle_is_refused_over_the_bus():
     run, port = keys.new_run_id(), free_port()
-    code, log = finish(coop(*role_args(run, port, "agent", "--robot", "a465",
-                                       "--velocity", "oracle")))
+    code, log = finish(coop(*role_args(run, port, "agent", "--robot", "a465", "--velocity", "oracle")))
     assert code == 2 and "oracle" in log and "Traceback" not in log
 
 
 @pytest.mark.slow
 def test_paper_scenario_over_zenoh(tmp_path):
-    code, log = finish(coop("run", "--scenario", "paper", "--out", str(tmp_path), "--no-progress"),
-                       timeout=900)
+    code, log = finish(
+        coop("run", "--scenario", "paper", "--out", str(tmp_path), "--no-progress"), timeout=900
+    )
     assert code == 0, log
     m = rundir.read_metrics(tmp_path)
     assert m["steps"] == 90000 and m["object_held"] is True and m["faults"] == []
@@ -197,8 +216,22 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     may miss most deadlines (the zero-order hold then applies older torques)."""
     out = tmp_path / "rt"
     # 4 ms: at 1 ms these 2 cores cannot keep up in real time (BENCHMARKS.md).
-    code, log = finish(coop("run", "--scenario", "short", "--mode", "realtime", "--control-period",
-                            "0.004", "--out", str(out), "--no-progress", "--no-dashboard"), 120)
+    code, log = finish(
+        coop(
+            "run",
+            "--scenario",
+            "short",
+            "--mode",
+            "realtime",
+            "--control-period",
+            "0.004",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--no-dashboard",
+        ),
+        120,
+    )
     assert code == 0, log
     m = rundir.read_metrics(out)
     assert m["mode"] == "realtime"
@@ -241,8 +274,22 @@ def test_a_torque_delay_is_the_same_over_zenoh_as_in_process(tmp_path):
     from coop.scenario import load_scenario
 
     out = tmp_path / "zenoh"
-    code, log = finish(coop("run", "--scenario", "short", "--duration", "0.5", "--set", "torque_delay_periods=3",
-                            "--out", str(out), "--no-progress", "--no-dashboard"), 120)
+    code, log = finish(
+        coop(
+            "run",
+            "--scenario",
+            "short",
+            "--duration",
+            "0.5",
+            "--set",
+            "torque_delay_periods=3",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--no-dashboard",
+        ),
+        120,
+    )
     assert code == 0, log
     scenario = load_scenario(out / rundir.SCENARIO)
     assert scenario.torque_delay_periods == 3

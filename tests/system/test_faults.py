@@ -20,7 +20,6 @@ from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 from tests.system.test_distributed import ROBOTS, coop, finish, role_args
 
-
 #: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up
 #: (BENCHMARKS.md: 99 % of deadlines missed and the object lost), and a run that has already
 #: diverged would fault on its own before the kill under test.
@@ -42,9 +41,11 @@ def _wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
     """Block until the plant published state k of a465 (the run is under way)."""
     seen = threading.Event()
     with open_session(make_config(connect=[local_endpoint(port)])) as s:
+
         def on_state(sample):
             if StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465")).seq >= k:
                 seen.set()
+
         sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
         assert seen.wait(timeout), "the run did not start"
         del sub
@@ -155,8 +156,11 @@ def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
     m = rundir.read_metrics(tmp_path)
     truth = rundir.read_truth(tmp_path)
     tau = truth["a465.tau"]
-    print(f"\nforged: sent {sent}; plant exit {code}; clipped {m['robots']['a465']['torque_clipped']}, "
-          f"rejected non-finite {m['bus_rejects']['non_finite']}, duplicates {m['bus_rejects']['duplicate_seq']}")
+    print(
+        f"\nforged: sent {sent}; plant exit {code}; clipped {m['robots']['a465']['torque_clipped']}, "
+        f"rejected non-finite {m['bus_rejects']['non_finite']}, "
+        f"duplicates {m['bus_rejects']['duplicate_seq']}"
+    )
     assert sent["huge"] > 50 and sent["nan"] > 50
     assert np.all(np.isfinite(tau))
     assert np.all(np.abs(tau) <= np.array([200, 200, 100]) + 1e-12)

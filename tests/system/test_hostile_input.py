@@ -20,8 +20,8 @@ import pytest
 from bus_schema import BusSchemaError, StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.system.test_distributed import ENV, REPO, ROBOTS, coop, finish, role_args
 from tests.system.fuzz_bus import CATEGORIES, HostileGenerator
+from tests.system.test_distributed import ENV, REPO, ROBOTS, coop, finish, role_args
 
 FUZZ_COUNT = 10_000
 
@@ -33,18 +33,21 @@ def _sample(key: str, payload: bytes):
 
 def test_generator_is_seeded_and_covers_every_category():
     run = keys.new_run_id()
+
     def draw(seed):
         g = HostileGenerator(run, ROBOTS, seed)
         for r in ROBOTS:
             g.observe(keys.state(run, r), StateMsg(seq=50, sim_time_s=0.05, q=np.zeros(3)).encode())
             g.observe(keys.torque(run, r), TorqueMsg(seq=50, tau=np.ones(3), compute_s=1e-5).encode())
         return [g.next() for _ in range(2000)]
+
     a, b = draw(3), draw(3)
     assert a == b and a != draw(4)
     got = [x for x in a if x is not None]
     assert {cat for *_, cat in got} == set(CATEGORIES)
     # Every payload for the torque key is rejected by the plant's decoder and guard.
     from bus_schema import SequenceGuard
+
     for key, payload, kind, cat in got:
         if kind != "torque":
             continue
@@ -75,7 +78,9 @@ def test_wrong_key_is_counted_by_plant_and_agent():
         agent._on_state(_sample(keys.state(run, "a255"), state))
         agent._on_end(_sample(keys.state(run, "a465"), b"\x80"))
         assert agent.rejects.as_dict()["wrong_key"] == 2 and agent.steps == 0
-        agent._on_state(_sample(keys.state(run, "a465"), StateMsg(seq=5, sim_time_s=0.0, q=np.zeros(3)).encode()))
+        agent._on_state(
+            _sample(keys.state(run, "a465"), StateMsg(seq=5, sim_time_s=0.0, q=np.zeros(3)).encode())
+        )
         assert agent.rejects.as_dict()["future_seq"] == 1 and agent.steps == 0  # lockstep starts at 0
         agent.done.set()
 
@@ -89,16 +94,40 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5"))
     dash = coop(*role_args(run, port, "dashboard"))
     fuzzer = subprocess.Popen(
-        [sys.executable, str(REPO / "tests" / "system" / "fuzz_bus.py"), "--connect", local_endpoint(port),
-         "--run", run, "--robots", ",".join(ROBOTS), "--count", str(FUZZ_COUNT), "--seed", "5",
-         "--rate", "2500"], env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            str(REPO / "tests" / "system" / "fuzz_bus.py"),
+            "--connect",
+            local_endpoint(port),
+            "--run",
+            run,
+            "--robots",
+            ",".join(ROBOTS),
+            "--count",
+            str(FUZZ_COUNT),
+            "--seed",
+            "5",
+            "--rate",
+            "2500",
+        ],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     # The agents last: the run itself takes about 5 s, less than the fuzzer's start-up on 2
     # busy cores, and the plant starts its loop only once every agent is on the bus.
     assert "connected" in fuzzer.stderr.readline()  # blocks until the fuzzer's session is open
     agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
-    results = {name: finish(p, 180) for name, p in
-               [("plant", plant), *(("agent " + r, a) for r, a in zip(ROBOTS, agents)),
-                ("dashboard", dash), ("fuzzer", fuzzer)]}
+    results = {
+        name: finish(p, 180)
+        for name, p in [
+            ("plant", plant),
+            *(("agent " + r, a) for r, a in zip(ROBOTS, agents)),
+            ("dashboard", dash),
+            ("fuzzer", fuzzer),
+        ]
+    }
     assert {n: c for n, (c, _) in results.items()} == dict.fromkeys(results, 0), results["fuzzer"][1][-1500:]
     sent = json.loads(results["fuzzer"][1].strip().splitlines()[0])
     assert sent["total"] >= FUZZ_COUNT and sent["all_before_end"], sent
@@ -115,9 +144,21 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     assert 0.9 * sent_to_plant <= sum(plant_rejects.values()) <= sent_to_plant, (plant_rejects, sent)
     to_agents = sum(sum(a.values()) for a in agent_rejects)
     assert 0.9 * (sent["by_key"]["state"] + 2 * sent["by_key"]["end"]) <= to_agents, (agent_rejects, sent)
-    for kind in ("too_large", "not_msgpack", "not_a_map", "schema_version", "missing_field",
-                 "bad_type", "shape", "dtype", "non_finite", "bad_seq", "stale_seq",
-                 "duplicate_seq", "future_seq"):
+    for kind in (
+        "too_large",
+        "not_msgpack",
+        "not_a_map",
+        "schema_version",
+        "missing_field",
+        "bad_type",
+        "shape",
+        "dtype",
+        "non_finite",
+        "bad_seq",
+        "stale_seq",
+        "duplicate_seq",
+        "future_seq",
+    ):
         assert plant_rejects[kind] > 0, kind
         assert all(a[kind] > 0 for a in agent_rejects), (kind, agent_rejects)
     # Logged once per kind, not once per message: every kind counted is in its process's log

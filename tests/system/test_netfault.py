@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from coop.results import rundir
 from coop.errors import ConfigError
+from coop.results import rundir
 from coop.runtime.netfault import NetFaults
 
 REPO = Path(__file__).resolve().parents[2]
@@ -68,22 +68,47 @@ def test_delay_and_jitter_are_within_bounds():
     assert np.ptp(delays) > 0.0008  # the jitter is there
 
 
-@pytest.mark.parametrize("kw", [dict(loss=1.0), dict(loss=-0.1), dict(delay_s=-1e-3),
-                                dict(delay_s=1e-3, jitter_s=2e-3), dict(kinds=("bogus",))])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(loss=1.0),
+        dict(loss=-0.1),
+        dict(delay_s=-1e-3),
+        dict(delay_s=1e-3, jitter_s=2e-3),
+        dict(kinds=("bogus",)),
+    ],
+)
 def test_bad_settings_are_config_errors(kw):
     with pytest.raises(ConfigError):
         NetFaults(**{"kinds": ("state",), **kw})
 
 
 def coop_run(*argv, timeout=120):
-    return subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short",
-                           "--no-progress", "--no-dashboard", *argv], env=ENV,
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            "--scenario",
+            "short",
+            "--no-progress",
+            "--no-dashboard",
+            *argv,
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
 
 
 def test_loss_in_lockstep_and_kinds_missing_are_refused(tmp_path):
-    for argv in (["--net-loss", "0.01", "--net-keys", "torque"], ["--net-delay-ms", "2"],
-                 ["--mode", "realtime", "--net-loss", "0.01", "--net-keys", "tau"]):
+    for argv in (
+        ["--net-loss", "0.01", "--net-keys", "torque"],
+        ["--net-delay-ms", "2"],
+        ["--mode", "realtime", "--net-loss", "0.01", "--net-keys", "tau"],
+    ):
         p = coop_run("--out", str(tmp_path / "x"), *argv)
         assert p.returncode == 2 and "Traceback" not in p.stderr and "--net-" in p.stderr, p.stderr
 
@@ -94,8 +119,18 @@ def test_delay_in_lockstep_does_not_change_the_numbers(tmp_path):
     from coop.scenario import load_scenario
 
     out = tmp_path / "delayed"
-    p = coop_run("--out", str(out), "--duration", "0.5", "--net-delay-ms", "2",
-                 "--net-jitter-ms", "1", "--net-keys", "state,torque,diag,truth")
+    p = coop_run(
+        "--out",
+        str(out),
+        "--duration",
+        "0.5",
+        "--net-delay-ms",
+        "2",
+        "--net-jitter-ms",
+        "1",
+        "--net-keys",
+        "state,torque,diag,truth",
+    )
     assert p.returncode == 0, p.stderr
     m = rundir.read_metrics(out)
     assert m["net_faults"]["counts"]["state"]["delayed"] == 2 * 500  # both robots, every step
@@ -105,8 +140,13 @@ def test_delay_in_lockstep_does_not_change_the_numbers(tmp_path):
     assert [k for k in a if not np.array_equal(a[k], b[k])] == []
 
 
-def realtime_until_held(tmp_path, scenario: str, timeout: float, *extra: str,
-                        timing=("--control-period", "0.004", "--deadline", "0.0039")):
+def realtime_until_held(
+    tmp_path,
+    scenario: str,
+    timeout: float,
+    *extra: str,
+    timing=("--control-period", "0.004", "--deadline", "0.0039"),
+):
     """``coop run`` in real time (by default at T = 4 ms, torque due 3.9 ms into the step), 1 %
     loss and 2 +- 1 ms delay on the torques (seed 0), up to two attempts: (out, process,
     metrics) of the first that completes with the object held; the test fails if both fail,
@@ -120,16 +160,44 @@ def realtime_until_held(tmp_path, scenario: str, timeout: float, *extra: str,
     for attempt in range(2):
         out = tmp_path / f"rt{attempt}"
         p = subprocess.run(
-            [sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--no-progress", "--no-dashboard",
-             "--out", str(out), "--mode", "realtime", *timing,
-             *extra, "--net-loss", "0.01", "--net-delay-ms", "2", "--net-jitter-ms", "1",
-             "--net-keys", "torque", "--net-seed", "0"],
-            env=ENV, capture_output=True, text=True, timeout=timeout)
+            [
+                sys.executable,
+                "-m",
+                "coop.cli",
+                "run",
+                "--scenario",
+                scenario,
+                "--no-progress",
+                "--no-dashboard",
+                "--out",
+                str(out),
+                "--mode",
+                "realtime",
+                *timing,
+                *extra,
+                "--net-loss",
+                "0.01",
+                "--net-delay-ms",
+                "2",
+                "--net-jitter-ms",
+                "1",
+                "--net-keys",
+                "torque",
+                "--net-seed",
+                "0",
+            ],
+            env=ENV,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+        )
         m = rundir.read_metrics(out) if (out / rundir.METRICS).is_file() else {}
         if p.returncode == 0 and m.get("object_held") is True:
             return out, p, m
         failures.append((p.returncode, m.get("object_lost_s"), m.get("robots"), p.stderr[-1500:]))
-        print(f"realtime_until_held: attempt {attempt + 1} of {scenario} failed, retrying: {failures[-1][:2]}")
+        print(
+            f"realtime_until_held: attempt {attempt + 1} of {scenario} failed, retrying: {failures[-1][:2]}"
+        )
     pytest.fail(f"both real-time runs failed: {failures}")
 
 
@@ -166,8 +234,12 @@ def test_realtime_at_1khz_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
 #: K_R / 4 of the paper's gains: what the paper scenario needs to keep the object in real time
 #: at T = 4 ms over a bus with 2 +- 1 ms delay (STUDIES.md, delay: the paper's K_R tolerates
 #: about 5 ms of total loop delay, K_R / 4 about four times that).
-REALTIME_GAINS = ("--set", "robots[0].gains.K_R=[20.0, 20.0, 20.0]",
-                  "--set", "robots[1].gains.K_R=[10.0, 5.0, 10.0]")
+REALTIME_GAINS = (
+    "--set",
+    "robots[0].gains.K_R=[20.0, 20.0, 20.0]",
+    "--set",
+    "robots[1].gains.K_R=[10.0, 5.0, 10.0]",
+)
 
 
 @pytest.mark.slow

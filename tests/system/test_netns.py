@@ -74,8 +74,13 @@ def hosts(names):
 
 
 def in_ns(ns: str, *argv: str) -> subprocess.Popen:
-    return subprocess.Popen(["ip", "netns", "exec", ns, sys.executable, "-m", "coop.cli", *argv],
-                            env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        ["ip", "netns", "exec", ns, sys.executable, "-m", "coop.cli", *argv],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def test_lockstep_across_namespaces_equals_localhost(tmp_path):
@@ -87,12 +92,32 @@ def test_lockstep_across_namespaces_equals_localhost(tmp_path):
         run = keys.new_run_id()
         plant_ep = f"tcp/{h['plant'][1]}:{PORT}"
         common = ["--run", run, "--scenario", "short", "--startup-timeout", "30"]
-        procs = {"plant": in_ns(h["plant"][0], "plant", *common, "--listen", plant_ep,
-                                "--duration", duration, "--out", str(tmp_path / "ns"))}
+        procs = {
+            "plant": in_ns(
+                h["plant"][0],
+                "plant",
+                *common,
+                "--listen",
+                plant_ep,
+                "--duration",
+                duration,
+                "--out",
+                str(tmp_path / "ns"),
+            )
+        }
         for r in ("a465", "a255"):
             procs[r] = in_ns(h[r][0], "agent", *common, "--robot", r, "--connect", plant_ep)
-        procs["dash"] = in_ns(h["dash"][0], "dashboard", *common, "--connect", plant_ep,
-                              "--out", str(tmp_path / "dash"), "--viewer", "none")
+        procs["dash"] = in_ns(
+            h["dash"][0],
+            "dashboard",
+            *common,
+            "--connect",
+            plant_ep,
+            "--out",
+            str(tmp_path / "dash"),
+            "--viewer",
+            "none",
+        )
         logs = {}
         for name, p in procs.items():
             try:
@@ -110,8 +135,9 @@ def test_lockstep_across_namespaces_equals_localhost(tmp_path):
     # A TruthMsg every 10 steps (--truth-every), and a DiagMsg every 10 steps (the agents'
     # --diag-every default, the same stride, so that each truth pairs with its diagnostics).
     assert got and [int(x) for x in got.groups()] == [100, 100, 100], logs["dash"]
-    run_inproc(load_scenario(tmp_path / "ns" / rundir.SCENARIO), tmp_path / "inproc",
-               stop_after_s=float(duration))
+    run_inproc(
+        load_scenario(tmp_path / "ns" / rundir.SCENARIO), tmp_path / "inproc", stop_after_s=float(duration)
+    )
     a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(tmp_path / "ns")
     assert a.keys() == b.keys()
     assert [k for k in a if not np.array_equal(a[k], b[k])] == []

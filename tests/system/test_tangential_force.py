@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 
 import numpy as np
 import pytest
+import tomllib
 
 from agents.controller import ControllerObserver
 from agents.law import control_torque, tangential_feedforward
@@ -21,9 +21,15 @@ from agents.robot_model import RobotModel
 from coop.errors import ConfigError
 from coop.launch.inproc import run_inproc
 from coop.results.rundir import read_truth
-from coop.scenario import TANGENTIAL_FORCES, load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
-from coop.scenarios import bundled
+from coop.scenario import (
+    TANGENTIAL_FORCES,
+    load_scenario,
+    scenario_from_dict,
+    scenario_to_dict,
+    with_overrides,
+)
 from coop.scenario.tangential_force import GRAVITY_M_S2, TangentialForce, weight_blend, weight_share_N
+from coop.scenarios import bundled
 
 HEAVY_KG = 0.5  # the issue's heavier box; the short scenario's friction (mu = 1) holds it
 
@@ -79,8 +85,19 @@ def test_weight_share_profile(short, three):
     w = 0.1 * GRAVITY_M_S2 / 2  # m g / l, l = 2
     assert weight_share_N(short) == pytest.approx(w, rel=1e-15)
     mid_lift, mid_down = (P.lift_start_s + P.lift_end_s) / 2, (P.put_down_start_s + P.put_down_end_s) / 2
-    t = np.array([0.0, P.lift_start_s, mid_lift, P.lift_end_s, P.circle_start_s, P.put_down_start_s,
-                  mid_down, P.put_down_end_s, short.duration_s])
+    t = np.array(
+        [
+            0.0,
+            P.lift_start_s,
+            mid_lift,
+            P.lift_end_s,
+            P.circle_start_s,
+            P.put_down_start_s,
+            mid_down,
+            P.put_down_end_s,
+            short.duration_s,
+        ]
+    )
     expect = np.array([0, 0, 0.5, 1, 1, 1, 0.5, 0, 0]) * w
     F = f.values(t)
     assert F.shape == (len(t), 3) and np.all(F[:, :2] == 0)
@@ -111,7 +128,12 @@ def test_feedforward_is_J_transpose_times_the_force_by_hand():
 
 def test_law_adds_the_feedforward_and_is_unchanged_without_it():
     model = RobotModel("a465")
-    q, v, a, vo = np.array([0.1, 0.5, 1.2]), np.array([0.1, -0.2, 0.3]), np.array([0.5, 0.1, -0.4]), np.zeros(3)
+    q, v, a, vo = (
+        np.array([0.1, 0.5, 1.2]),
+        np.array([0.1, -0.2, 0.3]),
+        np.array([0.5, 0.1, -0.4]),
+        np.zeros(3),
+    )
     K_R, lam = np.array([80.0, 80.0, 80.0]), np.array([12.0])
     _, J = model.tip_jacobian(q)
     J_phi = -(np.array([1.0, 0.0, 0.0]) @ J)[None, :]
@@ -121,8 +143,9 @@ def test_law_adds_the_feedforward_and_is_unchanged_without_it():
     np.testing.assert_array_equal(control_torque(model, q, v, a, vo, K_R, J_phi, lam, J, None), tau0)
     # by hand: J^T (0, 0, w) = w dp_z/dq, by central differences of the tip position
     h = 1e-6
-    dz = np.array([(model.tip_position(q + h * e)[2] - model.tip_position(q - h * e)[2]) / (2 * h)
-                   for e in np.eye(3)])
+    dz = np.array(
+        [(model.tip_position(q + h * e)[2] - model.tip_position(q - h * e)[2]) / (2 * h) for e in np.eye(3)]
+    )
     np.testing.assert_allclose(tau - tau0, 2.45 * dz, rtol=0, atol=1e-8)
 
 
@@ -159,10 +182,16 @@ def test_zero_is_bit_identical_to_the_field_absent(short, tmp_path):
 
 
 #: short, 0.5 kg, weight_share: metric -> bound (~1.25x measured)
-HEAVY_WS_MAX = {"a465": {"force_rms_err_N": 0.16,   # measured 0.125
-                         "track_rms_mm": 0.037},    # measured 0.029
-                "a255": {"force_rms_err_N": 0.16,   # measured 0.125
-                         "track_rms_mm": 0.038}}    # measured 0.030
+HEAVY_WS_MAX = {
+    "a465": {
+        "force_rms_err_N": 0.16,  # measured 0.125
+        "track_rms_mm": 0.037,
+    },  # measured 0.029
+    "a255": {
+        "force_rms_err_N": 0.16,  # measured 0.125
+        "track_rms_mm": 0.038,
+    },
+}  # measured 0.030
 #: short, 0.5 kg, zero: the weight leaks into the normal force: measured 2.81 N (both robots),
 #: 1.15 N per N of weight share (2.45 N); tracking 0.561 / 0.164 mm.
 HEAVY_ZERO_MIN_FORCE_RMS_N = 2.2
@@ -171,8 +200,10 @@ HEAVY_ZERO_MIN_FORCE_RMS_N = 2.2
 @pytest.fixture(scope="module")
 def heavy_runs(short, tmp_path_factory):
     heavy = with_overrides(short, object__mass_kg=HEAVY_KG)
-    return {k: run_inproc(s, tmp_path_factory.mktemp(k))
-            for k, s in (("weight_share", _ws(heavy)), ("zero", heavy))}
+    return {
+        k: run_inproc(s, tmp_path_factory.mktemp(k))
+        for k, s in (("weight_share", _ws(heavy)), ("zero", heavy))
+    }
 
 
 def test_heavy_box_with_weight_share_is_held_within_bounds(heavy_runs):
@@ -195,9 +226,11 @@ def test_heavy_box_without_weight_share_has_the_larger_force_error(heavy_runs):
 
 
 #: three_short (l = 3), 0.5 kg: weight_share bounds (~1.25x measured) and zero's measured errors.
-THREE_WS_MAX = {"a465": (0.13, 0.20),        # measured 0.106 N, 0.163 mm (zero: 2.12 N, 0.381 mm)
-                "a255_left": (0.68, 0.24),   # measured 0.541 N, 0.189 mm (zero: 1.98 N, 0.240 mm)
-                "a255_right": (0.73, 0.19)}  # measured 0.587 N, 0.154 mm (zero: 1.74 N, 0.185 mm)
+THREE_WS_MAX = {
+    "a465": (0.13, 0.20),  # measured 0.106 N, 0.163 mm (zero: 2.12 N, 0.381 mm)
+    "a255_left": (0.68, 0.24),  # measured 0.541 N, 0.189 mm (zero: 1.98 N, 0.240 mm)
+    "a255_right": (0.73, 0.19),
+}  # measured 0.587 N, 0.154 mm (zero: 1.74 N, 0.185 mm)
 
 
 def test_three_fingers_carry_a_third_each(three, tmp_path):
@@ -226,8 +259,8 @@ def test_an_agents_own_part_keeps_the_share_of_the_whole_grasp():
     the whole weight (a bug a Zenoh run at 0.5 kg showed: force RMS 2.69 N instead of 0.09 N)."""
     from agents.process import own_part
     from coop.scenario import load_scenario
-    from coop.scenarios import bundled
     from coop.scenario.tangential_force import weight_share_N
+    from coop.scenarios import bundled
 
     for name, l in (("short", 2), ("three_short", 3)):
         sc = load_scenario(bundled(name))
@@ -246,12 +279,33 @@ def test_weight_share_over_zenoh_is_bit_identical_to_in_process(tmp_path):
 
     from coop.results import rundir
 
-    args = ["--scenario", "short", "--no-dashboard", "--no-progress",
-            "--set", "object.mass_kg=0.5", "--set", "force.tangential=weight_share"]
+    args = [
+        "--scenario",
+        "short",
+        "--no-dashboard",
+        "--no-progress",
+        "--set",
+        "object.mass_kg=0.5",
+        "--set",
+        "force.tangential=weight_share",
+    ]
     for transport in ("inproc", "zenoh"):
-        subprocess.run([sys.executable, "-m", "coop.cli", "run", "--transport", transport, *args,
-                        "--out", str(tmp_path / transport)], check=True, capture_output=True,
-                       timeout=120)
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "coop.cli",
+                "run",
+                "--transport",
+                transport,
+                *args,
+                "--out",
+                str(tmp_path / transport),
+            ],
+            check=True,
+            capture_output=True,
+            timeout=120,
+        )
     a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(tmp_path / "zenoh")
     assert [k for k in a if not np.array_equal(a[k], b[k], equal_nan=True)] == []
     m = rundir.read_metrics(tmp_path / "zenoh")

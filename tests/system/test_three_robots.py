@@ -28,9 +28,25 @@ ROBOTS = ("a465", "a255_left", "a255_right")
 @pytest.fixture(scope="module")
 def three_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("three-short")
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "three_short", "--out", str(out),
-                        "--no-progress", "--viewer", "none"], env=ENV, capture_output=True, text=True,
-                       timeout=240)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            "--scenario",
+            "three_short",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--viewer",
+            "none",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
     assert p.returncode == 0, p.stderr[-3000:]
     return out
 

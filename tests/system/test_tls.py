@@ -23,13 +23,13 @@ import numpy as np
 import pytest
 
 from bus_schema import StateMsg, keys
+from coop.errors import ConfigError
 from coop.results import rundir
 from coop.runtime.access import PLANT_USER, agent_user, client_config, write_access_files
-from coop.scenarios import resolve_scenario_path
-from coop.errors import ConfigError
-from coop.scenario import load_scenario
-from coop.runtime.tls import DEFAULT_HOSTS, write_ca
 from coop.runtime.session import free_port, local_endpoint, make_config
+from coop.runtime.tls import DEFAULT_HOSTS, write_ca
+from coop.scenario import load_scenario
+from coop.scenarios import resolve_scenario_path
 from tests.system.test_access_control import Counter  # counts samples, thread-safe
 
 REPO = Path(__file__).resolve().parents[2]
@@ -74,8 +74,7 @@ def bus(tmp_path, scenario):
 
     run, port = keys.new_run_id(), free_port()
     files = write_access_files(scenario, tmp_path / "access", run, DEFAULT_HOSTS)
-    router = zenoh.open(make_config(str(files.config_of(PLANT_USER)),
-                                    listen=[local_endpoint(port, "tls")]))
+    router = zenoh.open(make_config(str(files.config_of(PLANT_USER)), listen=[local_endpoint(port, "tls")]))
     yield run, files, port, router
     router.close()
 
@@ -99,9 +98,25 @@ def states_received(router, session, run: str, payload: bytes | None = None) -> 
 def test_tls_files_are_private_and_the_certificate_names_the_hosts(tmp_path):
     from cryptography import x509
 
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "access", "--scenario", "short",
-                        "--out", str(tmp_path / "a"), "--tls-host", "plant.lab",
-                        "--tls-host", "10.77.0.1"], env=ENV, capture_output=True, text=True)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "access",
+            "--scenario",
+            "short",
+            "--out",
+            str(tmp_path / "a"),
+            "--tls-host",
+            "plant.lab",
+            "--tls-host",
+            "10.77.0.1",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 0, p.stderr
     d = tmp_path / "a"
     for name in ("ca.key", "router.key", "credentials.txt", "plant.json5", "agent-a465.json5"):
@@ -114,15 +129,21 @@ def test_tls_files_are_private_and_the_certificate_names_the_hosts(tmp_path):
     assert {str(ip) for ip in san.get_values_for_type(x509.IPAddress)} == {"127.0.0.1", "10.77.0.1"}
     assert ca.extensions.get_extension_for_class(x509.BasicConstraints).value.ca
     router = json.loads((d / "plant.json5").read_text())["transport"]["link"]
-    assert router == {"protocols": ["tls"], "tls": {"listen_certificate": str(d / "router.pem"),
-                                                     "listen_private_key": str(d / "router.key")}}
+    assert router == {
+        "protocols": ["tls"],
+        "tls": {"listen_certificate": str(d / "router.pem"), "listen_private_key": str(d / "router.key")},
+    }
     for client in ("agent-a465", "agent-a255", "dashboard"):
         link = json.loads((d / f"{client}.json5").read_text())["transport"]["link"]
         assert link == {"protocols": ["tls"], "tls": {"root_ca_certificate": str(d / "ca.pem")}}
     assert "ca.key" in p.stdout and "tls/" in p.stdout
     # Without --tls: no certificates, plain configs (the files of test_access_control).
-    plain = subprocess.run([sys.executable, "-m", "coop.cli", "access", "--scenario", "short",
-                            "--out", str(tmp_path / "b")], env=ENV, capture_output=True, text=True)
+    plain = subprocess.run(
+        [sys.executable, "-m", "coop.cli", "access", "--scenario", "short", "--out", str(tmp_path / "b")],
+        env=ENV,
+        capture_output=True,
+        text=True,
+    )
     assert plain.returncode == 0 and not (tmp_path / "b" / "ca.pem").exists()
     assert "link" not in json.loads((tmp_path / "b" / "plant.json5").read_text())["transport"]
 
@@ -146,12 +167,15 @@ def test_only_a_client_that_trusts_the_runs_ca_gets_data(bus, tmp_path):
     ep = local_endpoint(port, "tls")
     user = agent_user("a465")
     other_ca, _ = write_ca(tmp_path, "a stranger's CA")
-    untrusting = write_json(tmp_path / "other-ca.json5",
-                            client_config(user, password_of(files, user), other_ca))
+    untrusting = write_json(
+        tmp_path / "other-ca.json5", client_config(user, password_of(files, user), other_ca)
+    )
     plain = write_json(tmp_path / "plain.json5", client_config(user, password_of(files, user)))
     received = {}
-    for name, conf, endpoint in (("other CA", untrusting, ep),
-                                 ("plain tcp to the TLS port", plain, f"tcp/127.0.0.1:{port}")):
+    for name, conf, endpoint in (
+        ("other CA", untrusting, ep),
+        ("plain tcp to the TLS port", plain, f"tcp/127.0.0.1:{port}"),
+    ):
         s = open_client(conf, endpoint)
         received[name] = None if s is None else states_received(router, s, run)
         if s is not None:
@@ -172,8 +196,7 @@ def test_the_router_certificate_must_name_the_endpoint_host(tmp_path, scenario):
 
     run, port = keys.new_run_id(), free_port()
     files = write_access_files(scenario, tmp_path / "acc", run, ["plant.lab"])
-    router = zenoh.open(make_config(str(files.config_of(PLANT_USER)),
-                                    listen=[local_endpoint(port, "tls")]))
+    router = zenoh.open(make_config(str(files.config_of(PLANT_USER)), listen=[local_endpoint(port, "tls")]))
     try:
         assert open_client(files.config_of(agent_user("a465")), local_endpoint(port, "tls")) is None
     finally:
@@ -229,8 +252,7 @@ def test_payloads_are_encrypted_on_the_wire(tmp_path, scenario, use_tls):
     run, port = keys.new_run_id(), free_port()
     files = write_access_files(scenario, tmp_path / "acc", run, DEFAULT_HOSTS if use_tls else None)
     proto = "tls" if use_tls else "tcp"
-    router = zenoh.open(make_config(str(files.config_of(PLANT_USER)),
-                                    listen=[local_endpoint(port, proto)]))
+    router = zenoh.open(make_config(str(files.config_of(PLANT_USER)), listen=[local_endpoint(port, proto)]))
     tap = Tap(port)
     try:
         s = open_client(files.config_of(agent_user("a465")), local_endpoint(tap.port, proto))
@@ -267,16 +289,52 @@ def test_bad_tls_files_stop_with_one_sentence(tmp_path, scenario):
     with pytest.raises(ConfigError, match="TLS links only"):  # tcp/ with a TLS-only config
         make_config(str(files.config_of(PLANT_USER)), listen=["tcp/127.0.0.1:7447"])
     os.remove(files.tls.router_key)
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "plant", "--run", "r1", "--scenario",
-                        "short", "--zenoh-config", str(files.config_of(PLANT_USER)),
-                        "--listen", "tls/127.0.0.1:7447", "--out", str(tmp_path / "run")],
-                       env=ENV, capture_output=True, text=True, timeout=60)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "plant",
+            "--run",
+            "r1",
+            "--scenario",
+            "short",
+            "--zenoh-config",
+            str(files.config_of(PLANT_USER)),
+            "--listen",
+            "tls/127.0.0.1:7447",
+            "--out",
+            str(tmp_path / "run"),
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and str(files.tls.router_key) in p.stderr
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "agent", "--run", "r1", "--scenario",
-                        "short", "--robot", "a465", "--zenoh-config", str(missing),
-                        "--connect", "tls/127.0.0.1:7447"],
-                       env=ENV, capture_output=True, text=True, timeout=60)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "agent",
+            "--run",
+            "r1",
+            "--scenario",
+            "short",
+            "--robot",
+            "a465",
+            "--zenoh-config",
+            str(missing),
+            "--connect",
+            "tls/127.0.0.1:7447",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "ca.pem" in p.stderr
 
@@ -287,9 +345,27 @@ def test_a_lockstep_run_over_tls_equals_the_in_process_run(tmp_path):
     from coop.launch.inproc import run_inproc
 
     out = tmp_path / "tls"
-    p = subprocess.run([sys.executable, "-m", "coop.cli", "run", "--scenario", "short", "--tls",
-                        "--duration", "1", "--no-dashboard", "--out", str(out), "--no-progress"],
-                       env=ENV, capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            "--scenario",
+            "short",
+            "--tls",
+            "--duration",
+            "1",
+            "--no-dashboard",
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
+        env=ENV,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 0, p.stdout + p.stderr
     assert rundir.read_metrics(out)["steps"] == 1000
     run_inproc(load_scenario(out / rundir.SCENARIO), tmp_path / "inproc", stop_after_s=1.0)

@@ -40,9 +40,11 @@ WINDOW = (1600, 1000)
 #: Where the last screenshot is kept for a person to look at (inside pytest's tmp dir).
 SHOT = "web_viewer.png"
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None or CHROMEDRIVER is None,
-                                reason="needs Debian's chromium and chromium-driver "
-                                       "(apt-get install -y chromium chromium-driver, as .ci/run does)")
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None or CHROMEDRIVER is None,
+    reason="needs Debian's chromium and chromium-driver "
+    "(apt-get install -y chromium chromium-driver, as .ci/run does)",
+)
 
 
 class WebDriver:
@@ -50,8 +52,9 @@ class WebDriver:
 
     def __init__(self, profile: str):
         self.port = free_port()
-        self.proc = subprocess.Popen([CHROMEDRIVER, f"--port={self.port}"],
-                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.proc = subprocess.Popen(
+            [CHROMEDRIVER, f"--port={self.port}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
         self.base = f"http://127.0.0.1:{self.port}"
         for _ in range(100):
             try:
@@ -59,17 +62,32 @@ class WebDriver:
                 break
             except OSError:
                 time.sleep(0.1)
-        args = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                "--disable-component-update", "--disable-sync", "--no-first-run",
-                f"--user-data-dir={profile}", f"--window-size={WINDOW[0]},{WINDOW[1]}"]
-        caps = {"capabilities": {"alwaysMatch": {
-            "browserName": "chrome", "goog:chromeOptions": {"binary": CHROMIUM, "args": args}}}}
+        args = [
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            f"--user-data-dir={profile}",
+            f"--window-size={WINDOW[0]},{WINDOW[1]}",
+        ]
+        caps = {
+            "capabilities": {
+                "alwaysMatch": {
+                    "browserName": "chrome",
+                    "goog:chromeOptions": {"binary": CHROMIUM, "args": args},
+                }
+            }
+        }
         self.session = self.call("POST", "/session", caps)["sessionId"]
 
     def call(self, method: str, path: str, body=None):
         data = None if body is None else json.dumps(body).encode()
-        req = urllib.request.Request(self.base + path, data=data, method=method,
-                                     headers={"Content-Type": "application/json"})
+        req = urllib.request.Request(
+            self.base + path, data=data, method=method, headers={"Content-Type": "application/json"}
+        )
         with urllib.request.urlopen(req, timeout=120) as reply:
             return json.loads(reply.read())["value"]
 
@@ -95,15 +113,31 @@ def _rgb(png: bytes) -> np.ndarray:
 
 def _series_pixels(rgb: np.ndarray, robot: int = 0) -> int:
     """Pixels of robot ``robot``'s measured-force colour in the right (plot) half of the window."""
-    right = rgb[:, rgb.shape[1] // 2:]
+    right = rgb[:, rgb.shape[1] // 2 :]
     return int((np.abs(right - np.array(MEASURED_COLOR[robot])).max(axis=-1) < 40).sum())
 
 
 @pytest.mark.parametrize("scenario, robots", [("short", 2), ("three_short", 3)])
 def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario, robots):
-    run = subprocess.Popen([sys.executable, "-m", "coop.cli", "run", "--scenario", scenario, "--viewer", "web",
-                            "--out", str(tmp_path / "run"), "--no-progress"], env=ENV,
-                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    run = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            "--scenario",
+            scenario,
+            "--viewer",
+            "web",
+            "--out",
+            str(tmp_path / "run"),
+            "--no-progress",
+        ],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(iter(run.stdout.readline, "")), daemon=True)
     reader.start()
@@ -137,5 +171,7 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario,
     assert run.returncode == 0, "".join(lines)[-3000:]
     assert rgb.shape[1] == WINDOW[0] and rgb.shape[0] > WINDOW[1] // 2
     assert rgb.std() > 15, "the screenshot is (nearly) uniform: the viewer did not render"
-    assert best > 100, (f"a robot's force series is missing from the plots ({best} pixels): the viewer did "
-                        f"not load the recording; screenshot in {tmp_path / SHOT}")
+    assert best > 100, (
+        f"a robot's force series is missing from the plots ({best} pixels): the viewer did "
+        f"not load the recording; screenshot in {tmp_path / SHOT}"
+    )

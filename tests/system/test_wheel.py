@@ -18,11 +18,11 @@ import shutil
 import subprocess
 import sys
 import sysconfig
-import tomllib
 import zipfile
 from pathlib import Path
 
 import pytest
+import tomllib
 
 from coop.results import rundir
 
@@ -72,8 +72,11 @@ def _dependency_pth() -> str:
 
 def _clean_env() -> dict:
     """This environment without anything that points Python at the checkout."""
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "VIRTUAL_ENV")}
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("PYTHONPATH", "PYTHONHOME", "PYTHONSTARTUP", "VIRTUAL_ENV")
+    }
     env["PYTHONNOUSERSITE"] = "1"
     return env
 
@@ -84,18 +87,35 @@ def installed(tmp_path_factory):
     root = tmp_path_factory.mktemp("wheel")
     assert not root.resolve().is_relative_to(REPO), "the temporary folder must be outside the checkout"
     dist = root / "dist"
-    _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet", "-w", dist,
-          _source_copy(root / "src")], env=_clean_env(), timeout=300)
+    _run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--quiet",
+            "-w",
+            dist,
+            _source_copy(root / "src"),
+        ],
+        env=_clean_env(),
+        timeout=300,
+    )
     (wheel,) = dist.glob("coop_control-*.whl")
     venv = root / "venv"
     _run([sys.executable, "-m", "venv", "--without-pip", venv], env=_clean_env(), timeout=120)
     python = venv / "bin" / "python"
     # The wheel first, and only then the dependencies' .pth: pip must not see the test venv's
     # coop-control, or it would try to replace it.
-    _run([sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--quiet", wheel],
-         env=_clean_env(), timeout=300)
-    purelib = _run([python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                   env=_clean_env()).stdout.strip()
+    _run(
+        [sys.executable, "-m", "pip", "--python", python, "install", "--no-deps", "--quiet", wheel],
+        env=_clean_env(),
+        timeout=300,
+    )
+    purelib = _run(
+        [python, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], env=_clean_env()
+    ).stdout.strip()
     (Path(purelib) / "00-coop-test-dependencies.pth").write_text(_dependency_pth())
     elsewhere = root / "elsewhere"
     elsewhere.mkdir()
@@ -111,9 +131,11 @@ def test_the_wheel_holds_the_packages_and_the_bundled_scenarios(installed):
 
 def test_the_installed_package_is_imported_from_the_new_venv(installed):
     _, python, _, elsewhere = installed
-    code = ("import importlib, json, sys; import coop.scenarios as s; "
-            "w = {m: importlib.import_module(m).__file__ for m in sys.argv[1:]}; "
-            "w['coop/scenarios'] = str(s.scenarios_dir()); print(json.dumps(w))")
+    code = (
+        "import importlib, json, sys; import coop.scenarios as s; "
+        "w = {m: importlib.import_module(m).__file__ for m in sys.argv[1:]}; "
+        "w['coop/scenarios'] = str(s.scenarios_dir()); print(json.dumps(w))"
+    )
     where = json.loads(_run([python, "-c", code, *TOP_LEVEL], cwd=elsewhere, env=_clean_env()).stdout)
     venv = python.parent.parent.resolve()
     for name, path in where.items():
@@ -132,8 +154,23 @@ def test_python_m_coop_prints_the_versions(installed):
 
 def test_coop_run_short_inproc_from_a_folder_outside_the_checkout(installed):
     _, _, coop, elsewhere = installed
-    res = _run([coop, "run", "--scenario", "short", "--transport", "inproc", "--no-dashboard",
-                "--no-progress", "--out", "run"], cwd=elsewhere, env=_clean_env(), timeout=300)
+    res = _run(
+        [
+            coop,
+            "run",
+            "--scenario",
+            "short",
+            "--transport",
+            "inproc",
+            "--no-dashboard",
+            "--no-progress",
+            "--out",
+            "run",
+        ],
+        cwd=elsewhere,
+        env=_clean_env(),
+        timeout=300,
+    )
     out = elsewhere / "run"
     assert "run directory: run" in res.stdout
     for name in (rundir.METRICS, rundir.TRUTH, rundir.SCENARIO):

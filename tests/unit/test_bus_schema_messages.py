@@ -293,8 +293,7 @@ scalars = (
 field_names = st.text(max_size=6) | st.sampled_from(list(STATE) + ["rob", "why", "c", "q_h"])
 objects = st.recursive(
     scalars,
-    lambda inner: st.lists(inner, max_size=6)
-    | st.dictionaries(field_names, inner, max_size=6),
+    lambda inner: st.lists(inner, max_size=6) | st.dictionaries(field_names, inner, max_size=6),
     max_leaves=30,
 )
 

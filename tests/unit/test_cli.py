@@ -1,4 +1,5 @@
-"""coop/cli/args.py and coop/scenario/overrides.py: scenario overrides from the command line (no simulation)."""
+"""coop/cli/args.py and coop/scenario/overrides.py: scenario overrides from the command line
+(no simulation)."""
 
 from __future__ import annotations
 
@@ -7,8 +8,8 @@ import argparse
 import pytest
 
 from coop.cli.args import add_scenario_arguments, scenario_options
-from coop.scenario.overrides import ScenarioOptions, load_with_overrides, parse_set
 from coop.errors import ConfigError
+from coop.scenario.overrides import ScenarioOptions, load_with_overrides, parse_set
 
 
 def args(*argv: str) -> ScenarioOptions:
@@ -18,13 +19,16 @@ def args(*argv: str) -> ScenarioOptions:
     return scenario_options(p.parse_args(list(argv)))
 
 
-@pytest.mark.parametrize("item, expected", [
-    ("robots[0].gains.k_d=10", ("robots[0].gains.k_d", 10)),
-    ("robots[1].gains.K_R = [40, 20.5, 40]", ("robots[1].gains.K_R", [40, 20.5, 40])),
-    ("velocity=difference", ("velocity", "difference")),  # a bare word is a string
-    ('velocity="oracle"', ("velocity", "oracle")),
-    ("sensing.noise_std_rad=1e-4", ("sensing.noise_std_rad", 1e-4)),
-])
+@pytest.mark.parametrize(
+    "item, expected",
+    [
+        ("robots[0].gains.k_d=10", ("robots[0].gains.k_d", 10)),
+        ("robots[1].gains.K_R = [40, 20.5, 40]", ("robots[1].gains.K_R", [40, 20.5, 40])),
+        ("velocity=difference", ("velocity", "difference")),  # a bare word is a string
+        ('velocity="oracle"', ("velocity", "oracle")),
+        ("sensing.noise_std_rad=1e-4", ("sensing.noise_std_rad", 1e-4)),
+    ],
+)
 def test_set_values_are_toml(item, expected):
     assert parse_set(item) == expected
 
@@ -49,7 +53,9 @@ def test_a_new_control_period_keeps_the_physics_timestep():
     for T in (0.002, 0.004, 0.005):
         s = load_with_overrides(args("--scenario", "short", "--control-period", str(T)))
         assert s.physics_timestep_s == pytest.approx(base.physics_timestep_s, rel=1e-12)
-    s = load_with_overrides(args("--scenario", "short", "--control-period", "0.004", "--physics-substeps", "2"))
+    s = load_with_overrides(
+        args("--scenario", "short", "--control-period", "0.004", "--physics-substeps", "2")
+    )
     assert s.physics_timestep_s == pytest.approx(0.002)  # an explicit --physics-substeps wins
 
 
@@ -58,8 +64,11 @@ def test_a_closed_stdout_ends_quietly(tmp_path):
     import subprocess
     import sys
 
-    p = subprocess.Popen([sys.executable, "-m", "coop.cli", "access", "--scenario", "short", "--out",
-                          str(tmp_path / "acc")], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "coop.cli", "access", "--scenario", "short", "--out", str(tmp_path / "acc")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     p.stdout.close()  # before the command writes a line
     err = p.stderr.read().decode()
     assert p.wait(60) == 141 and "Traceback" not in err, err

@@ -4,7 +4,6 @@ agents/constraint.py: J_phi^+, Q = I - J_phi^+ J_phi and their time derivatives 
 FaceConstraint's phi and J_phi, and its sign convention (lambda >= 0 is the push).
 """
 
-
 import mujoco
 import numpy as np
 import pytest
@@ -14,8 +13,8 @@ from agents.controller import contact_face
 from agents.robot_model import RobotModel
 from coop import models
 from coop.scenario import load_scenario
-from coop.scenarios import bundled
 from coop.scenario.task_path import TaskPath
+from coop.scenarios import bundled
 
 N = 3  # joints per arm
 #: Shapes m x n of J_phi: the paper's single face (1 x 3) and, to show the algebra is general,

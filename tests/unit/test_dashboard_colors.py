@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coop.scenarios import resolve_scenario_path
 from coop.scenario import load_scenario
+from coop.scenarios import resolve_scenario_path
 from dashboards.scene3d import SceneGeometry
 from dashboards.series import AXES, DESIRED_COLOR, MEASURED_COLOR, SeriesLogger, robot_color
 
@@ -39,8 +39,10 @@ class Recording:
 
 def rgba(batch) -> list[tuple[int, int, int, int]]:
     """Colours of a Rerun ColorBatch, as (r, g, b, a)."""
-    return [((v >> 24) & 255, (v >> 16) & 255, (v >> 8) & 255, v & 255)
-            for v in batch.as_arrow_array().to_pylist()]
+    return [
+        ((v >> 24) & 255, (v >> 16) & 255, (v >> 8) & 255, v & 255)
+        for v in batch.as_arrow_array().to_pylist()
+    ]
 
 
 def color_of(archetype) -> tuple[int, int, int, int] | None:
@@ -69,8 +71,10 @@ def test_every_robot_has_its_own_colour_on_every_measured_entity(name, robots):
     assert len(scenario.robot_names) == robots
     own = {}
     for i, r in enumerate(scenario.robot_names):
-        measured = [f"forces/{r}/f{a}/measured" for a in AXES] + [f"errors/{r}/tracking_mm",
-                                                                    f"world/forces/{r}/measured"]
+        measured = [f"forces/{r}/f{a}/measured" for a in AXES] + [
+            f"errors/{r}/tracking_mm",
+            f"world/forces/{r}/measured",
+        ]
         colours = {color_of(rec.static[e]) for e in measured}
         assert colours == {tuple(MEASURED_COLOR[i]) + (255,)}, (r, colours)
         own[r] = colours.pop()

@@ -11,7 +11,6 @@ Measured on this model and paper.toml (sampled every 10 ms), for the record:
     largest finite-difference errors: qdot_d 1.2e-9 rad/s, qddot_d 3.2e-6 rad/s^2 (at t = 70 s).
 """
 
-
 import numpy as np
 import pytest
 
@@ -19,8 +18,8 @@ from agents.desired import InverseKinematicsError, JointDesired, solve_ik
 from agents.robot_model import RobotModel
 from coop import models
 from coop.scenario import load_scenario
-from coop.scenarios import bundled
 from coop.scenario.task_path import TaskPath
+from coop.scenarios import bundled
 
 PAPER = load_scenario(bundled("paper"))
 SAMPLE_S = 0.01
@@ -74,9 +73,11 @@ def along_path(request):
         out["qddot_err"].append(np.max(np.abs((vp - vm) / (2 * H) - d.qddot_d)))
     res = {k: np.array(v) for k, v in out.items()}
     res["name"], res["robot"], res["t"] = name, robot, ts
-    print(f"{name}: min singular value {res['sigma_min'].min():.4f} m/rad, "
-          f"min |q_elbow| {np.degrees(np.abs(res['q_d'][:, 2]).min()):.2f} deg, "
-          f"max FD errors qdot {res['qdot_err'].max():.3g}, qddot {res['qddot_err'].max():.3g}")
+    print(
+        f"{name}: min singular value {res['sigma_min'].min():.4f} m/rad, "
+        f"min |q_elbow| {np.degrees(np.abs(res['q_d'][:, 2]).min()):.2f} deg, "
+        f"max FD errors qdot {res['qdot_err'].max():.3g}, qddot {res['qddot_err'].max():.3g}"
+    )
     return res
 
 

@@ -7,11 +7,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from coop.scenario.desired_force import DesiredForce
 from coop.errors import ConfigError
 from coop.scenario import ForceSegment, load_scenario
+from coop.scenario.desired_force import DesiredForce
 from coop.scenarios import bundled
-
 
 
 def paper_lambda(t: float) -> float:
@@ -37,8 +36,15 @@ def short():
 
 def test_matches_the_paper_formula_everywhere(paper):
     edges = np.array([15.0, 25.0, 65.0, 75.0])
-    t = np.concatenate([np.linspace(-1.0, 91.0, 20001), [0.0, 90.0], edges,
-                        np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf)])
+    t = np.concatenate(
+        [
+            np.linspace(-1.0, 91.0, 20001),
+            [0.0, 90.0],
+            edges,
+            np.nextafter(edges, -np.inf),
+            np.nextafter(edges, np.inf),
+        ]
+    )
     want = np.array([paper_lambda(x) for x in t])
     np.testing.assert_allclose(paper.values(t), want, rtol=0, atol=1e-12)
     np.testing.assert_allclose([paper(x) for x in t], want, rtol=0, atol=1e-12)
@@ -69,8 +75,12 @@ def test_short_profile_peaks_at_15_plus_5(short):
 
 
 def test_segment_covers_start_but_not_end_except_the_last():
-    f = DesiredForce([ForceSegment("ramp", 2.0, 3.0, 5.0, slope_N_per_s=1.0),
-                      ForceSegment("ramp", 0.0, 1.0, 1.0, slope_N_per_s=1.0)])  # any order
+    f = DesiredForce(
+        [
+            ForceSegment("ramp", 2.0, 3.0, 5.0, slope_N_per_s=1.0),
+            ForceSegment("ramp", 0.0, 1.0, 1.0, slope_N_per_s=1.0),
+        ]
+    )  # any order
     assert f(0.0) == 1.0 and f(np.nextafter(1.0, 0.0)) == pytest.approx(2.0)
     assert f(1.0) == 0.0  # end of a segment that is not the last: excluded
     assert f(2.0) == 5.0 and f(3.0) == 6.0  # the last segment includes its end

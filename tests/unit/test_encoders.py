@@ -1,6 +1,5 @@
 """plant/encoders.py: ideal, quantized and noisy joint readings."""
 
-
 import numpy as np
 import pytest
 
@@ -63,8 +62,12 @@ def test_noise_then_quantization_stays_on_the_grid():
 
 
 def test_from_scenario():
-    sc = with_overrides(load_scenario(bundled("short")), sensing__encoder_counts_per_deg=COUNTS_PER_DEG,
-                        sensing__noise_std_rad=1e-4, sensing__seed=9)
+    sc = with_overrides(
+        load_scenario(bundled("short")),
+        sensing__encoder_counts_per_deg=COUNTS_PER_DEG,
+        sensing__noise_std_rad=1e-4,
+        sensing__seed=9,
+    )
     enc = Encoders.from_scenario(sc)
     assert enc.resolution_rad == pytest.approx(np.deg2rad(RESOLUTION_DEG))
     assert enc.noise_std_rad == 1e-4

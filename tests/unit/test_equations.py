@@ -37,8 +37,8 @@ from agents.controller import contact_face, initial_joint_positions
 from agents.law import control_torque
 from agents.robot_model import RobotModel
 from coop import models
-from coop.scenarios import resolve_scenario_path
 from coop.scenario import load_scenario
+from coop.scenarios import resolve_scenario_path
 
 MODELS = ("a465", "a255")
 SCENARIO = load_scenario(resolve_scenario_path("paper"))
@@ -56,11 +56,15 @@ VELOCITY_TOL = 1e-12
 #: (7) against d/dt (5) by central differences at H_S, the largest |error| over TIMES and the 3
 #: joints [rad/s^2] (|qddot_r_hat| reaches 6.3 and 4.4 rad/s^2; the Q-dot and J^+-dot terms
 #: of (7) alone are 0.39 / 0.93 and 0.22 / 0.044 rad/s^2, so leaving one out fails by 1e6x).
-FD_QDDOT_R_TOL = {"a465": 3.9e-8,   # measured 3.087e-08
-                  "a255": 2.0e-8}   # measured 1.577e-08
+FD_QDDOT_R_TOL = {
+    "a465": 3.9e-8,  # measured 3.087e-08
+    "a255": 2.0e-8,
+}  # measured 1.577e-08
 #: pdot = J_phi qdot_o against d/dt phi(q(t)) by central differences at H_S [m/s].
-FD_PDOT_TOL = {"a465": 1.9e-10,   # measured 1.490e-10 (1.49e-08 at 10 H_S: truncation)
-               "a255": 2.3e-10}   # measured 1.851e-10 (1.85e-08 at 10 H_S)
+FD_PDOT_TOL = {
+    "a465": 1.9e-10,  # measured 1.490e-10 (1.49e-08 at 10 H_S: truncation)
+    "a255": 2.3e-10,
+}  # measured 1.851e-10 (1.85e-08 at 10 H_S)
 #: r = qdot - qdot_o against zdot + Lambda z, zdot by central differences at H_S [rad/s].
 FD_R_TOL = 5.0e-11  # measured 4.02e-11 (a465), 4.03e-11 (a255)
 #: (11) against MuJoCo + CRBA, torques of O(10..100) N m: measured at most 5.7e-14 N m (a465)
@@ -81,7 +85,7 @@ class Sines:
         return self.a * self.w * np.cos(self.w * t + self.ph)
 
     def dd(self, t: float) -> np.ndarray:
-        return -self.a * self.w ** 2 * np.sin(self.w * t + self.ph)
+        return -self.a * self.w**2 * np.sin(self.w * t + self.ph)
 
 
 class Arm:
@@ -113,8 +117,16 @@ class Arm:
         """(5) along the trajectory, estimates exact unless q_hat is given."""
         q = self.q(t)
         p, o = self.orth(q, self.q.d(t))
-        return reference.qdot_r(o, self.q_d.d(t), q if q_hat is None else q_hat, self.q_d(t),
-                                self.Lambda, self.p_d.d(t), self.beta, self.delta_p(p, t))
+        return reference.qdot_r(
+            o,
+            self.q_d.d(t),
+            q if q_hat is None else q_hat,
+            self.q_d(t),
+            self.Lambda,
+            self.p_d.d(t),
+            self.beta,
+            self.delta_p(p, t),
+        )
 
     def qddot_r_hat(self, t: float):
         """(7) with exact estimates: q_hat = q, qdot_hat = qdot, z = 0, qdot_o = qdot (8)."""
@@ -122,9 +134,20 @@ class Arm:
         qdot_o = reference.qdot_o(qdot, self.Lambda, np.zeros(3))
         p, o = self.orth(q, qdot_o)
         pdot = o.J_phi @ qdot_o
-        return o, reference.qddot_r_hat(o, self.q_d.dd(t), qdot, self.q_d.d(t), q, self.q_d(t),
-                                        self.Lambda, self.p_d.dd(t), pdot, self.p_d.d(t), self.beta,
-                                        self.delta_p(p, t))
+        return o, reference.qddot_r_hat(
+            o,
+            self.q_d.dd(t),
+            qdot,
+            self.q_d.d(t),
+            q,
+            self.q_d(t),
+            self.Lambda,
+            self.p_d.dd(t),
+            pdot,
+            self.p_d.d(t),
+            self.beta,
+            self.delta_p(p, t),
+        )
 
 
 @pytest.fixture(scope="module", params=MODELS)
@@ -143,8 +166,12 @@ def test_orthogonality_on_the_arm(arm):
     for t in TIMES:
         _, o = arm.orth(arm.q(t), arm.q.d(t))
         assert np.linalg.norm(o.J_phi) > 0.1  # [m/rad]: the arm is far from a singularity
-        for product, target in ((o.Q @ o.J_plus, 0.0), (o.J_phi @ o.Q, 0.0),
-                                (o.Q @ o.J_phi.T, 0.0), (o.J_phi @ o.J_plus, np.eye(1))):
+        for product, target in (
+            (o.Q @ o.J_plus, 0.0),
+            (o.J_phi @ o.Q, 0.0),
+            (o.Q @ o.J_phi.T, 0.0),
+            (o.J_phi @ o.J_plus, np.eye(1)),
+        ):
             err = np.abs(product - target).max()
             worst = max(worst, err)
             assert err < IDENTITY_TOL, (t, err)
@@ -180,9 +207,23 @@ def test_qdot_r_in_free_motion():
     q_hat, q_d, qdot_d = np.array([0.1, 0.4, 1.2]), np.array([0.12, 0.35, 1.25]), np.array([0.3, -0.2, 0.1])
     got = reference.qdot_r(o, qdot_d, q_hat, q_d, 21.0, np.zeros(1), 20.0, np.zeros(1))
     np.testing.assert_array_equal(got, qdot_d - 21.0 * (q_hat - q_d))
-    acc = reference.qddot_r_hat(o, np.array([1.0, 2.0, 3.0]), np.array([0.2, 0.1, 0.0]), qdot_d, q_hat,
-                                q_d, 21.0, np.zeros(1), np.zeros(1), np.zeros(1), 20.0, np.zeros(1))
-    np.testing.assert_array_equal(acc, np.array([1.0, 2.0, 3.0]) - 21.0 * (np.array([0.2, 0.1, 0.0]) - qdot_d))
+    acc = reference.qddot_r_hat(
+        o,
+        np.array([1.0, 2.0, 3.0]),
+        np.array([0.2, 0.1, 0.0]),
+        qdot_d,
+        q_hat,
+        q_d,
+        21.0,
+        np.zeros(1),
+        np.zeros(1),
+        np.zeros(1),
+        20.0,
+        np.zeros(1),
+    )
+    np.testing.assert_array_equal(
+        acc, np.array([1.0, 2.0, 3.0]) - 21.0 * (np.array([0.2, 0.1, 0.0]) - qdot_d)
+    )
 
 
 def test_qddot_r_hat_is_the_time_derivative_of_qdot_r(arm):
@@ -197,8 +238,10 @@ def test_qddot_r_hat_is_the_time_derivative_of_qdot_r(arm):
         # the rate terms of (7) are large enough that leaving either out fails
         assert np.abs(o.Q_dot).max() > 1e-2 and np.abs(o.J_plus_dot).max() > 1e-2
     worst = max(errs)
-    print(f"{arm.name}: worst |qddot_r_hat - d/dt qdot_r| {worst:.4g} rad/s^2 at h = {H_S} s, "
-          f"{max(coarse):.4g} at 10 h")
+    print(
+        f"{arm.name}: worst |qddot_r_hat - d/dt qdot_r| {worst:.4g} rad/s^2 at h = {H_S} s, "
+        f"{max(coarse):.4g} at 10 h"
+    )
     assert worst < FD_QDDOT_R_TOL[arm.name], worst
     assert 90 < max(coarse) / worst < 110  # measured 100.09 (a465), 100.11 (a255)
 
@@ -272,8 +315,9 @@ def test_control_torque_is_equation_11(arm, mass_scale, damping_scale):
         q = rng.uniform(robot.q_lower, robot.q_upper)
         qdot_r, qddot_r, qdot_o = rng.normal(size=3), rng.normal(size=3) * 5, rng.normal(size=3)
         lambda_d = np.array([30.0])
-        expected, J_phi_mj, bias = _law_by_mujoco(m, d, robot.inertia(q), q, qdot_r, qddot_r, qdot_o,
-                                                   arm.K_R, arm.face.normal, lambda_d)
+        expected, J_phi_mj, bias = _law_by_mujoco(
+            m, d, robot.inertia(q), q, qdot_r, qddot_r, qdot_o, arm.K_R, arm.face.normal, lambda_d
+        )
         _, J = robot.tip_jacobian(q)
         J_phi = arm.face.jacobian(J)
         np.testing.assert_allclose(J_phi, J_phi_mj, rtol=0, atol=IDENTITY_TOL)
@@ -297,6 +341,7 @@ def test_control_torque_in_free_motion(arm):
     q, qdot_r, qddot_r, qdot_o = arm.q(1.0), arm.q.d(1.0), arm.q.dd(1.0), arm.q.d(1.0) + 0.2
     o = free_motion(3)
     tau = control_torque(robot, q, qdot_r, qddot_r, qdot_o, arm.K_R, o.J_phi, np.zeros(1))
-    expected, _, _ = _law_by_mujoco(m, d, robot.inertia(q), q, qdot_r, qddot_r, qdot_o, arm.K_R,
-                                    arm.face.normal, np.zeros(1))
+    expected, _, _ = _law_by_mujoco(
+        m, d, robot.inertia(q), q, qdot_r, qddot_r, qdot_o, arm.K_R, arm.face.normal, np.zeros(1)
+    )
     np.testing.assert_allclose(tau, expected, rtol=0, atol=TORQUE_TOL)

@@ -17,11 +17,16 @@ import numpy as np
 import pytest
 
 from coop import models
-from coop.scenarios import resolve_scenario_path
-from coop.analysis.gains_study import (JOINT_SAMPLES, SEED, gains_rows, joint_space_inertia_eigs,
-                              theorem1_check)
+from coop.analysis.gains_study import (
+    JOINT_SAMPLES,
+    SEED,
+    gains_rows,
+    joint_space_inertia_eigs,
+    theorem1_check,
+)
 from coop.scenario import load_scenario
 from coop.scenario.io import scenario_from_dict, scenario_to_dict
+from coop.scenarios import resolve_scenario_path
 
 #: min lambda_min(H(q)) over the JOINT_SAMPLES = 20000 seeded configurations [kg m^2] (measured;
 #: the path of short.toml and paper.toml gives larger ones: 0.26750 and 0.12110).
@@ -49,29 +54,39 @@ def test_paper_gains_by_hand():
     assert (c.holds_20, c.holds_21) == (True, False)
 
 
-@pytest.mark.parametrize("K_R,holds", [
-    ((0.5, 80.0, 80.0), False),   # one joint below 1 is enough to break (20)
-    ((1.0, 80.0, 80.0), False),   # the boundary: (20) needs mu_1 + 1 + delta with delta > 0
-    ((1.001, 80.0, 80.0), True),
-    ((80.0, 80.0, 80.0), True),
-])
+@pytest.mark.parametrize(
+    "K_R,holds",
+    [
+        ((0.5, 80.0, 80.0), False),  # one joint below 1 is enough to break (20)
+        ((1.0, 80.0, 80.0), False),  # the boundary: (20) needs mu_1 + 1 + delta with delta > 0
+        ((1.001, 80.0, 80.0), True),
+        ((80.0, 80.0, 80.0), True),
+    ],
+)
 def test_condition_20_is_flagged(K_R, holds):
     assert theorem1_check(K_R, 1000.0, 1.0).holds_20 is holds
 
 
-@pytest.mark.parametrize("k_d,holds", [
-    (12.0, False),     # the paper's
-    (483.7, False),    # just below 80 / lambda_h = 483.7596
-    (483.8, True),     # just above
-    (600.0, True),     # margin 600 x 0.1653714 - 80 = 19.222844
-])
+@pytest.mark.parametrize(
+    "k_d,holds",
+    [
+        (12.0, False),  # the paper's
+        (483.7, False),  # just below 80 / lambda_h = 483.7596
+        (483.8, True),  # just above
+        (600.0, True),  # margin 600 x 0.1653714 - 80 = 19.222844
+    ],
+)
 def test_condition_21_is_flagged(k_d, holds):
     c = theorem1_check((80.0, 80.0, 80.0), k_d, LAMBDA_H["a465"])
     assert c.holds_21 is holds
     assert c.margin_21 == pytest.approx(k_d * LAMBDA_H["a465"] - 80.0, rel=REL)
     # (21) is set by the largest gain: raising one joint's K_R is enough to break it
-    assert theorem1_check((80.0, 80.0, 80.0 + 1.1 * max(c.margin_21, 0.0) + 1e-9), k_d,
-                          LAMBDA_H["a465"]).holds_21 is False
+    assert (
+        theorem1_check(
+            (80.0, 80.0, 80.0 + 1.1 * max(c.margin_21, 0.0) + 1e-9), k_d, LAMBDA_H["a465"]
+        ).holds_21
+        is False
+    )
 
 
 def test_lambda_h_must_be_positive():
@@ -83,7 +98,8 @@ def test_lambda_h_must_be_positive():
 def test_lambda_h_against_mujoco(name):
     """lambda_min(H(q)) of Pinocchio's CRBA (armature included) over the study's seeded samples
     equals that of MuJoCo's mass matrix (mj_fullM) at the same q, to 1e-12 kg m^2 (measured
-    5.3e-16 for the a465, 3.3e-16 for the a255: rounding); the first 2000 samples of the 20000 are compared, and the 20000 give LAMBDA_H."""
+    5.3e-16 for the a465, 3.3e-16 for the a255: rounding); the first 2000 samples of the 20000
+    are compared, and the 20000 give LAMBDA_H."""
     n = 2000
     lo_pin, _ = joint_space_inertia_eigs(name, n=n)
     m = mujoco.MjModel.from_xml_path(str(models.model_path(name)))
@@ -117,12 +133,33 @@ def test_study_rows_for_the_paper_gains_and_for_violating_ones():
     header, rows, _ = gains_rows(load_scenario(resolve_scenario_path("short")))
     col = {h: i for i, h in enumerate(header)}
     by = {r[0]: r for r in rows}
-    assert by["a465"][2:] == ["80", "80", "12", "0.26750", "1.23368", "0.16537", "1.9845", "-78.016",
-                              "483.8", "True", "False"]
-    assert by["a255"][2:] == ["20", "40", "12", "0.12110", "0.61123", "0.06616", "0.7939", "-39.206",
-                              "604.6", "True", "False"]
-    _, rows, _ = gains_rows(_short_with_gains({"a465": {"K_R": [0.5, 80.0, 80.0]},
-                                               "a255": {"k_d": 700.0}}))
+    assert by["a465"][2:] == [
+        "80",
+        "80",
+        "12",
+        "0.26750",
+        "1.23368",
+        "0.16537",
+        "1.9845",
+        "-78.016",
+        "483.8",
+        "True",
+        "False",
+    ]
+    assert by["a255"][2:] == [
+        "20",
+        "40",
+        "12",
+        "0.12110",
+        "0.61123",
+        "0.06616",
+        "0.7939",
+        "-39.206",
+        "604.6",
+        "True",
+        "False",
+    ]
+    _, rows, _ = gains_rows(_short_with_gains({"a465": {"K_R": [0.5, 80.0, 80.0]}, "a255": {"k_d": 700.0}}))
     by = {r[0]: r for r in rows}
     assert by["a465"][col["(20) lambda_min(K_R) > 1"]] == "False"
     assert by["a465"][col["(21) k_d lambda_h > lambda_max(K_R)"]] == "False"

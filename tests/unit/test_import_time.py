@@ -12,8 +12,16 @@ import pytest
 
 #: The modules that compute (the paper's law, the plant's physics): the bus is the process
 #: modules' business (agents.process, plant.process, plant.zenoh_exchange).
-NO_ZENOH = ["agents.controller", "agents.node", "agents.velocity", "plant.loop", "plant.plant",
-            "plant.scene", "coop.launch.inproc", "coop.cli"]
+NO_ZENOH = [
+    "agents.controller",
+    "agents.node",
+    "agents.velocity",
+    "plant.loop",
+    "plant.plant",
+    "plant.scene",
+    "coop.launch.inproc",
+    "coop.cli",
+]
 
 
 @pytest.mark.parametrize("module", NO_ZENOH)

@@ -9,16 +9,15 @@ errors are made large, so a wrong window shows.
 Tolerances: 1e-9 relative (the values are sums of a few thousand float64 terms).
 """
 
-
 import numpy as np
 import pytest
 
 from coop import models
-from coop.scenario.desired_force import DesiredForce
 from coop.results.metrics import OFF_STAND_M, force_window, object_metrics, robot_metrics
 from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict
-from coop.scenarios import bundled
+from coop.scenario.desired_force import DesiredForce
 from coop.scenario.task_path import TaskPath
+from coop.scenarios import bundled
 
 SHORT = load_scenario(bundled("short"))
 REL = 1e-9
@@ -85,7 +84,10 @@ def test_sinusoidal_force_error_rms():
 def test_object_held_and_slip():
     truth = synthetic_truth()
     t = truth["t"]
-    assert object_metrics(SHORT, truth) == {"object_held": True, "object_slip_mm": pytest.approx(0.0, abs=1e-9)}
+    assert object_metrics(SHORT, truth) == {
+        "object_held": True,
+        "object_slip_mm": pytest.approx(0.0, abs=1e-9),
+    }
     # the object moves 1.5 mm along y relative to the fingertips late in the circle
     truth["object.pos"][_in(t, 3.5, 4.0), 1] += 0.0015
     m = object_metrics(SHORT, truth)
@@ -131,8 +133,13 @@ def test_not_held_when_the_object_stays_on_its_stand():
 
 def test_force_window_without_a_sine_is_the_non_zero_desired_force():
     d = scenario_to_dict(SHORT)
-    d["force"]["segments"][1] = {"kind": "ramp", "start_s": 3.0, "end_s": 4.0, "value_N": 15.0,
-                                 "slope_N_per_s": 0.0}
+    d["force"]["segments"][1] = {
+        "kind": "ramp",
+        "start_s": 3.0,
+        "end_s": 4.0,
+        "value_N": 15.0,
+        "slope_N_per_s": 0.0,
+    }
     sc = scenario_from_dict(d)
     assert not any(s.kind == "sine" for s in sc.force_segments)
     t = np.arange(sc.n_steps) * sc.control_period_s

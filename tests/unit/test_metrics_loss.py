@@ -60,7 +60,7 @@ def test_whole_run_tracking_peak_and_divergence_time():
     assert m["track_max_run_mm"] == pytest.approx(0.0, abs=1e-9) and m["track_diverged_s"] is None
     # free motion (before the circles, outside the windowed figures): 5 mm at 0.5 s, 12 mm from 1.25 s
     truth["a465.tip_pos"][int(np.searchsorted(t, 0.5)), 2] += 0.005
-    truth["a465.tip_pos"][int(np.searchsorted(t, 1.25)):int(np.searchsorted(t, 1.5)), 0] += 0.012
+    truth["a465.tip_pos"][int(np.searchsorted(t, 1.25)) : int(np.searchsorted(t, 1.5)), 0] += 0.012
     m = robot_metrics(SHORT, truth, "a465")
     assert m["track_max_run_mm"] == pytest.approx(12.0, rel=1e-9)
     assert m["track_diverged_s"] == pytest.approx(1.25, abs=1e-9)

@@ -4,7 +4,8 @@ Identities (tolerance 1e-12 unless stated): every vertex satisfies every face in
 m_j . v <= d_j and lies on exactly 3 faces (box and triangular prism: each vertex is a corner
 of 3 faces); the inward normals of an equilateral triangle's sides sum to zero; each side's
 offset is the inradius. The compiled MuJoCo prism has the mass (1e-9 relative) and inertia
-(1e-6 relative: the vertices are written to 7 digits) of the closed form: an equilateral triangular prism of side a and height H has
+(1e-6 relative: the vertices are written to 7 digits) of the closed form: an equilateral
+triangular prism of side a and height H has
 I_zz = m a^2 / 12 and I_xx = I_yy = m (a^2 / 24 + H^2 / 12) about its centroid.
 """
 
@@ -13,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from coop.scenario import object_geometry as og
 from coop.errors import ConfigError
-from coop.scenario import load_scenario, scenario_to_dict, scenario_from_dict, with_overrides
+from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
+from coop.scenario import object_geometry as og
 from coop.scenarios import bundled
 
 PAPER = load_scenario(bundled("paper"))
@@ -43,8 +44,10 @@ def test_equilateral_prism_normals_balance_and_offsets_are_the_inradius():
 
 @pytest.mark.parametrize("scenario", [PAPER, THREE], ids=["box", "prism"])
 def test_every_robot_touches_a_distinct_face(scenario):
-    faces = [og.contact_face(scenario.object, r.contact_offset_m, r.push_direction_in_world)
-             for r in scenario.robots]
+    faces = [
+        og.contact_face(scenario.object, r.contact_offset_m, r.push_direction_in_world)
+        for r in scenario.robots
+    ]
     assert None not in faces and len(set(faces)) == len(faces)
 
 
@@ -70,14 +73,19 @@ def test_polygon_orientation():
     assert not og.polygon_is_convex_ccw(np.array([[0, 0], [2, 0], [1, 0.2], [1, 2]]))  # reflex at (1, 0.2)
 
 
-@pytest.mark.parametrize("change, field", [
-    ({"object.prism_vertices_xy_m": [[0.3, 0.0], [-0.15, 0.26]]}, "object.prism_vertices_xy_m"),
-    ({"object.prism_vertices_xy_m": [[0.2992, 0.0], [-0.1496, -0.2591148], [-0.1496, 0.2591148]]},
-     "object.prism_vertices_xy_m"),
-    ({"object.half_height_m": 0.0}, "object.half_height_m"),
-    ({"object.shape": "sphere"}, "object.shape"),
-    ({"robots[1].contact_offset_m": [0.08, 0.13, 0.0]}, "robots[1].contact_offset_m"),
-])
+@pytest.mark.parametrize(
+    "change, field",
+    [
+        ({"object.prism_vertices_xy_m": [[0.3, 0.0], [-0.15, 0.26]]}, "object.prism_vertices_xy_m"),
+        (
+            {"object.prism_vertices_xy_m": [[0.2992, 0.0], [-0.1496, -0.2591148], [-0.1496, 0.2591148]]},
+            "object.prism_vertices_xy_m",
+        ),
+        ({"object.half_height_m": 0.0}, "object.half_height_m"),
+        ({"object.shape": "sphere"}, "object.shape"),
+        ({"robots[1].contact_offset_m": [0.08, 0.13, 0.0]}, "robots[1].contact_offset_m"),
+    ],
+)
 def test_bad_objects_are_one_sentence_config_errors(change, field):
     with pytest.raises(ConfigError) as err:
         with_overrides(THREE, **change)

@@ -30,8 +30,7 @@ import numpy as np
 import pytest
 
 from agents.observer import Observer
-from agents.velocity import (DifferenceVelocity, ObserverVelocity, OracleVelocity,
-                             make_velocity_source)
+from agents.velocity import DifferenceVelocity, ObserverVelocity, OracleVelocity, make_velocity_source
 from coop.errors import ConfigError
 
 LAMBDA, K_D = 21.0, 12.0  # the a465's gains (paper section 4)
@@ -193,8 +192,9 @@ def test_observer_integrates_over_skipped_periods(periods):
     np.testing.assert_array_equal(skipping.qdot_o_hat, long_period.qdot_o_hat)
     z, qdot_hat = Observer(q0, LAMBDA, K_D, T).outputs(q)
     np.testing.assert_allclose(skipping.q_hat, q0 + periods * T * qdot_hat, rtol=0, atol=1e-15)
-    np.testing.assert_allclose(skipping.qdot_o_hat, periods * T * (qddot + K_D * LAMBDA * z),
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        skipping.qdot_o_hat, periods * T * (qddot + K_D * LAMBDA * z), rtol=0, atol=1e-15
+    )
 
 
 @pytest.mark.parametrize("periods", [2, 5])

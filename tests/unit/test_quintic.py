@@ -50,9 +50,15 @@ def test_rest_to_rest_is_the_minimum_jerk_polynomial():
     t = np.linspace(1.0, 15.0, 1001)
     tau = ((t - 1.0) / 14.0)[:, None]
     p, v, a = seg.sample(t)
-    np.testing.assert_allclose(p, p0 + (p1 - p0) * (10 * tau**3 - 15 * tau**4 + 6 * tau**5), rtol=0, atol=1e-12)
-    np.testing.assert_allclose(v, (p1 - p0) * (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / 14.0, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a, (p1 - p0) * (60 * tau - 180 * tau**2 + 120 * tau**3) / 14.0**2, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        p, p0 + (p1 - p0) * (10 * tau**3 - 15 * tau**4 + 6 * tau**5), rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        v, (p1 - p0) * (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / 14.0, rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        a, (p1 - p0) * (60 * tau - 180 * tau**2 + 120 * tau**3) / 14.0**2, rtol=0, atol=1e-12
+    )
 
 
 def test_coefficients_of_rest_to_rest():

@@ -73,5 +73,6 @@ def test_inertia_is_spd_and_equals_mujoco_full_mass_matrix(name, robot):
         # H a = RNEA(q, 0, a) - g(q)
         a = np.array([0.4, -1.1, 2.0])
         zero = np.zeros(robot.n)
-        np.testing.assert_allclose(H_q @ a, robot.inverse_dynamics(q, zero, a) - robot.inverse_dynamics(q, zero, zero),
-                                   atol=1e-10)
+        np.testing.assert_allclose(
+            H_q @ a, robot.inverse_dynamics(q, zero, a) - robot.inverse_dynamics(q, zero, zero), atol=1e-10
+        )

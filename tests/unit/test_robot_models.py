@@ -92,7 +92,7 @@ def test_total_mass(name):
     # Pinocchio: the moving links' masses equal MuJoCo's (a body read as massless would show).
     robot = RobotModel(name)
     moving_pin = sum(robot.model.inertias[j].mass for j in range(1, robot.model.njoints))
-    moving_mj = float(m.body_mass[m.jnt_bodyid[0]:].sum())  # waist, upper arm, forearm, tool
+    moving_mj = float(m.body_mass[m.jnt_bodyid[0] :].sum())  # waist, upper arm, forearm, tool
     assert moving_pin == pytest.approx(moving_mj, abs=1e-12)
 
 

@@ -13,8 +13,8 @@ import sys
 
 import pytest
 
-from coop.runtime import rt_priority
 from coop.errors import ConfigError
+from coop.runtime import rt_priority
 
 
 def test_default_is_fifo_in_realtime_only():
@@ -32,12 +32,13 @@ def test_out_of_range_is_a_config_error(bad):
 
 
 IMPORT = "import os, resource; from coop.runtime import rt_priority as r; "
-APPLY = ("got = r.apply(r.requested('realtime', 5), 'test'); "
-         "print(got, r.current())")
+APPLY = "got = r.apply(r.requested('realtime', 5), 'test'); print(got, r.current())"
 #: Drop root in the child after the imports (nobody may not read the interpreter's library)
 #: and before the call: no right to SCHED_FIFO any more.
-DROP_ROOT = ("resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0)); "
-             "os.setgroups([]); os.setgid(65534); os.setuid(65534); ")
+DROP_ROOT = (
+    "resource.setrlimit(resource.RLIMIT_RTPRIO, (0, 0)); "
+    "os.setgroups([]); os.setgid(65534); os.setuid(65534); "
+)
 
 
 def _fifo_grantable() -> str | None:
@@ -46,12 +47,17 @@ def _fifo_grantable() -> str | None:
         return f"SCHED_FIFO is Linux's; this is {sys.platform}"
     if os.geteuid() != 0:
         return f"not root (euid {os.geteuid()}): SCHED_FIFO needs root, CAP_SYS_NICE or an rtprio limit"
-    probe = subprocess.run([sys.executable, "-c",
-                            "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"],
-                           capture_output=True, text=True, timeout=30)
+    probe = subprocess.run(
+        [sys.executable, "-c", "import os; os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))"],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     if probe.returncode != 0:
-        return ("root, but the kernel refuses SCHED_FIFO here (a container without CAP_SYS_NICE?): "
-                + probe.stderr.strip().splitlines()[-1])
+        return (
+            "root, but the kernel refuses SCHED_FIFO here (a container without CAP_SYS_NICE?): "
+            + probe.stderr.strip().splitlines()[-1]
+        )
     return None
 
 
@@ -80,5 +86,6 @@ def test_apply_without_the_right_runs_normally_and_says_why():
     got, current, err = _run(code)
     assert (got, current) == (0, 0)
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("coop test: running with normal scheduling, "
-                                                   "SCHED_FIFO 5 was refused"), err
+    assert len(lines) == 1 and lines[0].startswith(
+        "coop test: running with normal scheduling, SCHED_FIFO 5 was refused"
+    ), err

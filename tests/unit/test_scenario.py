@@ -3,17 +3,16 @@
 import copy
 import dataclasses
 import math
-import tomllib
 
 import numpy as np
 import pytest
 import tomli_w
+import tomllib
 from hypothesis import given
 from hypothesis import strategies as st
 
 from coop.errors import ConfigError
-from coop.scenario import (Scenario, load_scenario, scenario_from_dict, scenario_to_dict,
-                           with_overrides)
+from coop.scenario import Scenario, load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
 from coop.scenarios import bundled
 
 PAPER_FILE, SHORT_FILE = bundled("paper"), bundled("short")
@@ -35,7 +34,12 @@ def short() -> Scenario:
 
 
 def test_paper_values(paper):
-    assert (paper.name, paper.duration_s, paper.control_period_s, paper.velocity) == ("paper", 90.0, 0.001, "observer")
+    assert (paper.name, paper.duration_s, paper.control_period_s, paper.velocity) == (
+        "paper",
+        90.0,
+        0.001,
+        "observer",
+    )
     assert paper.n_steps == 90000 and paper.physics_timestep_s == 0.0005
     assert paper.robot_names == ("a465", "a255")
     a465, a255 = paper.robot("a465"), paper.robot("a255")
@@ -72,8 +76,9 @@ def test_phases_and_constrained(paper):
 def test_short_is_the_paper_compressed(paper, short):
     assert short.duration_s == 6.0 and short.n_steps == 6000
     # same arms, placement and object geometry; gains and mass may be tuned per scenario
-    assert [dataclasses.replace(r, gains=None) for r in short.robots] == \
-        [dataclasses.replace(r, gains=None) for r in paper.robots]
+    assert [dataclasses.replace(r, gains=None) for r in short.robots] == [
+        dataclasses.replace(r, gains=None) for r in paper.robots
+    ]
     assert dataclasses.replace(short.object, mass_kg=0.0) == dataclasses.replace(paper.object, mass_kg=0.0)
     assert [p.name for p in short.phases] == [p.name for p in paper.phases]
     assert [p.constrained for p in short.phases] == [p.constrained for p in paper.phases]
@@ -84,7 +89,9 @@ def test_short_is_the_paper_compressed(paper, short):
     assert short.phase_at(P.circle_start_s).name == "circles"
     assert short.phase_at(P.circle_end_s).name == short.phase_at(P.put_down_start_s).name == "put_down"
     assert short.phase_at(P.put_down_end_s).name == "return" and P.return_end_s <= short.duration_s
-    assert (P.circle_end_s - P.circle_start_s) * P.circle_omega_rad_s == pytest.approx(2 * math.pi)  # one circle
+    assert (P.circle_end_s - P.circle_start_s) * P.circle_omega_rad_s == pytest.approx(
+        2 * math.pi
+    )  # one circle
     for seg in short.force_segments:  # the force acts while constrained only
         assert short.constrained_at(seg.start_s) and short.constrained_at(seg.end_s - 1e-9)
 
@@ -107,8 +114,14 @@ def test_overrides_revalidate_and_leave_the_original(paper):
     assert (s.velocity, s.control_period_s, s.n_steps) == ("difference", 0.002, 45000)
     assert paper.velocity == "observer"
     s = with_overrides(paper, sensing__seed=7, **{"robots[1].gains.k_d": 10.0, "robots[0].gains.K_R[2]": 60})
-    assert s.sensing.seed == 7 and s.robot("a255").gains.k_d == 10.0 and s.robot("a465").gains.K_R == (80, 80, 60)
-    with pytest.raises(ConfigError, match="velocity = 'fast' is invalid: use one of observer, difference, oracle"):
+    assert (
+        s.sensing.seed == 7
+        and s.robot("a255").gains.k_d == 10.0
+        and s.robot("a465").gains.K_R == (80, 80, 60)
+    )
+    with pytest.raises(
+        ConfigError, match="velocity = 'fast' is invalid: use one of observer, difference, oracle"
+    ):
         with_overrides(paper, velocity="fast")
     with pytest.raises(ConfigError, match="^control_period_s = -0.001 is invalid"):
         with_overrides(paper, control_period_s=-0.001)
@@ -128,6 +141,7 @@ def test_any_number_of_robots():
 
 def _set(path: str, value):
     """A mutation of the raw paper dict: set (or, with value ..., delete) the dotted path."""
+
     def mutate(d):
         keys = [int(k) if k.isdigit() else k for k in path.replace("[", ".").replace("]", "").split(".")]
         node = d
@@ -137,6 +151,7 @@ def _set(path: str, value):
             del node[keys[-1]]
         else:
             node[keys[-1]] = value
+
     return mutate
 
 
@@ -149,11 +164,19 @@ BAD = [  # (mutation, field the error must name, words the fix must contain)
     (_set("robots[0].gains.k_d", 0), "robots[0].gains.k_d", "> 0"),
     (_set("robots[0].gains.beta", "1"), "robots[0].gains.beta", "number"),
     (_set("robots[0].gains.gamma", 1.0), "robots[0].gains.gamma", "allowed keys are Lambda, K_R, k_d, beta"),
-    (_set("robots[1].push_direction_in_world", [-1.0, 0.1, 0.0]), "robots[1].push_direction_in_world", "unit"),
+    (
+        _set("robots[1].push_direction_in_world", [-1.0, 0.1, 0.0]),
+        "robots[1].push_direction_in_world",
+        "unit",
+    ),
     (_set("robots[1].name", "a465"), "robots[1].name", "unique"),
     (_set("robots[0].model", "ur5"), "robots[0].model", "a465, a255"),
     (_set("robots[0].ik_seed_rad", [0.0, 0.4]), "robots[0].ik_seed_rad", "exactly 3"),
-    (_set("robots[0].base_pos_in_world_m", [0.0, 0.0, 0.0, 0.0]), "robots[0].base_pos_in_world_m", "exactly 3"),
+    (
+        _set("robots[0].base_pos_in_world_m", [0.0, 0.0, 0.0, 0.0]),
+        "robots[0].base_pos_in_world_m",
+        "exactly 3",
+    ),
     (_set("robots[0].initial_tip_pos_in_world_m", ...), "robots[0].initial_tip_pos_in_world_m", "required"),
     (_set("robots", []), "robots", "non-empty"),
     (_set("duration_s", 0.0), "duration_s", "> 0"),
@@ -216,8 +239,12 @@ def test_load_errors(tmp_path):
         load_scenario(bad)
 
 
-@given(seed=st.integers(0, 2**31), noise=st.floats(0.0, 1e-2), counts=st.floats(0.0, 1000.0),
-       velocity=st.sampled_from(["observer", "difference", "oracle"]))
+@given(
+    seed=st.integers(0, 2**31),
+    noise=st.floats(0.0, 1e-2),
+    counts=st.floats(0.0, 1000.0),
+    velocity=st.sampled_from(["observer", "difference", "oracle"]),
+)
 def test_round_trip_with_any_valid_sensing(seed, noise, counts, velocity):
     d = raw()
     d["sensing"] = {"encoder_counts_per_deg": counts, "noise_std_rad": noise, "seed": seed}

@@ -1,10 +1,9 @@
 """coop/scenario.py: the optional fields of the delay and mismatch studies, their defaults and
 their one-sentence errors (torque_delay_periods; robots[i].model_error)."""
 
-import tomllib
-
 import pytest
 import tomli_w
+import tomllib
 
 from coop.errors import ConfigError
 from coop.scenario import ModelError, load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
@@ -29,11 +28,18 @@ def test_round_trip_and_partial_table():
     assert scenario_from_dict(d).robots[1].model_error == ModelError(1.0, 0.0)
 
 
-@pytest.mark.parametrize("field, value", [
-    ("torque_delay_periods", -1), ("torque_delay_periods", 1.5), ("torque_delay_periods", True),
-    ("robots[0].model_error.mass_scale", 0.0), ("robots[0].model_error.mass_scale", -0.5),
-    ("robots[1].model_error.damping_scale", -0.1), ("robots[1].model_error.damping_scale", "x"),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("torque_delay_periods", -1),
+        ("torque_delay_periods", 1.5),
+        ("torque_delay_periods", True),
+        ("robots[0].model_error.mass_scale", 0.0),
+        ("robots[0].model_error.mass_scale", -0.5),
+        ("robots[1].model_error.damping_scale", -0.1),
+        ("robots[1].model_error.damping_scale", "x"),
+    ],
+)
 def test_bad_values_name_the_field(field, value):
     with pytest.raises(ConfigError) as err:
         with_overrides(SHORT, **{field: value})

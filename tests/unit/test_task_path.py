@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from coop.errors import ConfigError
-from coop.scenario import load_scenario, scenario_to_dict, scenario_from_dict, with_overrides
-from coop.scenarios import bundled
+from coop.scenario import load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
 from coop.scenario.task_path import TaskPath
+from coop.scenarios import bundled
 
 RADIUS = 0.0125  # a fingertip sphere radius [m]; any value >= 0 works
 PAPER = load_scenario(bundled("paper"))
@@ -62,10 +62,15 @@ def test_circle_is_the_paper_formula(robot, x_paper, sign):
     np.testing.assert_allclose(p[:, 0], x_paper + sign * RADIUS, rtol=0, atol=1e-12)
     np.testing.assert_allclose(p[:, 1], 0.0095 * np.sin(w * (t - 20)), rtol=0, atol=1e-12)
     np.testing.assert_allclose(p[:, 2], 0.635 + 0.0095 * np.cos(w * (t - 20)) - 0.0095, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(v[:, 1:], 0.0095 * w * np.stack([np.cos(w * (t - 20)), -np.sin(w * (t - 20))], 1),
-                               rtol=0, atol=1e-12)
-    np.testing.assert_allclose(a[:, 1:], -0.0095 * w * w * np.stack([np.sin(w * (t - 20)), np.cos(w * (t - 20))], 1),
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(
+        v[:, 1:], 0.0095 * w * np.stack([np.cos(w * (t - 20)), -np.sin(w * (t - 20))], 1), rtol=0, atol=1e-12
+    )
+    np.testing.assert_allclose(
+        a[:, 1:],
+        -0.0095 * w * w * np.stack([np.sin(w * (t - 20)), np.cos(w * (t - 20))], 1),
+        rtol=0,
+        atol=1e-12,
+    )
     np.testing.assert_allclose(v[:, 0], 0.0, atol=1e-15)
 
 
@@ -100,8 +105,11 @@ def test_end_states_and_hold_offset():
             np.testing.assert_allclose(path(t)[0], path.grasp_centre(t)[0] + offset, atol=1e-15)
         # at the grasp the sphere touches the face at the contact point, box on the stand
         contact_x = 0.5530 if robot == "a465" else 0.8522
-        np.testing.assert_allclose(path(15.0)[0] + RADIUS * np.array(spec.push_direction_in_world),
-                                   [contact_x, 0.0, 0.605], atol=1e-12)
+        np.testing.assert_allclose(
+            path(15.0)[0] + RADIUS * np.array(spec.push_direction_in_world),
+            [contact_x, 0.0, 0.605],
+            atol=1e-12,
+        )
         np.testing.assert_allclose(path.grasp_centre(19.0)[0], [0.7026, 0.0, 0.635], atol=1e-12)
         np.testing.assert_allclose(path.grasp_centre(80.0)[0], [0.7026, 0.0, 0.605], atol=1e-12)
 

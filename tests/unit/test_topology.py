@@ -8,8 +8,7 @@ from pathlib import Path
 import pytest
 
 from bus_schema import keys, topology
-from coop.runtime.access import (DASHBOARD_USER, PLANT_USER, VERB_RULES, agent_user, user_rules,
-                                 users)
+from coop.runtime.access import DASHBOARD_USER, PLANT_USER, VERB_RULES, agent_user, user_rules, users
 
 REPO = Path(__file__).resolve().parents[2]
 ROBOTS = ("a465", "a255")
@@ -58,8 +57,11 @@ def test_the_table_names_keys_that_parse_back():
 def test_an_agent_hears_only_its_own_robot_and_no_truth():
     for robot in ROBOTS:
         other = next(r for r in ROBOTS if r != robot)
-        every = {k for verb in topology.VERBS
-                 for k in topology.role_keys(RUN, topology.AGENT, ROBOTS, robot).keys_of(verb)}
+        every = {
+            k
+            for verb in topology.VERBS
+            for k in topology.role_keys(RUN, topology.AGENT, ROBOTS, robot).keys_of(verb)
+        }
         assert not any(f"/{other}/" in k or k.endswith(f"/{other}") for k in every)
         assert keys.truth(RUN) not in every
 
@@ -75,4 +77,6 @@ def test_the_readme_diagram_is_the_tables():
     readme = (REPO / "README.md").read_text()
     block = re.search(r"```mermaid\n(.*?)```", readme, re.S)
     assert block is not None, "README.md has no mermaid diagram"
-    assert block.group(1) == topology.diagram(), "regenerate it: python -c 'from bus_schema import topology; print(topology.diagram())'"
+    assert block.group(1) == topology.diagram(), (
+        "regenerate it: python -c 'from bus_schema import topology; print(topology.diagram())'"
+    )
