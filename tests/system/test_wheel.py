@@ -41,11 +41,13 @@ def _run(cmd, **kw) -> subprocess.CompletedProcess:
 
 
 def _source_copy(dst: Path) -> Path:
-    """pyproject.toml, its readme and the packages it lists, copied to ``dst``."""
+    """pyproject.toml, its readme and the packages it finds, copied to ``dst``."""
     dst.mkdir()
     shutil.copy2(REPO / "pyproject.toml", dst)
     shutil.copy2(REPO / PYPROJECT["project"]["readme"], dst)
-    for top in sorted({p.split(".")[0] for p in PYPROJECT["tool"]["setuptools"]["packages"]}):
+    # [tool.setuptools.packages.find] include: "coop*", "agents*", ... (each top-level package).
+    include = PYPROJECT["tool"]["setuptools"]["packages"]["find"]["include"]
+    for top in sorted({p.split(".")[0].rstrip("*") for p in include}):
         shutil.copytree(REPO / top, dst / top, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     return dst
 
