@@ -1,7 +1,8 @@
 """The scenario: every number of one experiment as checked, frozen dataclasses.
 
 - :mod:`coop.scenario.spec`: the dataclasses (:class:`Scenario` and its parts);
-- :mod:`coop.scenario.io`: TOML -> checked Scenario and back, :func:`with_overrides`;
+- :mod:`coop.scenario.io`: TOML -> checked Scenario and back, :func:`with_overrides` (the
+  checks of each leaf: :mod:`coop.scenario.checks`);
 - :mod:`coop.scenario.overrides`: the command line's choice of scenario and its overrides;
 - what the agents, the plant and the dashboard compute from a scenario alone: the fingertip
   path (:mod:`~coop.scenario.task_path`, quintic blends in :mod:`~coop.scenario.quintic`), the

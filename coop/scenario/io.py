@@ -1,9 +1,10 @@
 """Reading a scenario: TOML -> checked :class:`coop.scenario.Scenario`, and back.
 
-Every leaf is checked by its annotated type, and by the tables below by name; every wrong value
-raises :class:`coop.errors.ConfigError` naming the dotted field (e.g. ``robots[1].gains.K_R``)
-and the fix, so the CLI prints one sentence. :func:`with_overrides` changes values after loading
-and re-validates everything (``dataclasses.replace`` would skip every check).
+Every leaf is checked by its annotated type and by its name (:mod:`coop.scenario.checks`);
+every wrong value raises :class:`coop.errors.ConfigError` naming the dotted field (e.g.
+``robots[1].gains.K_R``) and the fix, so the CLI prints one sentence. :func:`with_overrides`
+changes values after loading and re-validates everything (``dataclasses.replace`` would skip
+every check).
 """
 
 from __future__ import annotations
@@ -18,13 +19,11 @@ import numpy as np
 import tomllib
 
 from coop.errors import ConfigError
-from coop.scenario import object_geometry
+from coop.scenario import checks, object_geometry
 from coop.scenario.spec import (
     FORCE_KINDS,
-    KNOWN_MODELS,
     OBJECT_SHAPES,
     TANGENTIAL_FORCES,
-    VELOCITY_VARIANTS,
     ForceSegment,
     ModelError,
     ObjectSpec,
@@ -37,28 +36,6 @@ from coop.scenario.spec import (
 
 # --- reading: every leaf is checked by its annotated type, and by these tables by name ---
 
-_LOWER = {  # field name -> (lower bound, strict): a number below (or at, if strict) it is rejected
-    "duration_s": (0, True),
-    "control_period_s": (0, True),
-    "physics_substeps": (1, False),
-    "seed": (0, False),
-    "encoder_counts_per_deg": (0, False),
-    "noise_std_rad": (0, False),
-    "filter_cutoff_hz": (0, False),
-    "start_s": (0, False),
-    "mass_kg": (0, True),
-    "half_size_m": (0, True),
-    "friction": (0, False),
-    "circle_radius_m": (0, False),
-    "half_height_m": (0, True),
-    "Lambda": (0, True),
-    "K_R": (0, True),
-    "k_d": (0, True),
-    "beta": (0, True),
-    "mass_scale": (0, True),
-    "damping_scale": (0, False),
-}
-_CHOICES = {"velocity": VELOCITY_VARIANTS, "model": KNOWN_MODELS, "shape": tuple(OBJECT_SHAPES)}
 _TOP = (
     "name",
     "duration_s",
@@ -77,79 +54,10 @@ _TOP = (
 _TOP_DEFAULTS = {"torque_delay_periods": 0}  # optional top-level keys and their values if absent
 
 
-def _table(d: Any, field: str, keys: tuple[str, ...]) -> dict:
-    if not isinstance(d, dict):
-        raise ConfigError(field or "scenario", d, "write a TOML table")
-    for k in d:
-        if k not in keys:
-            raise ConfigError(
-                f"{field}.{k}".lstrip("."), d[k], f"unknown key; allowed keys are {', '.join(keys)}"
-            )
-    for k in keys:
-        if k not in d:
-            raise ConfigError(f"{field}.{k}".lstrip("."), None, "this key is required; add it")
-    return d
-
-
-def _num(v: Any, field: str, lo: float | None = None, strict: bool = False) -> float:
-    # bool is an int in Python, but `true` for a number is a typo, not a value
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise ConfigError(field, v, "write a finite number")
-    if lo is not None and (v <= lo if strict else v < lo):
-        raise ConfigError(field, v, f"write a number {'>' if strict else '>='} {lo:g}")
-    return float(v)
-
-
-def _value(t: Any, key: str, v: Any, field: str) -> Any:
-    """Check one leaf v against its annotated type t and the bounds of its key."""
-    lo, strict = _LOWER.get(key, (None, False))
-    if is_dataclass(t):
-        return _build(t, v, field)  # type: ignore[arg-type]
-    if t is bool and not isinstance(v, bool):
-        raise ConfigError(field, v, "write true or false")
-    if t is int and (isinstance(v, bool) or not isinstance(v, int) or v < (lo or 0)):
-        raise ConfigError(field, v, f"write an integer >= {lo or 0} (no decimal point)")
-    if t is str and (not isinstance(v, str) or not v):
-        raise ConfigError(field, v, "write a non-empty string")
-    if t is str and key in _CHOICES and v not in _CHOICES[key]:
-        raise ConfigError(field, v, f"use one of {', '.join(_CHOICES[key])}")
-    if t is float:
-        return _num(v, field, lo, strict)
-    if t == Vec3:  # every vector here is 3-D: a position, a direction, 3 joints, 3 gains
-        if not isinstance(v, (list, tuple)) or len(v) != 3:
-            raise ConfigError(field, v, "write a list of exactly 3 numbers")
-        return tuple(_num(x, f"{field}[{i}]", lo, strict) for i, x in enumerate(v))
-    return v
-
-
-def _build(cls: type, d: Any, field: str, keys: tuple[str, ...] | None = None) -> Any:
-    """cls(**d) with every key required (or just `keys`, the rest default) and checked."""
-    keys = _keys(cls) if keys is None else keys
-    _table(d, field, keys)
-    hints = get_type_hints(cls)
-    return cls(**{k: _value(hints[k], k, d[k], f"{field}.{k}") for k in keys})
-
-
-def _keys(cls: type) -> tuple[str, ...]:
-    return tuple(f.name for f in fields(cls))
-
-
-def _array(v: Any, field: str, allow_empty: bool = False) -> list:
-    if not isinstance(v, (list, tuple)) or not (v or allow_empty):
-        raise ConfigError(field, v, "write a non-empty array of tables ([[...]])")
-    return list(v)
-
-
-def _unique(item: Any, previous: list, field: str) -> Any:
-    if item.name in (q.name for q in previous):
-        raise ConfigError(f"{field}.name", item.name, "names must be unique")
-    return item
-
-
 def _phases(v: Any, duration: float) -> tuple[Phase, ...]:
     out: list[Phase] = []
-    for i, p in enumerate(_array(v, "phases")):
-        f, p = f"phases[{i}]", _build(Phase, p, f"phases[{i}]")
+    for i, p in enumerate(checks.array(v, "phases")):
+        f, p = f"phases[{i}]", checks.build(Phase, p, f"phases[{i}]")
         if i == 0 and p.start_s != 0.0:
             raise ConfigError(f"{f}.start_s", p.start_s, "the first phase must start at 0")
         if out and p.start_s <= out[-1].start_s:
@@ -158,7 +66,7 @@ def _phases(v: Any, duration: float) -> tuple[Phase, ...]:
             )
         if p.start_s >= duration:
             raise ConfigError(f"{f}.start_s", p.start_s, f"must be < duration_s = {duration:g}")
-        out.append(_unique(p, out, f))
+        out.append(checks.unique(p, out, f))
     return tuple(out)
 
 
@@ -182,7 +90,7 @@ def _force(v: Any, duration: float) -> tuple[ForceSegment, ...]:
     if isinstance(v, dict) and "tangential" not in v:  # optional, checked by _tangential
         v = {**v, "tangential": _TANGENTIAL_DEFAULT}
     for i, s in enumerate(
-        _array(_table(v, "force", ("segments", "tangential"))["segments"], "force.segments", True)
+        checks.array(checks.table(v, "force", ("segments", "tangential"))["segments"], "force.segments", True)
     ):
         f = f"force.segments[{i}]"
         if not isinstance(s, dict) or s.get("kind") not in FORCE_KINDS:
@@ -191,7 +99,7 @@ def _force(v: Any, duration: float) -> tuple[ForceSegment, ...]:
                 s.get("kind") if isinstance(s, dict) else s,
                 f"use one of {', '.join(FORCE_KINDS)}",
             )
-        s = _build(ForceSegment, s, f, ("kind", "start_s", "end_s", "value_N") + FORCE_KINDS[s["kind"]])
+        s = checks.build(ForceSegment, s, f, ("kind", "start_s", "end_s", "value_N") + FORCE_KINDS[s["kind"]])
         if not s.start_s < s.end_s <= duration:
             raise ConfigError(f"{f}.end_s", s.end_s, f"must be > start_s = {s.start_s:g} and <= duration_s")
         if out and s.start_s < out[-1].end_s:
@@ -206,8 +114,8 @@ def _force(v: Any, duration: float) -> tuple[ForceSegment, ...]:
 
 
 def _path(v: Any, duration: float) -> PathSpec:
-    p = _build(PathSpec, v, "path")
-    chain = [k for k in _keys(PathSpec) if k.endswith(("_start_s", "_end_s"))]  # in time order
+    p = checks.build(PathSpec, v, "path")
+    chain = [k for k in checks.field_names(PathSpec) if k.endswith(("_start_s", "_end_s"))]  # in time order
     rule = f"path times must be non-decreasing: 0 <= {' <= '.join(chain)} <= duration_s"
     for a, b in zip(["0"] + chain, chain + ["duration_s"]):
         va = 0.0 if a == "0" else getattr(p, a)
@@ -227,10 +135,10 @@ def _object(v: Any) -> ObjectSpec:
     if shape not in OBJECT_SHAPES:
         raise ConfigError("object.shape", shape, f"use one of {', '.join(OBJECT_SHAPES)}")
     keys = ("mass_kg", "center_on_stand_m", "friction") + OBJECT_SHAPES[shape]
-    _table(v, "object", keys + (("shape",) if "shape" in v else ()))
+    checks.table(v, "object", keys + (("shape",) if "shape" in v else ()))
     hints = get_type_hints(ObjectSpec)
     out = {
-        k: _value(Vec3 if k == "half_size_m" else hints[k], k, v[k], f"object.{k}")
+        k: checks.value(Vec3 if k == "half_size_m" else hints[k], k, v[k], f"object.{k}")
         for k in keys
         if k != "prism_vertices_xy_m"
     }
@@ -243,7 +151,7 @@ def _object(v: Any) -> ObjectSpec:
         ):
             raise ConfigError(field, xy, "write a list of at least 3 [x, y] pairs")
         out["prism_vertices_xy_m"] = tuple(
-            tuple(_num(c, f"{field}[{i}][{j}]") for j, c in enumerate(p)) for i, p in enumerate(xy)
+            tuple(checks.num(c, f"{field}[{i}][{j}]") for j, c in enumerate(p)) for i, p in enumerate(xy)
         )
         if not object_geometry.polygon_is_convex_ccw(np.array(out["prism_vertices_xy_m"])):
             raise ConfigError(
@@ -265,7 +173,7 @@ def _contacts(robots: tuple[RobotSpec, ...], obj: ObjectSpec) -> None:
 
 def _robots(v: Any) -> tuple[RobotSpec, ...]:
     out: list[RobotSpec] = []
-    for i, r in enumerate(_array(v, "robots")):
+    for i, r in enumerate(checks.array(v, "robots")):
         if isinstance(r, dict):  # [robots.model_error] and each of its keys are optional
             r = {
                 **r,
@@ -273,24 +181,24 @@ def _robots(v: Any) -> tuple[RobotSpec, ...]:
                 if isinstance(r.get("model_error", {}), dict)
                 else r["model_error"],
             }
-        f, r = f"robots[{i}]", _build(RobotSpec, r, f"robots[{i}]")
+        f, r = f"robots[{i}]", checks.build(RobotSpec, r, f"robots[{i}]")
         if abs(math.hypot(*r.push_direction_in_world) - 1.0) > 1e-6:
             raise ConfigError(
                 f"{f}.push_direction_in_world",
                 list(r.push_direction_in_world),
                 "write a unit vector (norm 1 within 1e-6)",
             )
-        out.append(_unique(r, out, f))
+        out.append(checks.unique(r, out, f))
     return tuple(out)
 
 
 def scenario_from_dict(d: dict) -> Scenario:
     """Build and validate a Scenario from the parsed TOML (a plain dict)."""
     d = {**_TOP_DEFAULTS, **d} if isinstance(d, dict) else d
-    _table(d, "", _TOP)
+    checks.table(d, "", _TOP)
     hints = get_type_hints(Scenario)
     top = {
-        k: _value(hints[k], k, d[k], k)
+        k: checks.value(hints[k], k, d[k], k)
         for k in _TOP
         if k in hints and k not in ("phases", "path", "robots", "object")
     }
