@@ -53,10 +53,16 @@ def measure(scenario_name: str, setting: str) -> dict:
         run_inproc(sc, Path(out))
     us = np.asarray(spent) * 1e6
     T = sc.control_period_s
-    phases = {f"{lo}-{hi} s": float(np.median(us[round(lo / T):round(hi / T)]))
-              for lo, hi in PHASES_S if us[round(lo / T):round(hi / T)].size}
-    return {"p50_us": phases, "total_s": float(us.sum() / 1e6),
-            "user_cpu_s": resource.getrusage(resource.RUSAGE_SELF).ru_utime}
+    phases = {
+        f"{lo}-{hi} s": float(np.median(us[round(lo / T) : round(hi / T)]))
+        for lo, hi in PHASES_S
+        if us[round(lo / T) : round(hi / T)].size
+    }
+    return {
+        "p50_us": phases,
+        "total_s": float(us.sum() / 1e6),
+        "user_cpu_s": resource.getrusage(resource.RUSAGE_SELF).ru_utime,
+    }
 
 
 def main() -> None:
@@ -71,12 +77,19 @@ def main() -> None:
     rows = []
     for _ in range(args.repeats):
         for setting in SETTINGS:
-            done = subprocess.run([sys.executable, __file__, "--scenario", args.scenario,
-                                   "--one", setting], capture_output=True, text=True, check=True)
+            done = subprocess.run(
+                [sys.executable, __file__, "--scenario", args.scenario, "--one", setting],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
             rows.append((setting, json.loads(done.stdout.strip().splitlines()[-1])))
     phases = list(rows[0][1]["p50_us"])
-    print("| noslip, impratio | " + " | ".join(f"Plant.step p50 {p} [µs]" for p in phases)
-          + " | Plant.step total [s] | user CPU [s] |")
+    print(
+        "| noslip, impratio | "
+        + " | ".join(f"Plant.step p50 {p} [µs]" for p in phases)
+        + " | Plant.step total [s] | user CPU [s] |"
+    )
     print("|---" * (len(phases) + 3) + "|")
     for setting, r in rows:
         cells = " | ".join(f"{r['p50_us'][p]:.0f}" for p in phases)

@@ -30,18 +30,23 @@ class ReadmeTable:
     columns: tuple[tuple[str, str], ...]
 
 
-_ROBOT = (("force RMS [N]", "force RMS err [N]"), ("track RMS [mm]", "track RMS [mm]"),
-          ("vel. err [rad/s]", "vel. est. RMS err [rad/s]"))
+_ROBOT = (
+    ("force RMS [N]", "force RMS err [N]"),
+    ("track RMS [mm]", "track RMS [mm]"),
+    ("vel. err [rad/s]", "vel. est. RMS err [rad/s]"),
+)
 
 #: The README's tables, by marker name.
 README_TABLES = {
     "velocity": ReadmeTable(
         study="velocity",
-        rows=tuple((v, s) for v in ("observer", "difference", "oracle")
-                   for s in ("ideal", "200 counts/deg")),
-        columns=(("velocity", "velocity"), ("encoders", "sensing"),
-                 *((f"{r} {head}", f"{r} {col}") for r in ("a465", "a255") for head, col in _ROBOT),
-                 ("object held", "object_held")),
+        rows=tuple((v, s) for v in ("observer", "difference", "oracle") for s in ("ideal", "200 counts/deg")),
+        columns=(
+            ("velocity", "velocity"),
+            ("encoders", "sensing"),
+            *((f"{r} {head}", f"{r} {col}") for r in ("a465", "a255") for head, col in _ROBOT),
+            ("object held", "object_held"),
+        ),
     ),
 }
 
@@ -52,10 +57,9 @@ def render(name: str, studies_dir: Path) -> str:
     path = Path(studies_dir) / spec.study / "table.csv"
     with open(path, newline="") as fh:
         table = list(csv.DictReader(fh))
-    key_columns = [col for _, col in spec.columns[:len(spec.rows[0])]]
+    key_columns = [col for _, col in spec.columns[: len(spec.rows[0])]]
     by_key = {tuple(row[c] for c in key_columns): row for row in table}
-    lines = ["| " + " | ".join(head for head, _ in spec.columns) + " |",
-             "|" + "---|" * len(spec.columns)]
+    lines = ["| " + " | ".join(head for head, _ in spec.columns) + " |", "|" + "---|" * len(spec.columns)]
     for key in spec.rows:
         if key not in by_key:
             raise ConfigError(f"{path} row", " / ".join(key), f"the study has {sorted(by_key)}")
@@ -73,7 +77,7 @@ def updated(text: str, studies_dir: Path, study: str | None = None) -> str:
         if not pattern.search(text):
             continue  # a README without this table
         table = render(name, studies_dir)
-        text = pattern.sub(lambda _: f"{start}\n{table}{end}", text)
+        text = pattern.sub(lambda _: f"{start}\n{table}{end}", text)  # noqa: B023 (called by sub, at once)
     return text
 
 
@@ -91,12 +95,14 @@ def update_readme(readme: Path, studies_dir: Path, study: str | None = None) -> 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]  # coop/analysis/ -> the checkout
     readme, studies = root / "README.md", root / "studies"
     if "--check" in argv:
         if updated(readme.read_text(), studies) != readme.read_text():
-            print(f"{readme}: its tables differ from {studies}; run python -m coop.analysis.readme_tables",
-                  file=sys.stderr)
+            print(
+                f"{readme}: its tables differ from {studies}; run python -m coop.analysis.readme_tables",
+                file=sys.stderr,
+            )
             return 1
         return 0
     print(f"{readme}: {'rewritten' if update_readme(readme, studies) else 'already up to date'}")

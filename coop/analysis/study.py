@@ -15,7 +15,8 @@ recorded truth by :mod:`coop.results.metrics`. The study writes ``OUT/NAME/table
 ``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table,
 and the README's tables copied from it (:mod:`coop.analysis.readme_tables`).
 A variant whose simulation fails (:class:`coop.errors.SimulationError`: a MuJoCo instability, or
-an agent's non-finite torque when its loop diverged) is still a row: its metrics cover the rows recorded up to the failure, with ``run_complete`` False.
+an agent's non-finite torque when its loop diverged) is still a row: its metrics cover the rows
+recorded up to the failure, with ``run_complete`` False.
 The variants and each study's columns are in :mod:`coop.analysis.study_variants`.
 
 The ``gains`` study is numeric (no simulation): see :mod:`coop.analysis.gains_study`.
@@ -41,7 +42,7 @@ from coop.analysis.study_variants import (
     ROBOT_COLUMNS,
     STUDIES,
     Variant,  # noqa: F401 (re-exported)
-    )
+)
 from coop.analysis.tables import markdown_table, write_table  # noqa: F401 (re-exported)
 from coop.errors import ConfigError, SimulationError
 from coop.launch.inproc import run_inproc

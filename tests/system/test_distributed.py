@@ -106,8 +106,20 @@ def test_two_runs_side_by_side_never_mix(zenoh_short, tmp_path):
     ports = [free_port(), free_port()]
     while ports[1] == ports[0]:
         ports[1] = free_port()
-    runs = [coop("run", "--scenario", "short", "--port", str(port), "--out", str(tmp_path / f"run{i}"),
-                 "--no-progress", "--no-dashboard") for i, port in enumerate(ports)]
+    runs = [
+        coop(
+            "run",
+            "--scenario",
+            "short",
+            "--port",
+            str(port),
+            "--out",
+            str(tmp_path / f"run{i}"),
+            "--no-progress",
+            "--no-dashboard",
+        )
+        for i, port in enumerate(ports)
+    ]
     results = [finish(p, 180) for p in runs]
     assert [c for c, _ in results] == [0, 0], results
     solo = rundir.read_truth(out)
@@ -247,7 +259,7 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     # that answer every state too late, or a hold that never takes the newest reply.
     assert miss["ratio"] < 0.10, miss
     # Measured p50 2021-2023 us, p99 2143-2159 us: the plant's poll lands near the deadline
-    # (tests/test_realtime_hold.py, the strict xfail on the running estimate), so these say
+    # (tests/integration/test_realtime_hold.py, the strict xfail on the running estimate), so these say
     # that torques come in by the deadline, not how fast the bus is. A round trip with an
     # agent's step cannot take under 100 us (lockstep: about 500 us, BENCHMARKS.md).
     lat = m["latency_us"]

@@ -192,8 +192,9 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     # Both agents end with status 1: the other on the plant's fault end; the frozen one,
     # resumed, on that end or on the plant's departure, whichever it reads first.
     assert other_code == 1 and "the plant ended the run (fault" in other_log, other_log
-    assert frozen_code == 1 and ("the plant ended the run (fault" in frozen_log
-                                 or "plant went away" in frozen_log), frozen_log
+    assert frozen_code == 1 and (
+        "the plant ended the run (fault" in frozen_log or "plant went away" in frozen_log
+    ), frozen_log
     m = rundir.read_metrics(tmp_path)
     (fault,) = m["faults"]
     assert fault["role"] == "agent/a465" and fault["kind"] == "timeout", fault
@@ -223,7 +224,7 @@ def test_an_agent_whose_plant_never_appears_exits_1_with_one_sentence():
 
 
 def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tmp_path):
-    """End to end of the real-time hold (the units are in tests/test_realtime_hold.py): agent
+    """End to end of the real-time hold (the units are in tests/integration/test_realtime_hold.py): agent
     a465 is stopped (SIGSTOP) for 100 ms, less than SILENCE_S (250 ms), during the lift. The
     plant holds its latest torque (about 25 periods of 4 ms, one run of identical torque rows
     in truth.npz), no fault; once resumed, the agent finds the states of the pause queued and
@@ -242,12 +243,14 @@ def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tm
     skipped = int(re.search(r"\((\d+) stale states skipped\)", results["a465"][1]).group(1))
     # From 0.5 s before the pause: the first 50 rows of a run are equal too, the arm at rest
     # at its start (the same in lockstep).
-    tau = rundir.read_truth(tmp_path)["a465.tau"][round(2.0 / REALTIME_PERIOD_S):]
+    tau = rundir.read_truth(tmp_path)["a465.tau"][round(2.0 / REALTIME_PERIOD_S) :]
     same = np.all(tau[1:] == tau[:-1], axis=1)  # a row equal to the one before: a held torque
     longest = max(len(run_) for run_ in "".join("1" if s else "0" for s in same).split("0"))
     miss = m["deadline_miss"]["per_robot"]
-    print(f"\nrealtime SIGSTOP 100 ms: a465 skipped {skipped} states, longest hold {longest} rows, "
-          f"misses {miss}, late {m['deadline_miss']['late']}, object held {m['object_held']}")
+    print(
+        f"\nrealtime SIGSTOP 100 ms: a465 skipped {skipped} states, longest hold {longest} rows, "
+        f"misses {miss}, late {m['deadline_miss']['late']}, object held {m['object_held']}"
+    )
     assert longest >= 20, longest  # 100 ms / 4 ms = 25 periods, less the wake-up of SIGCONT
     assert miss["a465"] >= longest
     assert skipped >= 15, skipped  # most of the ~25 states queued during the pause

@@ -37,8 +37,9 @@ def quantized(tmp_path_factory):
     short = load_scenario(bundled("short"))
     out = {}
     for velocity in ("observer", "difference", "oracle"):
-        m = run_inproc(with_overrides(short, velocity=velocity, **QUANTIZED),
-                       tmp_path_factory.mktemp(velocity))
+        m = run_inproc(
+            with_overrides(short, velocity=velocity, **QUANTIZED), tmp_path_factory.mktemp(velocity)
+        )
         assert m["object_held"] is True and m["faults"] == [], (velocity, m)
         out[velocity] = m["robots"]
     return out

@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 from coop.results import rundir
-from tests.test_distributed import coop, finish
+from tests.system.test_distributed import coop, finish
 
 
 def children_of(pid: int) -> list[int]:
@@ -40,8 +40,18 @@ def alive(pid: int) -> bool:
 
 def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path):
     out = tmp_path / "run"
-    launcher = coop("run", "--scenario", "short", "--access-control", "--out", str(out),
-                    "--no-progress", "--viewer", "none", start_new_session=True)
+    launcher = coop(
+        "run",
+        "--scenario",
+        "short",
+        "--access-control",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--viewer",
+        "none",
+        start_new_session=True,
+    )
     assert os.getpgid(launcher.pid) == launcher.pid  # its own group, as a foreground job
     deadline = time.monotonic() + 30
     kids: list[int] = []
@@ -51,8 +61,9 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     assert len(kids) == 4, (kids, [cmdline(k) for k in kids])
     roles = {cmdline(k)[3]: k for k in kids}  # [python, -m, coop.cli, ROLE, ...]
     assert sorted(roles) == ["agent", "dashboard", "plant"], roles
-    configs = {Path(a) for k in kids for i, a in enumerate(cmdline(k))
-               if i and cmdline(k)[i - 1] == "--zenoh-config"}
+    configs = {
+        Path(a) for k in kids for i, a in enumerate(cmdline(k)) if i and cmdline(k)[i - 1] == "--zenoh-config"
+    }
     (access_dir,) = {c.parent for c in configs}  # one private directory for the run
     assert access_dir.is_dir() and access_dir.name.startswith("coop-access-"), access_dir
     assert all(os.getpgid(k) == k for k in kids)  # each child leads a group of its own

@@ -25,7 +25,7 @@ The fakes, and what each stands in for:
   subscriber with a scripted backlog; its torque and diag publishers by recorders.
 
 The end-to-end counterpart (a real-time run in which one agent is frozen for 100 ms and
-catches up by skipping) is in tests/test_faults.py.
+catches up by skipping) is in tests/system/test_faults.py.
 """
 
 from __future__ import annotations
@@ -37,10 +37,10 @@ import numpy as np
 import pytest
 
 from bus_schema import DiagMsg, StateMsg, TorqueMsg, keys
-from plant import zenoh_exchange
 from coop.scenario import load_scenario
-from coop.scenarios import bundled
 from coop.scenario.io import with_overrides
+from coop.scenarios import bundled
+from plant import zenoh_exchange
 from plant.zenoh_exchange import FIRST_REPLY_S, ExchangeFault, ZenohExchange
 
 SHORT = load_scenario(bundled("short"))
@@ -143,8 +143,15 @@ def clock(monkeypatch):
 
 def make_exchange(clock, script, **kw) -> ZenohExchange:
     run = keys.new_run_id()
-    ex = ZenohExchange(FakeSession(clock, run, script), run, SHORT, dict.fromkeys(ROBOTS, N),
-                       mode="realtime", truth_every=0, **kw)
+    ex = ZenohExchange(
+        FakeSession(clock, run, script),
+        run,
+        SHORT,
+        dict.fromkeys(ROBOTS, N),
+        mode="realtime",
+        truth_every=0,
+        **kw,
+    )
     return ex
 
 
@@ -160,6 +167,7 @@ LATE = 0.8 * T  # after the deadline of its step, before the next step starts
 def test_zero_torque_before_the_first_valid_reply(clock):
     """No reply, then a malformed one (NaN, rejected): the plant applies zero torque, never a
     guess; the first valid reply is used from its own step on."""
+
     def script(robot, k):
         if k == 1:
             return [(ON_TIME, TorqueMsg._trusted(1, np.full(N, np.nan), 0.0, None, None))]
@@ -191,11 +199,18 @@ def test_a_late_reply_is_used_if_it_is_the_newest(clock):
     step 1 holds torque 0, step 2 applies the late torque 1 (the newest valid one), and it is
     counted as late. Then reply 3 is late too but step 4's own reply is on time: step 4 uses
     its own, not the older late one; and step 5 (no reply) holds torque 4, not 3."""
+
     def script(robot, k):
         if robot == "a255":
             return [(ON_TIME, tau_of(k))]
-        return {0: [(ON_TIME, tau_of(0))], 1: [(T + 0.1 * T, tau_of(1))], 2: [],
-                3: [(T + 0.1 * T, tau_of(3))], 4: [(ON_TIME, tau_of(4))], 5: []}[k]
+        return {
+            0: [(ON_TIME, tau_of(0))],
+            1: [(T + 0.1 * T, tau_of(1))],
+            2: [],
+            3: [(T + 0.1 * T, tau_of(3))],
+            4: [(ON_TIME, tau_of(4))],
+            5: [],
+        }[k]
 
     ex = make_exchange(clock, script)
     applied = [step(ex, k)["a465"].seq for k in range(6)]
@@ -240,9 +255,11 @@ def test_the_first_poll_tracks_the_arrival_of_the_torques(monkeypatch):
 def test_an_older_late_reply_never_replaces_a_newer_held_one(clock):
     """Reply 1 arrives after reply 2 (reordered): the sequence guard rejects it as stale and
     the held torque stays 2's."""
+
     def script(robot, k):
-        return {0: [(ON_TIME, tau_of(0))], 1: [(2 * T + LATE, tau_of(1))],
-                2: [(ON_TIME, tau_of(2))]}.get(k, [])
+        return {0: [(ON_TIME, tau_of(0))], 1: [(2 * T + LATE, tau_of(1))], 2: [(ON_TIME, tau_of(2))]}.get(
+            k, []
+        )
 
     ex = make_exchange(clock, script)
     applied = [step(ex, k)["a465"].seq for k in range(5)]
@@ -254,8 +271,7 @@ def test_silence_after_valid_replies_is_a_deadline_fault(clock):
     """Replies stop after step 2 (a frozen agent): a "deadline" fault once no valid torque
     came for silence_s, with the hold applied until then."""
     silence = 0.05
-    ex = make_exchange(clock, lambda robot, k: [(ON_TIME, tau_of(k))] if k <= 2 else [],
-                       silence_s=silence)
+    ex = make_exchange(clock, lambda robot, k: [(ON_TIME, tau_of(k))] if k <= 2 else [], silence_s=silence)
     last_ok = None
     with pytest.raises(ExchangeFault) as fault:
         for k in range(1000):
@@ -265,8 +281,10 @@ def test_silence_after_valid_replies_is_a_deadline_fault(clock):
     # Reply 2 came at 2 T + 0.2 T; the fault is the first deadline (k T + T/2) more than
     # silence_s after it.
     expected = int(np.floor((2 * T + ON_TIME + silence - DEADLINE) / T)) + 1
-    assert fault.value.kind == "deadline" and fault.value.step == expected == last_ok + 1, \
-        (fault.value.step, expected)
+    assert fault.value.kind == "deadline" and fault.value.step == expected == last_ok + 1, (
+        fault.value.step,
+        expected,
+    )
     assert fault.value.role == f"agent/{ROBOTS[0]}"  # both silent: the first in the scenario's order
 
 
@@ -324,8 +342,9 @@ def run_agent(scenario, robot, batches_of_seqs, monkeypatch):
     with open_session(make_config(listen=[local_endpoint(free_port())])) as session:
         agent = AgentProcess(session, run, scenario, robot, latest_only=True)
         key = keys.state(run, robot)
-        agent.state_sub = BatchChannel(agent, [[Sample(key, msgs[k].encode()) for k in b]
-                                               for b in batches_of_seqs])
+        agent.state_sub = BatchChannel(
+            agent, [[Sample(key, msgs[k].encode()) for k in b] for b in batches_of_seqs]
+        )
         agent.tau_pub, agent.diag_pub = Recorder(), Recorder()  # stand in for the publishers
         assert agent.wait(5.0) == 0
     torques = [TorqueMsg.decode(p, key=keys.torque(run, robot), n=N) for p in agent.tau_pub.got]
@@ -345,8 +364,11 @@ def test_the_agent_skips_to_the_newest_state_and_the_observer_integrates_over_th
     robot = "a465"
     calls = []
     update = Observer.update
-    monkeypatch.setattr(Observer, "update", lambda self, z, qh, qdd, periods=1:
-                        (calls.append(periods), update(self, z, qh, qdd, periods))[1])
+    monkeypatch.setattr(
+        Observer,
+        "update",
+        lambda self, z, qh, qdd, periods=1: (calls.append(periods), update(self, z, qh, qdd, periods))[1],
+    )
     agent, msgs, torques, _ = run_agent(SHORT, robot, [[0], [1, 2, 3, 4], [5]], monkeypatch)
     assert [t.seq for t in torques] == [0, 4, 5] and agent.skipped == 3 and agent.steps == 3
     assert calls == [1, 4, 1], calls

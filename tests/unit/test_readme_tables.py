@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from coop.errors import ConfigError
 from coop.analysis.readme_tables import README_TABLES, main, render, update_readme, updated
+from coop.errors import ConfigError
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def test_the_readme_tables_match_the_studies():
@@ -35,10 +35,13 @@ def test_every_row_is_a_row_of_the_study_csv():
 
 def test_the_rewrite_replaces_only_the_marked_section(tmp_path):
     studies = tmp_path / "studies"
-    shutil.copytree(REPO / "studies" / "velocity", studies / "velocity",
-                    ignore=shutil.ignore_patterns("*.png", "runs"))
+    shutil.copytree(
+        REPO / "studies" / "velocity", studies / "velocity", ignore=shutil.ignore_patterns("*.png", "runs")
+    )
     readme = tmp_path / "README.md"
-    readme.write_text("intro\n\n<!-- table:velocity -->\n| stale | table |\n<!-- /table:velocity -->\n\nafter\n")
+    readme.write_text(
+        "intro\n\n<!-- table:velocity -->\n| stale | table |\n<!-- /table:velocity -->\n\nafter\n"
+    )
     assert update_readme(readme, studies) is True
     text = readme.read_text()
     assert text.startswith("intro\n\n<!-- table:velocity -->\n| velocity | encoders |")
@@ -49,6 +52,8 @@ def test_the_rewrite_replaces_only_the_marked_section(tmp_path):
     csv.write_text(csv.read_text().replace("observer,ideal,0.242", "observer,ideal,9.999", 1))
     assert update_readme(readme, studies) is True and "| observer | ideal | 9.999 |" in readme.read_text()
     # A row the README needs that the study lacks is a one-sentence error.
-    csv.write_text("\n".join(line for line in csv.read_text().splitlines() if not line.startswith("oracle,ideal")))
+    csv.write_text(
+        "\n".join(line for line in csv.read_text().splitlines() if not line.startswith("oracle,ideal"))
+    )
     with pytest.raises(ConfigError, match="oracle / ideal"):
         update_readme(readme, studies)
