@@ -8,8 +8,9 @@ function reads a parsed ``argparse.Namespace`` once and returns the frozen datac
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
-from coop.options import STARTUP_TIMEOUT_S, AgentOptions, DashboardOptions, PlantOptions, RunOptions, Timing
+from coop.options import STARTUP_TIMEOUT_S, AgentOptions, DashboardOptions, PlantOptions, RunOptions
 from coop.runtime import cpu_latency, rt_priority
 from coop.runtime.netfault import NET_KINDS, NetOptions
 from coop.runtime.session import SESSION_MODES, Endpoints
@@ -239,11 +240,6 @@ def _net(args: argparse.Namespace) -> NetOptions:
     )
 
 
-def _timing(args: argparse.Namespace) -> dict:
-    names = [f.name for f in Timing.__dataclass_fields__.values()]
-    return {name: getattr(args, name) for name in names}
-
-
 def _role(args: argparse.Namespace) -> dict:
     return {
         "scenario": scenario_options(args),
@@ -253,39 +249,23 @@ def _role(args: argparse.Namespace) -> dict:
     }
 
 
+def _options(cls, args: argparse.Namespace, **given):
+    """``cls`` from the flags: each field not ``given`` is the flag of the same name (its dest)."""
+    rest = {f.name: getattr(args, f.name) for f in dataclasses.fields(cls) if f.name not in given}
+    return cls(**given, **rest)
+
+
 def run_options(args: argparse.Namespace) -> RunOptions:
-    return RunOptions(
-        **_timing(args),
-        scenario=scenario_options(args),
-        transport=args.transport,
-        out=args.out,
-        no_progress=args.no_progress,
-        port=args.port,
-        no_dashboard=args.no_dashboard,
-        viewer=args.viewer,
-        access_control=args.access_control,
-        tls=args.tls,
-        net=_net(args),
-    )
+    return _options(RunOptions, args, scenario=scenario_options(args), net=_net(args))
 
 
 def plant_options(args: argparse.Namespace) -> PlantOptions:
-    return PlantOptions(**_role(args), **_timing(args), out=args.out, net=_net(args))
+    return _options(PlantOptions, args, **_role(args), net=_net(args))
 
 
 def agent_options(args: argparse.Namespace) -> AgentOptions:
-    return AgentOptions(
-        **_role(args),
-        robot=args.robot,
-        mode=args.mode,
-        diag_every=args.diag_every,
-        rt_priority=args.rt_priority,
-        cpu_dma_latency=args.cpu_dma_latency,
-        net=_net(args),
-    )
+    return _options(AgentOptions, args, **_role(args), net=_net(args))
 
 
 def dashboard_options(args: argparse.Namespace) -> DashboardOptions:
-    return DashboardOptions(
-        **_role(args), out=args.out, viewer=args.viewer, web_port=args.web_port, linger=args.linger
-    )
+    return _options(DashboardOptions, args, **_role(args))

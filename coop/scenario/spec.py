@@ -198,23 +198,3 @@ class Scenario:
 
     def constrained_at(self, t: float) -> bool:
         return self.phase_at(t).constrained
-
-
-__all__ = [
-    "VELOCITY_VARIANTS",
-    "KNOWN_MODELS",
-    "OBJECT_SHAPES",
-    "FORCE_KINDS",
-    "TANGENTIAL_FORCES",
-    "Vec3",
-    "Sensing",
-    "Difference",
-    "Phase",
-    "ForceSegment",
-    "ObjectSpec",
-    "PathSpec",
-    "Gains",
-    "ModelError",
-    "RobotSpec",
-    "Scenario",
-]
