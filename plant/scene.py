@@ -7,7 +7,8 @@ under the prefix ``"<robot>/"``, so that the plant simulates exactly the file th
 Contact design (why): the object must be held by two fingertips pushing with the desired force
 alone, without slip. Fingertips collide with nothing but the object, through explicit contact
 pairs with elliptic cones, torsional friction (condim 6) and a stiff, rubber-like normal
-(solref). The arm links do not collide at all: the paper's task keeps them apart.
+(solref). The arm links do not collide at all: the paper's task keeps them apart. The object
+rests on a stand with a smooth top (:data:`STAND_FRICTION`), through one more explicit pair.
 """
 
 from __future__ import annotations
@@ -34,6 +35,21 @@ NOSLIP_ITERATIONS = 0
 IMPRATIO = 100.0
 
 STAND_HALF_SIZE_XY_M = (0.05, 0.03)
+#: Friction of the stand-object contact (explicit pair, condim 3): sliding [-], torsional [m],
+#: rolling [m]. A smooth top (polished metal or PTFE, mu ~ 0.1), not rubber: the two 3-joint
+#: arms turn the box about the grasp axis during the circles (-4.47 deg after the paper's fifty,
+#: the mean of the fingertips' spin holonomies, -0.059 and -0.118 deg per circle), so it lands
+#: on one edge of the stand top and must turn back flat there. On a rubber top (mu = 1, the
+#: object's) that edge is pinned: the box pivots about it, its centre must slide ~4 mm along the
+#: fingertips against the grip's friction, and the grip snaps (paper, weight_share: largest
+#: tangential force error over 65-90 s 5.2 N (a465) / 12.9 N (a255) at 74.2-74.5 s). With
+#: mu = 0.1 the edge slides across the top while the grip turns the box flat: 1.2 / 1.0 N
+#: (0.45 / 0.45 N with paper.toml's put_down_clearance_m); mu = 0.3: 1.6 / 0.8 N (without it;
+#: mu = 0.2 with a 0.3 mm clearance: 0.52 / 0.54 N). The stand takes sideways force only at
+#: the fingertips' first touch (the normal force differs from the rubber top's by up to 0.15 N
+#: at 15.3 s, by 3e-5 N after 16 s) and at the landing, so the paper's figures move in their
+#: sixth digit (force RMS 0.241614 -> 0.241615 N), not bit for bit.
+STAND_FRICTION = (0.1, 0.005, 0.0001)
 OBJECT_GEOM = "object"
 OBJECT_MESH = "object_mesh"
 STAND_GEOM = "stand"
@@ -95,7 +111,7 @@ def build_spec(scenario) -> mujoco.MjSpec:
         size=[*STAND_HALF_SIZE_XY_M, stand_top_z / 2],
         pos=[center[0], center[1], stand_top_z / 2],
         rgba=[0.45, 0.35, 0.25, 1],
-        friction=[obj.friction[0], 0.005, 0.0001],
+        friction=list(STAND_FRICTION),
     )
 
     body = world.add_body(name="object", pos=center.tolist())
@@ -106,6 +122,12 @@ def build_spec(scenario) -> mujoco.MjSpec:
     else:  # a convex mesh: MuJoCo collides with its convex hull, which is the prism itself
         spec.add_mesh(name=OBJECT_MESH, uservert=object_geometry.vertices(obj).ravel().tolist())
         body.add_geom(name=OBJECT_GEOM, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=OBJECT_MESH, **look)
+
+    # Explicit, so the object's own (grip) friction does not win MuJoCo's max() mix of the two
+    # geoms' frictions; it replaces the dynamic stand-object contact (same solref, solimp).
+    mu_s, torsional_s, rolling_s = STAND_FRICTION
+    spec.add_pair(name="stand/object", geomname1=STAND_GEOM, geomname2=OBJECT_GEOM, condim=3,
+                  friction=[mu_s, mu_s, torsional_s, rolling_s, rolling_s])
 
     for robot in scenario.robots:
         child = mujoco.MjSpec.from_file(str(models.model_path(robot.model)))

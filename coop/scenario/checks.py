@@ -34,6 +34,7 @@ LOWER = {
     "beta": (0, True),
     "mass_scale": (0, True),
     "damping_scale": (0, False),
+    "put_down_clearance_m": (0, False),
 }
 #: Field name -> the values a string may take.
 CHOICES = {"velocity": VELOCITY_VARIANTS, "model": KNOWN_MODELS, "shape": tuple(OBJECT_SHAPES)}

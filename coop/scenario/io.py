@@ -113,7 +113,12 @@ def _force(v: Any, duration: float) -> tuple[ForceSegment, ...]:
     return tuple(out)
 
 
+_PATH_DEFAULTS = {"put_down_clearance_m": 0.0}  # optional path keys and their values if absent
+
+
 def _path(v: Any, duration: float) -> PathSpec:
+    if isinstance(v, dict):
+        v = {**_PATH_DEFAULTS, **v}
     p = checks.build(PathSpec, v, "path")
     chain = [k for k in checks.field_names(PathSpec) if k.endswith(("_start_s", "_end_s"))]  # in time order
     rule = f"path times must be non-decreasing: 0 <= {' <= '.join(chain)} <= duration_s"
@@ -237,8 +242,9 @@ def _plain(x: Any) -> Any:
 def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     """Plain dict in the TOML layout (tomli_w.dumps-able); scenario_from_dict inverts it.
 
-    The optional fields (torque_delay_periods, robots[i].model_error, force.tangential) are left
-    out where they have their default value, as a hand-written file has, unless ``full``."""
+    The optional fields (torque_delay_periods, robots[i].model_error, force.tangential,
+    path.put_down_clearance_m) are left out where they have their default value, as a
+    hand-written file has, unless ``full``."""
     d = _plain(s)
     d.pop("fingers")  # not a file field: see Scenario.fingers
     if not full:
@@ -248,6 +254,9 @@ def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
         for r in d["robots"]:
             if r["model_error"] == _plain(ModelError()):
                 del r["model_error"]
+        for k, v in _PATH_DEFAULTS.items():
+            if d["path"][k] == v:
+                del d["path"][k]
     segs = d.pop("force_segments")
     for seg in segs:  # write only the keys of the segment's kind, as a hand-written file has
         for k in {k for ks in FORCE_KINDS.values() for k in ks} - set(FORCE_KINDS[seg["kind"]]):

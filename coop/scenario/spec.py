@@ -97,6 +97,10 @@ class PathSpec:
     circle_radius_m: float
     circle_omega_rad_s: float
     circle_top_z_m: float
+    #: Height [m] above its rest on the stand (object.center_on_stand_m) at which the put-down
+    #: ends and the object is released: >= 0; optional, default 0 (the put-down ends at the
+    #: rest position). See coop.task_path and paper.toml.
+    put_down_clearance_m: float = 0.0
 
 
 @dataclass(frozen=True)

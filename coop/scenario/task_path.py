@@ -1,7 +1,8 @@
 """Desired Cartesian path of one robot's fingertip-sphere centre, WORLD frame [m, m/s, m/s^2].
 
-Grasp centre g(t) (the box centre, world), with c_s = object.center_on_stand_m and the circle
-start point c0 = (c_s.x, c_s.y, circle_top_z_m):
+Grasp centre g(t) (the box centre, world), with c_s = object.center_on_stand_m, the circle
+start point c0 = (c_s.x, c_s.y, circle_top_z_m) and the release point c_r = c_s + (0, 0, d_r),
+d_r = path.put_down_clearance_m >= 0 (0 unless the scenario sets it):
 
     t <  lift_start                      g = c_s, at rest
     [lift_start, lift_end]               rest-to-rest quintic c_s -> c0
@@ -9,8 +10,8 @@ start point c0 = (c_s.x, c_s.y, circle_top_z_m):
     [circle_start, circle_end]           the paper's circle, t_i = circle_start, phi = omega (t - t_i):
                                            x = c_s.x,  y = c_s.y + R sin(phi),  z = z_top + R cos(phi) - R
     [circle_end, put_down_start]         quintic Hermite: circle state at circle_end -> c0 at rest
-    [put_down_start, put_down_end]       rest-to-rest quintic c0 -> c_s
-    t >  put_down_end                    g = c_s, at rest
+    [put_down_start, put_down_end]       rest-to-rest quintic c0 -> c_r
+    t >  put_down_end                    g = c_r, at rest (the fingertips leave from there)
 
 Fingertip-sphere centre while holding (contact_offset and push_direction from the robot spec):
 
@@ -27,6 +28,11 @@ so the sphere touches the face at the contact point. Fingertip path x_d(t):
 Every piece is C2 at its ends (the quintics match position, velocity and acceleration), so
 x_d, xdot_d, xddot_d are continuous, as the controller's qddot_d feed-forward needs. A
 zero-length piece (two equal path times) is skipped; the path then jumps there.
+
+With d_r > 0 the put-down lowers the object to just above its rest instead of into the stand:
+the object's weight is released by the force ramp (it slides the last d_r down in the grip as
+lambda_d falls below the friction its weight needs) rather than the fingertips dragging it down
+onto the stand; see paper.toml for the measured effect.
 
 The two 1 s blends of the paper scenario leave c0 at rest and reach the circle's velocity
 R omega along +y: the quintic first backs off along -y, by at most (16/81) R omega T = 11.79 mm
@@ -153,6 +159,7 @@ class TaskPath:
             cs[0], cs[1], P.circle_top_z_m, P.circle_radius_m, P.circle_omega_rad_s, P.circle_start_s
         )
         rest, at = _rest, _state_at
+        c_r = cs + np.array([0.0, 0.0, P.put_down_clearance_m])  # the release point (docstring)
 
         pieces = [
             (-math.inf, _Hold(cs)),
@@ -163,8 +170,8 @@ class TaskPath:
                 P.circle_end_s,
                 _blend(P.circle_end_s, P.put_down_start_s, at(circle, P.circle_end_s), rest(c0)),
             ),
-            (P.put_down_start_s, _blend(P.put_down_start_s, P.put_down_end_s, rest(c0), rest(cs))),
-            (P.put_down_end_s, _Hold(cs)),
+            (P.put_down_start_s, _blend(P.put_down_start_s, P.put_down_end_s, rest(c0), rest(c_r))),
+            (P.put_down_end_s, _Hold(c_r)),
         ]
         self._grasp = _Piecewise([(s, seg) for s, seg in pieces if seg is not None])
 

@@ -9,9 +9,11 @@ maxima and the object's slip and creep). Issue 2's acceptance bounds were 1 N, 1
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from coop.launch.inproc import run_inproc
+from coop.results import rundir
 from coop.scenario import load_scenario, with_overrides
 from coop.scenarios import resolve_scenario_path
 
@@ -37,6 +39,11 @@ CREEP_MAX_MM = 0.91
 #: Observer force RMS / oracle force RMS, ideal encoders: measured 1.00 (0.242 / 0.242 N, both
 #: robots); the bound leaves 5 % (1.25x of a ratio near 1 would allow a 25 % worse observer).
 OBSERVER_OVER_ORACLE_MAX = 1.05
+#: The put-down (force.tangential = "zero"): largest |F_y|, |F_z| of a fingertip's contact force
+#: over 65-90 s [N]: measured 0.511 (both robots; the weight share the grip carries, largest at
+#: 65.5 and 69.5 s, in the circles). Before the smooth stand top and put_down_clearance_m:
+#: 6.91 / 7.61 N at 74.2 s (tests/integration/test_put_down.py).
+PUT_DOWN_TANGENTIAL_MAX_N = 0.64
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +53,7 @@ def paper_runs(tmp_path_factory):
     for velocity in ("observer", "oracle"):
         out = tmp_path_factory.mktemp(velocity)
         runs[velocity] = run_inproc(with_overrides(scenario, velocity=velocity), out)
+        runs[velocity]["out_dir"] = out
     return runs
 
 
@@ -69,3 +77,13 @@ def test_paper_observer_force_error_within_5_percent_of_oracle(paper_runs):
         oracle = paper_runs["oracle"]["robots"][name]["force_rms_err_N"]
         assert observer <= OBSERVER_OVER_ORACLE_MAX * oracle, (name, observer, oracle)
         assert oracle <= OBSERVER_MAX[name]["force_rms_err_N"], (name, oracle)  # measured 0.242
+
+
+@pytest.mark.slow
+def test_paper_put_down_has_no_tangential_spike(paper_runs):
+    truth = np.load(paper_runs["observer"]["out_dir"] / rundir.TRUTH)
+    t = truth["t"]
+    w = (t >= 65.0) & (t <= 90.0)
+    for name in paper_runs["observer"]["robots"]:
+        e = float(np.abs(truth[f"{name}.force_world"][w][:, 1:]).max())  # f_t = 0 with "zero"
+        assert e <= PUT_DOWN_TANGENTIAL_MAX_N, (name, e)

@@ -111,7 +111,30 @@ def test_end_states_and_hold_offset():
             atol=1e-12,
         )
         np.testing.assert_allclose(path.grasp_centre(19.0)[0], [0.7026, 0.0, 0.635], atol=1e-12)
-        np.testing.assert_allclose(path.grasp_centre(80.0)[0], [0.7026, 0.0, 0.605], atol=1e-12)
+        # the put-down ends path.put_down_clearance_m (0.15 mm in paper.toml) above the rest
+        assert PAPER.path.put_down_clearance_m == 0.00015
+        np.testing.assert_allclose(path.grasp_centre(80.0)[0], [0.7026, 0.0, 0.60515], atol=1e-12)
+
+
+def test_put_down_clearance_is_optional_and_moves_only_the_end_of_the_put_down():
+    """path.put_down_clearance_m: absent = 0 (the put-down ends at the rest), >= 0, and it moves
+    the grasp centre only from put_down_start_s on, by a C2 quintic."""
+    assert SHORT.path.put_down_clearance_m == 0.0
+    assert "put_down_clearance_m" not in scenario_to_dict(SHORT)["path"]
+    assert scenario_to_dict(SHORT, full=True)["path"]["put_down_clearance_m"] == 0.0
+    assert scenario_to_dict(PAPER)["path"]["put_down_clearance_m"] == 0.00015
+    lifted = with_overrides(SHORT, **{"path.put_down_clearance_m": 0.001})
+    a, b = TaskPath(SHORT, "a465", RADIUS), TaskPath(lifted, "a465", RADIUS)
+    P = SHORT.path
+    before = np.linspace(0.0, P.put_down_start_s, 500)
+    for x, y in zip(a.sample(before), b.sample(before)):
+        np.testing.assert_array_equal(x, y)
+    cs = np.array(SHORT.object.center_on_stand_m)
+    np.testing.assert_allclose(b.grasp_centre(P.put_down_end_s)[0], cs + [0.0, 0.0, 0.001], atol=1e-15)
+    assert all(j < 1e-9 for j in _jump(b, P.put_down_end_s))
+    with pytest.raises(ConfigError) as e:
+        with_overrides(SHORT, **{"path.put_down_clearance_m": -0.001})
+    assert e.value.field == "path.put_down_clearance_m"
 
 
 def test_scalar_call_equals_sample(path):
