@@ -16,14 +16,16 @@ old rubber top (mu = 1) that edge was pinned: the box had to pivot about it, its
 about 4 mm along the fingertips, and the grip snapped: largest tangential force error over
 65-90 s 5.2 N (a465) / 12.9 N (a255) at 74.2-74.5 s with weight_share, 6.9 / 7.6 N with zero.
 Now the stand's top is smooth (plant.scene.STAND_FRICTION, mu = 0.1): the edge slides across it
-while the grip turns the box flat (1.20 / 1.00 N), and the paper's put-down ends 0.3 mm above
-the rest (path.put_down_clearance_m = 0.15 mm): the box is lowered onto the stand, not into
-it, so the fingertips no longer drag it down against the stand at the end (0.45 / 0.45 N). Tried without effect or worse (same 65-90 s maximum):
-a compliant stand (solref 0.05 s: 13.9 / 16.5 N), condim 4 at the grip (8.5 / 7.9 N), a smaller
-torsional friction (0.001 m: 7.2 / 6.5 N; 0.0003 m: 12.6 / 5.7 N, and the box turns more), the
-put-down ending 2.5 or 3.5 mm above the rest with the rubber top (8.4 / 1.5 N, 2.2 / 2.1 N;
-the box drops and flips in the opening grip). With the smooth top, a clearance of 0.3 mm gives
-0.50 / 0.51 N (0.52 / 0.54 N with mu = 0.2) and 0.5 mm 0.92 / 0.92 N (the box drops).
+while the grip turns the box flat (1.20 / 1.00 N), and the paper's put-down ends 0.15 mm
+above the rest (path.put_down_clearance_m): the box is lowered onto the stand, not into it, so
+the fingertips no longer drag it down against the stand at the end (0.45 / 0.45 N).
+Tried without effect or worse (same 65-90 s maximum, weight_share): a compliant stand (solref
+0.05 s: 13.9 / 16.5 N), condim 4 at the grip (8.5 / 7.9 N), a smaller torsional friction
+(0.001 m: 7.2 / 6.5 N; 0.0003 m: 12.6 / 5.7 N, and the box turns more: -5.5 deg), the put-down
+ending 2.5 or 3.5 mm above the rest with the rubber top (8.4 / 1.5 N, 2.2 / 2.1 N: the box drops
+and flips in the opening grip), the weight share blended out over 71-73.5 s instead of 71-75 s
+(8.1 / 9.0 N). With the smooth top, a clearance of 0.3 mm gives 0.50 / 0.51 N (0.52 / 0.54 N
+with mu = 0.2) and 0.5 mm 0.92 / 0.92 N (the box drops).
 """
 
 
