@@ -126,8 +126,13 @@ def build_spec(scenario) -> mujoco.MjSpec:
     # Explicit, so the object's own (grip) friction does not win MuJoCo's max() mix of the two
     # geoms' frictions; it replaces the dynamic stand-object contact (same solref, solimp).
     mu_s, torsional_s, rolling_s = STAND_FRICTION
-    spec.add_pair(name="stand/object", geomname1=STAND_GEOM, geomname2=OBJECT_GEOM, condim=3,
-                  friction=[mu_s, mu_s, torsional_s, rolling_s, rolling_s])
+    spec.add_pair(
+        name="stand/object",
+        geomname1=STAND_GEOM,
+        geomname2=OBJECT_GEOM,
+        condim=3,
+        friction=[mu_s, mu_s, torsional_s, rolling_s, rolling_s],
+    )
 
     for robot in scenario.robots:
         child = mujoco.MjSpec.from_file(str(models.model_path(robot.model)))

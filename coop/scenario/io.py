@@ -113,7 +113,9 @@ def _force(v: Any, duration: float) -> tuple[ForceSegment, ...]:
     return tuple(out)
 
 
-_PATH_DEFAULTS = {"put_down_clearance_m": 0.0}  # optional path keys and their values if absent
+_PATH_DEFAULTS: dict[str, float] = {
+    "put_down_clearance_m": 0.0
+}  # optional path keys and their values if absent
 
 
 def _path(v: Any, duration: float) -> PathSpec:
@@ -254,9 +256,9 @@ def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
         for r in d["robots"]:
             if r["model_error"] == _plain(ModelError()):
                 del r["model_error"]
-        for k, v in _PATH_DEFAULTS.items():
-            if d["path"][k] == v:
-                del d["path"][k]
+        for key, default in _PATH_DEFAULTS.items():
+            if d["path"][key] == default:
+                del d["path"][key]
     segs = d.pop("force_segments")
     for seg in segs:  # write only the keys of the segment's kind, as a hand-written file has
         for k in {k for ks in FORCE_KINDS.values() for k in ks} - set(FORCE_KINDS[seg["kind"]]):

@@ -28,7 +28,6 @@ and flips in the opening grip), the weight share blended out over 71-73.5 s inst
 with mu = 0.2) and 0.5 mm 0.92 / 0.92 N (the box drops).
 """
 
-
 import numpy as np
 import pytest
 
@@ -44,23 +43,25 @@ SHORT = load_scenario(bundled("short"))
 #: (tangential: both fingers push along x). ~1.25x the measured value, written beside it.
 #: F_z is each fingertip's share of the 0.98 N weight until the stand takes it.
 #: Before the smooth stand top: 0.184 N (F_y).
-FY_MAX_N = 0.042   # measured 0.033 (a255), 0.032 (a465)
-FZ_MAX_N = 0.63    # measured 0.505 (a465), 0.504 (a255)
+FY_MAX_N = 0.042  # measured 0.033 (a255), 0.032 (a465)
+FZ_MAX_N = 0.63  # measured 0.505 (a465), 0.504 (a255)
 #: Largest distance of the object's final position from where it rested before the lift [mm].
 #: Before the smooth stand top: 0.081 mm.
-OFFSET_MAX_MM = 0.06   # measured 0.048
+OFFSET_MAX_MM = 0.06  # measured 0.048
 
 #: The paper with weight_share: largest |f - f_t| of the tangential (y, z) components of a
 #: fingertip's contact force f against its desired tangential force f_t over 65-90 s [N].
 #: Issue 13's goal is 1 N; before: 5.2 N (a465) / 12.9 N (a255).
 PAPER_WINDOW_S = (65.0, 90.0)
-PAPER_TANGENTIAL_MAX_N = {"a465": 0.56,   # measured 0.449 (at 74.07 s, the landing)
-                          "a255": 0.56}   # measured 0.448
+PAPER_TANGENTIAL_MAX_N = {
+    "a465": 0.56,  # measured 0.449 (at 74.07 s, the landing)
+    "a255": 0.56,
+}  # measured 0.448
 #: The box's final offset from its rest before the lift [mm] and its final tilt [deg]
 #: (before: 2.16 mm, 3.0 mm in -y on the old physics).
-PAPER_OFFSET_MAX_MM = 0.033   # measured 0.026
-PAPER_TILT_AT_70_S_DEG = (-5.6, -3.6)   # measured -4.465 about +x: the tilt stays (docstring)
-PAPER_TILT_END_MAX_DEG = 0.01           # measured 0.0009: flat on the stand (before: 0.03)
+PAPER_OFFSET_MAX_MM = 0.033  # measured 0.026
+PAPER_TILT_AT_70_S_DEG = (-5.6, -3.6)  # measured -4.465 about +x: the tilt stays (docstring)
+PAPER_TILT_END_MAX_DEG = 0.01  # measured 0.0009: flat on the stand (before: 0.03)
 
 
 def tangential_error_max(scenario, truth, robot: str, window_s: tuple[float, float]) -> float:
@@ -73,11 +74,19 @@ def tangential_error_max(scenario, truth, robot: str, window_s: tuple[float, flo
 
 def tilt_deg(truth, k: int, rest: int) -> np.ndarray:
     """The object's rotation vector [deg], world frame, at row k relative to row ``rest``."""
+
     def mul(a, b):
         w1, x1, y1, z1 = a
         w2, x2, y2, z2 = b
-        return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                         w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+        return np.array(
+            [
+                w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+                w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+                w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            ]
+        )
+
     q = truth["object.quat"]
     d = mul(q[k], q[rest] * np.array([1.0, -1.0, -1.0, -1.0]))
     d = -d if d[0] < 0 else d
@@ -88,8 +97,19 @@ def tilt_deg(truth, k: int, rest: int) -> np.ndarray:
 @pytest.fixture(scope="module")
 def truth(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "short"
-    status = main(["run", "--transport", "inproc", "--scenario", "short", "--out", str(out), "--no-progress",
-                   "--no-dashboard"])
+    status = main(
+        [
+            "run",
+            "--transport",
+            "inproc",
+            "--scenario",
+            "short",
+            "--out",
+            str(out),
+            "--no-progress",
+            "--no-dashboard",
+        ]
+    )
     if status != 0:
         raise RuntimeError(f"coop run --scenario short exited {status}")
     return dict(np.load(out / rundir.TRUTH))
