@@ -34,7 +34,7 @@ def measure(scenario_name: str, setting: str) -> dict:
     """One in-process run with ``setting``; Plant.step's figures (see the module docstring)."""
     import plant.plant as plant_mod
     import plant.scene as scene
-    from coop.experiment import run_inproc
+    from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
     from coop.scenarios import bundled
 
