@@ -364,6 +364,24 @@ def test_sequence_guard():
     assert check_kind(SequenceGuard(KEY), 1000) is None  # default max_gap is 1000
 
 
+def _reason(guard: SequenceGuard, seq: int, expected=None) -> str:
+    with pytest.raises(BusSchemaError) as caught:
+        guard.check(seq, expected)
+    assert caught.value.key == KEY
+    return caught.value.reason
+
+
+def test_sequence_guard_says_which_seqs_in_its_reasons():
+    """Each rejection names the key and the numbers, as the log line a user reads."""
+    guard = SequenceGuard(KEY, max_gap=10)
+    assert guard.key == KEY
+    assert _reason(guard, 4, expected=3) == "seq 4 is ahead of expected 3"
+    guard.accept(5)
+    assert _reason(guard, 4) == "seq 4 is older than last accepted 5"
+    assert _reason(guard, 5) == "seq 5 was already accepted"
+    assert _reason(guard, 16) == "seq 16 jumps more than 10 past 5"
+
+
 # --- RejectCounter --------------------------------------------------------------------
 
 

@@ -74,3 +74,29 @@ def test_from_scenario():
     ref = Encoders(COUNTS_PER_DEG, 1e-4, 9)
     q = np.array([0.1, 0.2, 0.3])
     np.testing.assert_array_equal(enc.measure(q), ref.measure(q))
+
+
+def test_noise_is_the_seeded_normal_sample_added_per_joint():
+    """q + N(0, std) drawn from default_rng(seed), one draw per joint, in joint order."""
+    std, seed = 1e-3, 7
+    enc = Encoders(noise_std_rad=std, seed=seed)
+    q = np.array([0.1, -0.2, 0.3])
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        np.testing.assert_array_equal(enc.measure(q), q + rng.normal(0.0, std, size=3))
+    assert np.array_equal(Encoders(noise_std_rad=0.0).measure(q), q)
+
+
+def test_coarse_encoder_below_one_count_per_degree():
+    """0.5 counts/deg is a 2 deg grid (a resolution, however coarse, is never ideal)."""
+    enc = Encoders(counts_per_deg=0.5)
+    assert enc.resolution_rad == pytest.approx(np.deg2rad(2.0), rel=1e-15)
+    assert enc.measure(np.deg2rad(np.array([2.9, -3.1, 0.4]))) == pytest.approx(np.deg2rad([2.0, -4.0, 0.0]))
+
+
+def test_integer_readings_become_floats_and_a_copy():
+    q_true = np.array([1, 0, -1])
+    q = Encoders().measure(q_true)
+    assert q.dtype == np.float64 and np.array_equal(q, [1.0, 0.0, -1.0])
+    q[0] = 5.0
+    assert q_true[0] == 1  # the plant's truth is never written through the reading
