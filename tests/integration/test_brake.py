@@ -35,7 +35,8 @@ OBJECT_SPEED_MAX = 0.077
 ARM_SPEED_END_MAX = 3.1e-5
 
 
-@pytest.fixture(scope="module")
+# Function-scoped: a mutation tester attributes a test to the code its own call runs.
+@pytest.fixture
 def braked():
     loop = PlantLoop(SHORT, initial_poses(SHORT))
     loop.run(InprocExchange(SHORT), steps=K0)
@@ -74,6 +75,11 @@ def test_first_braked_torque_is_the_held_torque_minus_damping(braked):
         expected = tau_f + K * (q_f - tr.q) - D * tr.qdot
         np.testing.assert_allclose(truth[f"{name}.tau"][K0], expected, rtol=1e-12, atol=1e-12)
         assert np.abs(tau_f).max() > 1.0  # a real holding torque, not zeros
+        # every braked row: tau_k = tau_f + K (q_f - q_k) - D qdot_k, the state of row k
+        q, qdot = truth[f"{name}.q"][K0:], truth[f"{name}.qdot"][K0:]
+        law = tau_f + K * (q_f - q) - D * qdot
+        np.testing.assert_allclose(truth[f"{name}.tau"][K0:], law, rtol=1e-12, atol=1e-12)
+        assert np.abs(K * (q_f - q)).max() > 1e-3  # the stiffness term is at work, not only D
 
 
 def test_hold_is_recorded_with_nan_estimates_and_summarised(braked):
@@ -94,7 +100,11 @@ def test_hold_is_recorded_with_nan_estimates_and_summarised(braked):
     assert summary["object_displacement_mm"] == pytest.approx(moved, abs=0.01)
     assert summary["object_displacement_mm"] < DISPLACEMENT_MAX_MM, summary
     assert summary["arm_speed_max_rad_s"] < ARM_SPEED_MAX, summary
-    assert summary["object_speed_max_m_s"] < OBJECT_SPEED_MAX, summary
+    assert 0.8 * OBJECT_SPEED_MAX / 1.25 < summary["object_speed_max_m_s"] < OBJECT_SPEED_MAX, summary
+    assert 0.8 * ARM_SPEED_MAX / 1.25 < summary["arm_speed_max_rad_s"], summary
+    drop = float((pos[K0][2] - pos[-1][2]) * 1e3)
+    assert summary["object_drop_mm"] == pytest.approx(drop, abs=0.01)
+    assert abs(summary["object_drop_mm"]) > 0.1  # measured -0.353: the box rose in the stop
     for name in SHORT.robot_names:  # the brake stops every motion
         assert np.abs(truth[f"{name}.qdot"][K0]).max() > 0.05  # it was moving at the fault
         assert np.abs(truth[f"{name}.qdot"][-100:]).max() < ARM_SPEED_END_MAX
