@@ -1,6 +1,8 @@
 """Where the dashboard's recording goes: always ``DIR/recording.rrd``, plus the chosen viewer.
 
-spawn   the native viewer (``rerun`` executable), fed over gRPC; needs a display
+spawn   the native viewer (``rerun`` executable), fed over gRPC; needs a display. Its gRPC
+        address is printed ("native viewer at rerun+http://127.0.0.1:PORT/proxy"): another
+        viewer, or ``rerun.experimental.ViewerClient``, can connect to it there
 web     a gRPC server and the web viewer, both on free ports of 127.0.0.1; the URL is printed
 none    the file only
 """
@@ -54,7 +56,9 @@ def open_recording(
         exe = Path(sys.executable).with_name("rerun")
         rr.spawn(port=port, connect=False, recording=rec, executable_path=str(exe) if exe.is_file() else None)
         if _listening(port):
-            sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{port}/proxy"))  # type: ignore[arg-type]
+            proxy = f"rerun+http://127.0.0.1:{port}/proxy"
+            sinks.append(rr.GrpcSink(proxy))  # type: ignore[arg-type]
+            print(f"coop dashboard: native viewer at {proxy}", flush=True)
         else:
             print(
                 "coop dashboard: warning: the native viewer did not start (no usable display?); "
