@@ -22,7 +22,7 @@ velocity v (the paper's dot-hat Q(qdot_o)), from dJ_phi/dt = -n^T dJ/dt:
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -39,6 +39,10 @@ class FaceConstraint:
 
     normal: np.ndarray
     offset_m: float
+    _outward: np.ndarray = field(init=False, repr=False, compare=False)  # -n, for row()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_outward", -np.asarray(self.normal, dtype=float))
 
     def phi(self, tip_pos: np.ndarray) -> float:
         """Constrained position p = phi(q) [m] from the fingertip centre (base frame)."""
@@ -48,6 +52,11 @@ class FaceConstraint:
         """J_phi = -n^T J [m/rad], shape (1, n), from the tip's position Jacobian J (3 x n)."""
         return -(self.normal @ J)[None, :]
 
+    def row(self, J: np.ndarray) -> np.ndarray:
+        """J_phi^T = -J^T n [m/rad], shape (n,): :meth:`jacobian`'s one row, as a vector
+        (what :class:`OneContact` holds). The same for dJ/dt gives dJ_phi/dt^T."""
+        return self._outward @ J
+
 
 class Projection(Protocol):
     """What (5) and (7) need of J_phi^+ and Q: their products with vectors (Property 5).
@@ -56,12 +65,27 @@ class Projection(Protocol):
     :class:`FreeMotion` implement it.
     """
 
-    J_phi: np.ndarray
+    @property
+    def J_phi(self) -> np.ndarray: ...  # (m, n)
 
     def project(self, u: np.ndarray) -> np.ndarray: ...  # Q u
     def project_rate(self, u: np.ndarray) -> np.ndarray: ...  # dQ/dt u
     def pseudo(self, w: np.ndarray) -> np.ndarray: ...  # J_phi^+ w
     def pseudo_rate(self, w: np.ndarray) -> np.ndarray: ...  # d(J_phi^+)/dt w
+
+    def combine(
+        self, a: np.ndarray, f: np.ndarray, b: np.ndarray, g: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(Q a + J^+ f,  Q b + J^+ g + dQ/dt a + dJ^+/dt f): the sums of (5) and (7).
+
+        a, b: joint space (n,); f, g: constraint space (m,), or floats where m = 1 (and in
+        free motion, where they are not used)."""
+        ...
+
+
+def combine(o: Projection, a, f, b, g) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Projection.combine` from the four products, for any projection."""
+    return o.project(a) + o.pseudo(f), o.project(b) + o.pseudo(g) + o.project_rate(a) + o.pseudo_rate(f)
 
 
 @dataclass(frozen=True)
@@ -95,6 +119,9 @@ class Orthogonalization:
         """d(J_phi^+)/dt w."""
         return self.J_plus_dot @ w
 
+    def combine(self, a, f, b, g):
+        return combine(self, a, f, b, g)
+
 
 class OneContact:
     """:class:`Orthogonalization` for one contact (m = 1), held as vectors: with
@@ -105,17 +132,26 @@ class OneContact:
 
     the formulas of :func:`orthogonalize` with A = a. Applied to vectors, they spare the n x n
     products of the general path: every agent's step in contact takes this path. The matrices
-    (J_plus, Q, ...) are built on demand, for tests and diagnostics.
+    (J_phi, J_plus, Q, ...) are built on demand, for tests and diagnostics.
+
+    With one contact the sums of (5) and (7) share their scalars (:meth:`combine`):
+
+        Q a + J^+ f                         = a + jp s1,              s1 = f - j . a
+        Q b + J^+ g + dQ/dt a + dJ^+/dt f   = b + jp s2 + jpd s1,     s2 = g - j . b - jd . a
+
+    Args:
+        j: J_phi^T [m/rad], shape (n,).
+        jd: dJ_phi/dt^T [m/(rad s)], shape (n,).
     """
 
-    __slots__ = ("J_phi", "j", "jd", "jp", "jpd")
+    __slots__ = ("j", "jd", "jp", "jpd")
 
-    def __init__(self, J_phi: np.ndarray, J_phi_dot: np.ndarray):
-        j, jd = J_phi[0], J_phi_dot[0]
-        inv = 1.0 / (j @ j)
-        self.J_phi, self.j, self.jd = J_phi, j, jd
+    def __init__(self, j: np.ndarray, jd: np.ndarray):
+        # Python floats: numpy scalars cost several times more per operation.
+        inv = 1.0 / float(j @ j)
+        self.j, self.jd = j, jd
         self.jp = j * inv
-        self.jpd = jd * inv - j * (2.0 * (jd @ j) * inv * inv)
+        self.jpd = jd * inv - j * (2.0 * float(jd @ j) * inv * inv)
 
     def project(self, u: np.ndarray) -> np.ndarray:
         return u - self.jp * (self.j @ u)
@@ -128,6 +164,17 @@ class OneContact:
 
     def pseudo_rate(self, w: np.ndarray) -> np.ndarray:
         return self.jpd * w[0]
+
+    def combine(self, a, f, b, g):
+        # f and g: floats (the controller's), or arrays of shape (1,)
+        j = self.j
+        s1 = f - float(j @ a)
+        s2 = g - float(j @ b) - float(self.jd @ a)
+        return a + self.jp * s1, b + self.jp * s2 + self.jpd * s1
+
+    @property
+    def J_phi(self) -> np.ndarray:
+        return self.j[None, :]
 
     @property
     def J_plus(self) -> np.ndarray:
@@ -168,6 +215,9 @@ class FreeMotion:
     def pseudo_rate(self, w: np.ndarray) -> np.ndarray:
         return self._zeros
 
+    def combine(self, a, f, b, g):
+        return a, b
+
     @property
     def J_plus(self) -> np.ndarray:
         return self.J_phi.T.copy()
@@ -194,7 +244,7 @@ def pseudo_inverse(J_phi: np.ndarray) -> np.ndarray:
 def orthogonalize(J_phi: np.ndarray, J_phi_dot: np.ndarray) -> Projection:
     """J_phi^+, Q = I - J_phi^+ J_phi, and their derivatives along the velocity of J_phi_dot."""
     if J_phi.shape[0] == 1:
-        return OneContact(J_phi, J_phi_dot)
+        return OneContact(J_phi[0], J_phi_dot[0])
     n = J_phi.shape[1]
     A = J_phi @ J_phi.T
     A_inv = np.linalg.inv(A)

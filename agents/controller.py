@@ -19,12 +19,12 @@ The constrained velocity pdot is estimated as J_phi qdot_o (it is not measured).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from agents import reference
-from agents.constraint import FaceConstraint, free_motion, orthogonalize
+from agents.constraint import FaceConstraint, OneContact, Projection, free_motion
 from agents.desired import DesiredState, JointDesired
 from agents.law import control_torque
 from agents.robot_model import RobotModel
@@ -36,12 +36,12 @@ from coop.scenario.tangential_force import TangentialForce
 from coop.scenario.task_path import TaskPath
 
 
-@dataclass(frozen=True)
-class StepOutput:
+class StepOutput(NamedTuple):
     """What one control step produces (rad, rad/s, N m, N).
 
     s_hat and r_hat are the agent's estimates of s (6) and r (9): it has no true velocity, so
-    s_hat = qdot_hat - qdot_r and r_hat = zdot + Lambda z with zdot a backward difference.
+    s_hat = qdot_hat - qdot_r and r_hat = zdot + Lambda z with zdot a backward difference over
+    dt [s]. They feed only the diagnostics, so they are formed when read.
     """
 
     tau: np.ndarray
@@ -49,25 +49,34 @@ class StepOutput:
     qdot_hat: np.ndarray
     qdot_o: np.ndarray
     z: np.ndarray
-    s_hat: np.ndarray
-    r_hat: np.ndarray
+    qdot_r: np.ndarray
     q_d: np.ndarray
     lambda_d: np.ndarray
     x_d_world: np.ndarray
     constrained: bool
+    z_prev: np.ndarray
+    dt: float
+    Lambda: float
+
+    @property
+    def s_hat(self) -> np.ndarray:
+        return self.qdot_hat - self.qdot_r
+
+    @property
+    def r_hat(self) -> np.ndarray:
+        return (self.z - self.z_prev) / self.dt + self.Lambda * self.z
 
 
-@dataclass(frozen=True)
-class TimePart:
+class TimePart(NamedTuple):
     """What one step needs that depends on time alone: the desired trajectory, the contact
-    flag and, in contact, pdot_d, pddot_d (the constrained velocity and acceleration along
-    the path, p = phi(q) of (2)), lambda_d [N], phi(x_d) [m] and f_td [N] (base frame, or
-    None), and x_d in the world frame for the diagnostics."""
+    flag and, in contact, pdot_d, pddot_d (the constrained velocity [m/s] and acceleration
+    [m/s^2] along the path, p = phi(q) of (2); 0.0 in free motion), lambda_d [N], phi(x_d)
+    [m] and f_td [N] (base frame, or None), and x_d in the world frame for the diagnostics."""
 
     desired: DesiredState
     constrained: bool
-    pdot_d: np.ndarray
-    pddot_d: np.ndarray
+    pdot_d: float
+    pddot_d: float
     lambda_d: np.ndarray
     phi_d: float
     f_t: np.ndarray | None
@@ -140,20 +149,21 @@ class ControllerObserver:
         ready = self._prepared
         if ready is not None and ready[0] == t:
             return ready[1]
-        d = self.desired.solve(t, *self.timeline.path(t))
-        constrained = self.timeline.in_contact(t)
-        n = self.face.normal
+        tl = self.timeline
+        k = tl.index(t)  # once: every signal below is read at the same grid step
+        d = self.desired.solve(t, *tl.path(t, k))
         x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos
-        if not constrained:
-            return TimePart(d, False, self._zero1, self._zero1, self._zero1, 0.0, None, x_d_world)
+        if not tl.in_contact(t, k):
+            return TimePart(d, False, 0.0, 0.0, self._zero1, 0.0, None, x_d_world)
+        n = self.face.normal
         return TimePart(
             d,
             True,
-            np.array([-(n @ d.xdot_d)]),
-            np.array([-(n @ d.xddot_d)]),
-            np.array([self.timeline.force(t)]),
+            -float(n @ d.xdot_d),
+            -float(n @ d.xddot_d),
+            np.array([tl.force(t, k)]),
             self.face.phi(d.x_d),
-            self.tangential_force(t),
+            self.tangential_force(t, k),
             x_d_world,
         )
 
@@ -164,11 +174,13 @@ class ControllerObserver:
             self._pending = None
             self.velocity.update(qddot_r, periods)  # type: ignore[union-attr]  # set by the step that deferred
 
-    def tangential_force(self, t: float) -> np.ndarray | None:
-        """f_td(t) [N], base frame (coop.scenario.tangential_force), or None if force.tangential is "zero"."""
+    def tangential_force(self, t: float, k: int | None = -1) -> np.ndarray | None:
+        """f_td(t) [N], base frame (coop.scenario.tangential_force), or None if force.tangential
+        is "zero". ``k``: t's grid step if the caller has it (:meth:`Timeline.index`)."""
         if self._f_t is None:
             return None
-        k = self.timeline.index(t)
+        if k == -1:
+            k = self.timeline.index(t)
         return self._f_t[k] if k is not None else self.desired.R_base_world @ self.tangential(t)
 
     def step(
@@ -200,39 +212,41 @@ class ControllerObserver:
         e = self.velocity.estimate(q, qdot_true, periods)
         w = self._time_part(t)
         d = w.desired
-        Lam, beta = self.Lambda, self.beta
         J = None
+        o: Projection
         if w.constrained:
             p_tip, J, Jdot = self.model.tip_jacobian_and_rate(q, e.qdot_o)
-            o = orthogonalize(self.face.jacobian(J), self.face.jacobian(Jdot))
-            delta_p = np.array([self.face.phi(p_tip) - w.phi_d])
-            pdot = o.J_phi @ e.qdot_o
+            face = self.face
+            o = OneContact(face.row(J), face.row(Jdot))  # one face: J_phi is one row
+            delta_p = face.phi(p_tip) - w.phi_d
+            pdot = float(o.j @ e.qdot_o)
         else:
-            o = self._free
-            delta_p = pdot = self._zero1
-        pdot_d, pddot_d, lambda_d = w.pdot_d, w.pddot_d, w.lambda_d
-        qdot_r = reference.qdot_r(o, d.qdot_d, e.q_hat, d.q_d, Lam, pdot_d, beta, delta_p)
-        qddot_r = reference.qddot_r_hat(
-            o, d.qddot_d, e.qdot_hat, d.qdot_d, e.q_hat, d.q_d, Lam, pddot_d, pdot, pdot_d, beta, delta_p
+            o, delta_p, pdot = self._free, 0.0, 0.0
+        qdot_r, qddot_r = reference.qdot_r_and_qddot_r_hat(
+            o, d.q_d, d.qdot_d, d.qddot_d, e.q_hat, e.qdot_hat, self.Lambda,
+            w.pdot_d, w.pddot_d, pdot, self.beta, delta_p,
+        )  # fmt: skip
+        tau = control_torque(
+            self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, w.lambda_d, J, w.f_t
         )
-        tau = control_torque(self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, lambda_d, J, w.f_t)
         self._pending = (qddot_r, periods)
         if not defer_update:
             self.complete()
-        r_hat = (e.z - self._z_prev) / (self.period_s * periods) + Lam * e.z
-        self._z_prev = e.z
+        z_prev, self._z_prev = self._z_prev, e.z
         return StepOutput(
             tau,
             e.q_hat,
             e.qdot_hat,
             e.qdot_o,
             e.z,
-            e.qdot_hat - qdot_r,
-            r_hat,
+            qdot_r,
             d.q_d,
-            lambda_d,
+            w.lambda_d,
             w.x_d_world,
             w.constrained,
+            z_prev,
+            self.period_s * periods,
+            self.Lambda,
         )
 
 

@@ -13,7 +13,8 @@ suite checks its smallest singular value along the whole paper trajectory.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -41,8 +42,7 @@ class InverseKinematicsError(CoopError):
         )
 
 
-@dataclass(frozen=True)
-class DesiredState:
+class DesiredState(NamedTuple):
     """Desired fingertip (base frame) and joint trajectory at one instant."""
 
     x_d: np.ndarray
@@ -58,15 +58,15 @@ def solve_ik(robot: RobotModel, target: np.ndarray, q_start: np.ndarray):
 
     Returns q and the Jacobian J(q), which the caller needs next anyway.
     """
-    q = np.array(q_start, dtype=float)
+    q = np.asarray(q_start, dtype=float)  # never written into: each iterate is a new array
     for _ in range(IK_MAX_ITERATIONS):
         p, J = robot.tip_jacobian(q)
         err = target - p
-        if err @ err < IK_TOLERANCE_M**2:
+        if float(err @ err) < IK_TOLERANCE_M**2:
             return q, J
         step = np.linalg.solve(J, err)
         # A bounded step keeps a far seed from jumping to the other elbow branch.
-        norm = np.sqrt(step @ step)
+        norm = math.sqrt(float(step @ step))
         q = q + (step if norm < 0.2 else step * (0.2 / norm))
     raise InverseKinematicsError(target, float(np.linalg.norm(target - robot.tip_position(q))))
 
@@ -91,6 +91,7 @@ class JointDesired:
         self._t_last: float | None = None
         self._qdot_last = np.zeros_like(self.q_last)
         self._qddot_last = np.zeros_like(self.q_last)
+        self._J_inv_last: np.ndarray | None = None
 
     def to_base(self, x_world, xdot_world, xddot_world):
         """World-frame point, velocity and acceleration into the base frame."""
@@ -104,13 +105,35 @@ class JointDesired:
         """The joint trajectory at t [s] from the fingertip's x_d, xdot_d, xddot_d (base frame)."""
         guess = self.q_last
         if self._t_last is not None:
-            # A second-order Taylor guess from the last step leaves Newton one iteration.
+            # A second-order Taylor guess from the last step is within about 1e-10 m.
             h = t - self._t_last
             guess = guess + h * self._qdot_last + 0.5 * h * h * self._qddot_last
-        q_d, J = solve_ik(self.robot, x, guess)
-        J_inv = np.linalg.inv(J)  # one inverse serves both solves below
+        q_d, J = self._chord_step(x, guess)
+        J_inv = np.linalg.inv(J)  # one inverse serves both solves below, and the next chord step
         qdot_d = J_inv @ xd
-        _, _, Jdot = self.robot.tip_jacobian_and_rate(q_d, qdot_d)
-        qddot_d = J_inv @ (xdd - Jdot @ qdot_d)
+        qddot_d = J_inv @ (xdd - self.robot.tip_velocity_product(q_d, qdot_d))
         self.q_last, self._qdot_last, self._qddot_last, self._t_last = q_d, qdot_d, qddot_d, t
+        self._J_inv_last = J_inv
         return DesiredState(x, xd, xdd, q_d, qdot_d, qddot_d)
+
+    def _chord_step(self, x: np.ndarray, guess: np.ndarray):
+        """q_d with |x - p(q_d)| < IK_TOLERANCE_M, and J(q_d).
+
+        From the Taylor guess, one chord step q = guess + J_last^-1 (x - p(guess)), with the
+        last step's inverse Jacobian in place of J(guess)^-1 (1 ms apart, they differ by about
+        1e-3, so the error falls from about 1e-10 m to about 1e-13 m), saves Newton's solve;
+        the tolerance is checked as Newton checks it, and :func:`solve_ik` takes over if it is
+        not met.
+        """
+        p, J = self.robot.tip_jacobian(guess)
+        err = x - p
+        if float(err @ err) < IK_TOLERANCE_M**2:
+            return guess, J
+        if self._J_inv_last is not None:
+            q = guess + self._J_inv_last @ err
+            p, J = self.robot.tip_jacobian(q)
+            err = x - p
+            if float(err @ err) < IK_TOLERANCE_M**2:
+                return q, J
+            guess = q
+        return solve_ik(self.robot, x, guess)

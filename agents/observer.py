@@ -32,11 +32,13 @@ class Observer:
         self.period_s = float(period_s)
         self.q_hat = np.array(q0, dtype=float)
         self.qdot_o_hat = np.zeros_like(self.q_hat)  # the arm starts at rest
+        self._L_plus_kd = self.Lambda + self.k_d  # the gains' products, once: same floats
+        self._kd_L = self.k_d * self.Lambda
 
     def outputs(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Observation error z = q - q_hat [rad] and velocity estimate qdot_hat (13) [rad/s]."""
         z = q - self.q_hat
-        return z, self.qdot_o_hat + (self.Lambda + self.k_d) * z
+        return z, self.qdot_o_hat + self._L_plus_kd * z
 
     def update(self, z: np.ndarray, qdot_hat: np.ndarray, qddot_r_hat: np.ndarray, periods: int = 1) -> None:
         """One forward-Euler step of (13)-(14) over ``periods`` control periods.
@@ -45,5 +47,6 @@ class Observer:
         processed (a real-time agent that skips to the newest state).
         """
         T = self.period_s * periods
+        # New arrays, never in place: an Estimate handed out before holds the old q_hat.
         self.q_hat = self.q_hat + T * qdot_hat
-        self.qdot_o_hat = self.qdot_o_hat + T * (qddot_r_hat + self.k_d * self.Lambda * z)
+        self.qdot_o_hat = self.qdot_o_hat + T * (qddot_r_hat + self._kd_L * z)

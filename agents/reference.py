@@ -52,3 +52,37 @@ def qddot_r_hat(
 def qdot_o(qdot_hat, Lambda: float, z) -> np.ndarray:
     """(8): qdot_o = qdot_hat - Lambda z [rad/s]."""
     return qdot_hat - Lambda * z
+
+
+def qdot_r_and_qddot_r_hat(
+    o: Projection,
+    q_d,
+    qdot_d,
+    qddot_d,
+    q_hat,
+    qdot_hat,
+    Lambda: float,
+    pdot_d,
+    pddot_d,
+    pdot,
+    beta: float,
+    delta_p,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(5) and (7) together, as the controller computes them at every step.
+
+    Both project the same position part a = qdot_d - Lambda (q_hat - q_d) and force part
+    f = pdot_d - beta Delta p; (7) adds b = qddot_d - Lambda (qdot_hat - qdot_d) and
+    g = pddot_d - beta (pdot - pdot_d):
+
+        qdot_r      = Q a + J^+ f
+        qddot_r_hat = Q b + J^+ g + dQ/dt a + dJ^+/dt f
+
+    so they are formed once, and :meth:`Projection.combine` shares the work between the two
+    sums (with one contact, two scalars). Equal to :func:`qdot_r` and :func:`qddot_r_hat` up to
+    rounding (tests/unit/test_equations.py).
+    """
+    a = qdot_d - Lambda * (q_hat - q_d)
+    b = qddot_d - Lambda * (qdot_hat - qdot_d)
+    f = pdot_d - beta * delta_p
+    g = pddot_d - beta * (pdot - pdot_d)
+    return o.combine(a, f, b, g)

@@ -42,6 +42,7 @@ class RobotModel:
         self.data = self.model.createData()
         self.tip_frame = self.model.getFrameId(models.TIP_SITE)
         self.n = self.model.nv
+        self._zero_v = np.zeros(self.n)
         self.damping = self.model.damping.copy() * self.damping_scale
         self.q_lower = self.model.lowerPositionLimit.copy()
         self.q_upper = self.model.upperPositionLimit.copy()
@@ -70,6 +71,15 @@ class RobotModel:
         J = pin.getFrameJacobian(m, d, self.tip_frame, _LWA)[:3]
         Jdot = pin.getFrameJacobianTimeVariation(m, d, self.tip_frame, _LWA)[:3]
         return d.oMf[self.tip_frame].translation.copy(), J, Jdot
+
+    def tip_velocity_product(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """dJ/dt(q, v) v [m/s^2], base frame: the fingertip's acceleration when the joints move at
+        v with zero joint acceleration, without forming dJ/dt (Pinocchio's classical
+        acceleration of the tip after a forward pass with a = 0; equal to
+        :meth:`tip_jacobian_and_rate`'s dJ/dt @ v to about 1e-15,
+        tests/unit/test_robot_model_kinematics.py)."""
+        pin.forwardKinematics(self.model, self.data, q, v, self._zero_v)
+        return pin.getFrameClassicalAcceleration(self.model, self.data, self.tip_frame, _LWA).linear
 
     def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """H(q) a + C(q, v) v + D v + g(q) [N m], the left side of (1).

@@ -54,21 +54,27 @@ class Timeline:
         k = round(t / self.T)
         return k if 0 <= k <= self.n_steps and k * self.T == t else None
 
-    def path(self, t: float):
+    # ``k``: t's grid step, :meth:`index` (-1: not given, computed here), so that a caller
+    # reading several signals at one t computes it once.
+
+    def path(self, t: float, k: int | None = -1):
         """(x_d, xdot_d, xddot_d) at t, base frame, from the table or the per-call path."""
-        k = self.index(t)
+        if k == -1:
+            k = self.index(t)
         if k is not None:
             return self.x_d[k], self.xdot_d[k], self.xddot_d[k]
         x, xd, xdd = self._task_path(t)
         R = self._R
         return R @ (x - self._base_pos), R @ xd, R @ xdd
 
-    def force(self, t: float) -> float:
+    def force(self, t: float, k: int | None = -1) -> float:
         """lambda_d(t) [N]."""
-        k = self.index(t)
+        if k == -1:
+            k = self.index(t)
         return float(self.lambda_d[k]) if k is not None else self._force(t)
 
-    def in_contact(self, t: float) -> bool:
+    def in_contact(self, t: float, k: int | None = -1) -> bool:
         """Whether the scenario's phase at t is constrained (the paper's contact phases)."""
-        k = self.index(t)
+        if k == -1:
+            k = self.index(t)
         return bool(self.constrained[k]) if k is not None else self._scenario.constrained_at(t)

@@ -14,8 +14,7 @@ q_hat = q and z = 0, so (8) gives qdot_o = qdot_hat.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 
@@ -25,8 +24,7 @@ from coop.errors import ConfigError
 VARIANTS = ("observer", "difference", "oracle")
 
 
-@dataclass(frozen=True)
-class Estimate:
+class Estimate(NamedTuple):
     """What a velocity source gives the law at one step (rad, rad/s)."""
 
     q_hat: np.ndarray
@@ -56,7 +54,8 @@ class ObserverVelocity:
 
     def estimate(self, q, qdot_true=None, periods: int = 1) -> Estimate:
         z, qdot_hat = self.observer.outputs(q)
-        self._last = Estimate(self.observer.q_hat.copy(), qdot_hat, qdot_hat - self.Lambda * z, z)
+        # q_hat itself, not a copy: the observer's update replaces it, never writes into it.
+        self._last = Estimate(self.observer.q_hat, qdot_hat, qdot_hat - self.Lambda * z, z)
         return self._last
 
     def update(self, qddot_r_hat, periods: int = 1) -> None:

@@ -18,7 +18,7 @@ from coop.scenarios import resolve_scenario_path
 from dashboards.scene3d import SceneGeometry
 from dashboards.series import AXES, DESIRED_COLOR, MEASURED_COLOR, SeriesLogger, robot_color
 
-DARK = tuple(DESIRED_COLOR[0]) + (255,)
+DESIRED = tuple(DESIRED_COLOR[0]) + (255,)
 PATH_GREEN = (40, 200, 90, 255)
 
 
@@ -79,12 +79,12 @@ def test_every_robot_has_its_own_colour_on_every_measured_entity(name, robots):
         assert colours == {tuple(MEASURED_COLOR[i]) + (255,)}, (r, colours)
         own[r] = colours.pop()
         for e in [f"forces/{r}/f{a}/desired" for a in AXES] + [f"world/forces/{r}/desired"]:
-            assert color_of(rec.static[e]) == DARK, e
+            assert color_of(rec.static[e]) == DESIRED, e
         # per-joint series: Rerun's own palette, one colour per joint, not the robot's
         for e in (f"errors/{r}/velocity", f"torques/{r}"):
             assert color_of(rec.static[e]) is None, e
     assert len(set(own.values())) == robots, own  # all different
-    assert DARK not in own.values()
+    assert DESIRED not in own.values()
     # and nothing else was styled
     assert len(rec.static) == robots * (2 * len(AXES) + 5)
 

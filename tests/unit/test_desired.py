@@ -115,3 +115,27 @@ def test_unreachable_target_raises():
     with pytest.raises(InverseKinematicsError) as err:
         solve_ik(robot, np.array([3.0, 0.0, 0.5]), np.array([0.0, 0.4, 1.4]))
     assert err.value.residual_m > 1.0
+
+
+@pytest.mark.parametrize("name", PAPER.robot_names)
+def test_chord_step_at_the_control_period_meets_newtons_tolerance(name, monkeypatch):
+    """At T = 1 ms over the circles (30-32 s), every q_d is within Newton's 1e-12 m of x_d, and
+    the chord step (last step's J^-1) serves every step but the first: Newton (solve_ik) runs
+    once. A chord step that misses (a wrong J^-1) falls back to Newton, with the same tolerance."""
+    import agents.desired as desired_mod
+
+    spec = PAPER.robot(name)
+    robot = RobotModel(spec.model)
+    path = TaskPath(PAPER, name, models.fingertip_radius_m(spec.model))
+    desired = JointDesired(robot, path, spec.R_world_base, spec.base_pos_in_world_m, spec.ik_seed_rad)
+    calls = []
+    monkeypatch.setattr(desired_mod, "solve_ik", lambda *a: calls.append(1) or solve_ik(*a))
+    T = PAPER.control_period_s
+    worst = 0.0
+    for k in range(30_000, 32_000):
+        d = desired(k * T)
+        worst = max(worst, float(np.linalg.norm(robot.tip_position(d.q_d) - d.x_d)))
+    assert worst < 1e-12 and len(calls) == 1
+    desired._J_inv_last = np.zeros((3, 3))  # a chord step that does not move
+    d = desired(32_000 * T)
+    assert len(calls) == 2 and np.linalg.norm(robot.tip_position(d.q_d) - d.x_d) < 1e-12

@@ -246,6 +246,33 @@ def test_qddot_r_hat_is_the_time_derivative_of_qdot_r(arm):
     assert 90 < max(coarse) / worst < 110  # measured 100.09 (a465), 100.11 (a255)
 
 
+@pytest.mark.parametrize("m", [0, 1, 2])
+def test_fused_reference_velocities_equal_equations_5_and_7(m):
+    """qdot_r_and_qddot_r_hat (what the controller calls) equals qdot_r (5) and qddot_r_hat (7)
+    to 1e-12 rad/s (rad/s^2) on random data (seed 7), for free motion (m = 0), one contact
+    (the fused two-scalar path) and two contacts (the matrix path). Measured: 4.4e-16 or less;
+    a wrong sign or a dropped term in the fused sums is of order 1."""
+    rng = np.random.default_rng(7)
+    n = 3
+    q_d, qdot_d, qddot_d, q_hat, qdot_hat = rng.normal(size=(5, n))
+    k = max(m, 1)
+    pdot_d, pddot_d, pdot, delta_p = rng.normal(size=(4, k))
+    o = free_motion(n) if m == 0 else orthogonalize(rng.normal(size=(m, n)), rng.normal(size=(m, n)))
+    if m == 0:
+        pdot_d = pddot_d = pdot = delta_p = np.zeros(1)
+    Lam, beta = 21.0, 20.0
+    got_r, got_rr = reference.qdot_r_and_qddot_r_hat(
+        o, q_d, qdot_d, qddot_d, q_hat, qdot_hat, Lam, pdot_d, pddot_d, pdot, beta, delta_p
+    )
+    want_r = reference.qdot_r(o, qdot_d, q_hat, q_d, Lam, pdot_d, beta, delta_p)
+    want_rr = reference.qddot_r_hat(
+        o, qddot_d, qdot_hat, qdot_d, q_hat, q_d, Lam, pddot_d, pdot, pdot_d, beta, delta_p
+    )
+    np.testing.assert_allclose(got_r, want_r, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got_rr, want_rr, rtol=0, atol=1e-12)
+    assert np.abs(want_rr).max() > 1.0  # the data exercise every term
+
+
 def test_pdot_is_J_phi_qdot_o_with_exact_estimates(arm):
     """The controller's constrained velocity pdot = J_phi qdot_o: with exact estimates qdot_o
     = qdot (8), and J_phi qdot = d/dt phi(q(t)) by central differences, step H_S."""

@@ -76,3 +76,13 @@ def test_inertia_is_spd_and_equals_mujoco_full_mass_matrix(name, robot):
         np.testing.assert_allclose(
             H_q @ a, robot.inverse_dynamics(q, zero, a) - robot.inverse_dynamics(q, zero, zero), atol=1e-10
         )
+
+
+def test_tip_velocity_product_is_jacobian_rate_times_v(robot):
+    """dJ/dt(q, v) v from Pinocchio's classical tip acceleration at a = 0 equals
+    tip_jacobian_and_rate's dJ/dt @ v to 1e-13 m/s^2 (measured 4.4e-15 on a465, 1.8e-15 on a255)."""
+    for q, v in _samples(robot, 3):
+        _, _, Jdot = robot.tip_jacobian_and_rate(q, v)
+        got = robot.tip_velocity_product(q, v)
+        np.testing.assert_allclose(got, Jdot @ v, rtol=0, atol=1e-13)
+        assert np.abs(got).max() > 1e-3
