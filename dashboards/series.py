@@ -42,7 +42,8 @@ MEASURED_COLOR = [
     [40, 160, 70],
     [230, 150, 30],
 ]  # per robot, in scenario order
-DESIRED_COLOR = [[20, 20, 20]]
+#: Light grey: the desired force must show on the viewer's dark theme (near-black did not).
+DESIRED_COLOR = [[200, 200, 200]]
 AXES = ("x", "y", "z")
 
 

@@ -7,7 +7,8 @@ The launcher
     others connect (clients);
   - starts each child in its own process group (``sys.executable -m coop.cli <role> ...``,
     :mod:`coop.launch.commands`), so that a Ctrl-C in the terminal reaches the launcher only,
-    which forwards SIGINT to its children and to nothing else;
+    which forwards SIGINT to its children and to nothing else (a SIGTERM to the launcher,
+    as a service manager or ``timeout`` sends it, stops them the same way: exit 143);
   - shows the progress bar from the plant's TruthMsg (sim time, real-time factor, phase);
   - waits for every child, and fails with one sentence if any of them failed;
   - writes the children's real pids (``Popen.pid``) into metrics.json: "plant_pid", each
@@ -108,6 +109,14 @@ def _dashboard_counters(out: Path) -> dict:
         return {"dashboard_dropped": None, "dashboard_unpaired": None, "dashboard_lag_s": None}
 
 
+class _Terminated(Exception):
+    """The launcher received SIGTERM: stop the children as on Ctrl-C."""
+
+
+def _raise_terminated(signum, frame) -> None:
+    raise _Terminated
+
+
 def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     """Run ``scenario`` as separate processes over Zenoh; returns the exit status.
 
@@ -123,6 +132,9 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     procs = _spawn(cmds)
     progress = None
     status, failed = 0, []
+    # Without a handler SIGTERM would end the launcher at once, skipping the finally below,
+    # and its children would run on, orphaned.
+    previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
     try:
         with open_session(
             make_config(
@@ -145,12 +157,13 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
                     elif late > GRACE_S:
                         _signal_all(procs, signal.SIGTERM)  # a role that missed the end
                 time.sleep(POLL_S)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, _Terminated) as stop:
         _signal_all(procs, signal.SIGINT)
         _wait_all(procs, GRACE_S)
         _signal_all(procs, signal.SIGKILL)
-        status = 130
+        status = 143 if isinstance(stop, _Terminated) else 130
     finally:
+        signal.signal(signal.SIGTERM, previous_term)
         if progress is not None:
             progress.close()
         _wait_all(procs, GRACE_S)
@@ -159,9 +172,10 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
         if access is not None:
             access.remove()  # the credentials were for this run only
     failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode != 0]
-    if status == 130:
-        print("coop: interrupted; the children were stopped", file=sys.stderr)
-        return 130
+    if status in (130, 143):
+        how = "terminated" if status == 143 else "interrupted"
+        print(f"coop: {how}; the children were stopped", file=sys.stderr)
+        return status
     if failed:
         print(
             describe_fault(out)

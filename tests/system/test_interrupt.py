@@ -15,6 +15,8 @@ import signal
 import time
 from pathlib import Path
 
+import pytest
+
 from coop.results import rundir
 from tests.system.test_distributed import coop, finish
 
@@ -38,7 +40,13 @@ def alive(pid: int) -> bool:
     return Path(f"/proc/{pid}").exists()
 
 
-def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path):
+@pytest.mark.parametrize(
+    "how, code_expected, word",
+    [("ctrl-c", 130, "interrupted"), ("sigterm", 143, "terminated")],
+)
+def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path, how, code_expected, word):
+    """Ctrl-C (SIGINT to the launcher's group) exits 130; SIGTERM to the launcher alone, as
+    `timeout` or a service manager sends it, stops the children the same way and exits 143."""
     out = tmp_path / "run"
     launcher = coop(
         "run",
@@ -71,12 +79,15 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     assert launcher.poll() is None, "the run ended before the Ctrl-C"
 
     sent = time.monotonic()
-    os.killpg(launcher.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
+    if how == "ctrl-c":
+        os.killpg(launcher.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
+    else:
+        os.kill(launcher.pid, signal.SIGTERM)  # the launcher alone: it must stop its children
     code, log = finish(launcher, 30)
     took = time.monotonic() - sent
-    print(f"\nCtrl-C -> launcher exit {code} after {took:.2f} s")
-    assert code == 130, log
-    assert log.strip().splitlines()[-1] == "coop: interrupted; the children were stopped", log
+    print(f"\n{how} -> launcher exit {code} after {took:.2f} s")
+    assert code == code_expected, log
+    assert log.strip().splitlines()[-1] == f"coop: {word}; the children were stopped", log
     assert [k for k in kids if alive(k)] == [], "a child outlived the launcher"
     assert not access_dir.exists(), f"credentials left behind in {access_dir}"
     # The children stopped on the forwarded SIGINT within the launcher's grace (5 s), not on
