@@ -21,6 +21,14 @@ from plant import scene
 _WARNINGS = [w for w in mujoco.mjtWarning.__members__.values() if w != mujoco.mjtWarning.mjNWARNING]
 
 
+def _as_slice(addresses: np.ndarray) -> slice | np.ndarray:
+    """``addresses`` as the equal slice if they are consecutive, else unchanged."""
+    a = np.asarray(addresses)
+    if a.ndim == 1 and len(a) and np.array_equal(a, np.arange(a[0], a[0] + len(a))):
+        return slice(int(a[0]), int(a[0]) + len(a))
+    return a
+
+
 @dataclass
 class TorqueCounters:
     """Per-robot counts of torques the plant had to change before applying them.
@@ -75,6 +83,11 @@ class Plant:
         self._ctrl_hi = self.model.actuator_ctrlrange[:, 1].copy()
         self._contact_force = np.zeros(6)
         self.steps = 0
+        # Per robot: its qpos, dof and actuator addresses as slices where they are contiguous
+        # (they are, one robot's joints in a row): a slice reads a view, an index array a copy.
+        self._qpos = {n: _as_slice(self.idx.robot_qpos[n]) for n in self.robot_names}
+        self._dof = {n: _as_slice(self.idx.robot_dof[n]) for n in self.robot_names}
+        self._ctrl = {n: _as_slice(self.idx.robot_ctrl[n]) for n in self.robot_names}
 
     # -- configuration -------------------------------------------------------------------
 
@@ -106,14 +119,14 @@ class Plant:
         A non-finite torque is rejected and the previous one held (zero-order hold); a torque
         outside an actuator's range is clipped to it. Both are counted, never raised.
         """
-        ctrl = self.idx.robot_ctrl[name]
+        ctrl = self._ctrl[name]
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != self._tau[name].shape or not np.all(np.isfinite(tau)):
+        if tau.shape != self._tau[name].shape or not np.isfinite(tau).all():
             self.counters[name].rejected += 1
             tau = self._tau[name]
         lo, hi = self._ctrl_lo[ctrl], self._ctrl_hi[ctrl]
         clipped = np.clip(tau, lo, hi)
-        if np.any(clipped != tau):
+        if (clipped != tau).any():
             self.counters[name].clipped += 1
         self._tau[name] = clipped
         self.data.ctrl[ctrl] = clipped
@@ -166,8 +179,8 @@ class Plant:
         d = self.data
         adr = self.idx.ft_force_adr[name]
         return RobotTruth(
-            q=d.qpos[self.idx.robot_qpos[name]].copy(),
-            qdot=d.qvel[self.idx.robot_dof[name]].copy(),
+            q=d.qpos[self._qpos[name]].copy(),
+            qdot=d.qvel[self._dof[name]].copy(),
             tau=self._tau[name].copy(),
             force_world=self.fingertip_force_world(name),
             ft_force_sensor=d.sensordata[adr : adr + 3].copy(),

@@ -43,7 +43,7 @@ class InprocExchange:
             msg = StateMsg.decode(state.encode(), key=keys.state(self.run, name), n=agent.n)
             qdot_true = truths[name].qdot if self.velocity == "oracle" else None
             torque, diag = agent.on_state(msg, qdot_true, diag=False)  # no dashboard in process
-            if not np.all(np.isfinite(torque.tau)):
+            if not np.isfinite(torque.tau).all():
                 # The bus would reject it (and a lockstep Zenoh run time out); in process the
                 # diverged closed loop ends the run as an unstable simulation, recorded so far.
                 raise SimulationError(
