@@ -25,9 +25,10 @@ import numpy as np
 
 from agents import reference
 from agents.constraint import FaceConstraint, OneContact, Projection, free_motion
-from agents.desired import DesiredState, JointDesired
+from agents.desired import JointDesired
 from agents.law import control_torque
 from agents.robot_model import RobotModel
+from agents.time_part import TimePart, TimeParts
 from agents.timeline import Timeline
 from agents.velocity import VelocitySource, make_velocity_source
 from coop import models
@@ -65,22 +66,6 @@ class StepOutput(NamedTuple):
     @property
     def r_hat(self) -> np.ndarray:
         return (self.z - self.z_prev) / self.dt + self.Lambda * self.z
-
-
-class TimePart(NamedTuple):
-    """What one step needs that depends on time alone: the desired trajectory, the contact
-    flag and, in contact, pdot_d, pddot_d (the constrained velocity [m/s] and acceleration
-    [m/s^2] along the path, p = phi(q) of (2); 0.0 in free motion), lambda_d [N], phi(x_d)
-    [m] and f_td [N] (base frame, or None), and x_d in the world frame for the diagnostics."""
-
-    desired: DesiredState
-    constrained: bool
-    pdot_d: float
-    pddot_d: float
-    lambda_d: np.ndarray
-    phi_d: float
-    f_t: np.ndarray | None
-    x_d_world: np.ndarray
 
 
 def contact_face(scenario, robot_spec) -> FaceConstraint:
@@ -129,19 +114,26 @@ class ControllerObserver:
             if self.tangential.active
             else None
         )
+        self.time_parts = TimeParts(
+            self.timeline,
+            self.desired,
+            self.face,
+            self._f_t,
+            lambda t: self.desired.R_base_world @ self.tangential(t),
+        )
         self._prepared: tuple[float, TimePart] | None = None
         self._pending: tuple[np.ndarray, int] | None = None  # a deferred observer update
         self.velocity_variant = velocity or scenario.velocity
         self.velocity: VelocitySource | None = None  # made at the first measurement: q_hat(0) = q(0), at rest
         self._free = free_motion(self.model.n)
         self._z_prev = np.zeros(self.model.n)
-        self._zero1 = np.zeros(1)
 
     def prepare(self, t: float) -> None:
         """Compute what the step of time t [s] needs of time alone, ahead of that step.
 
         An agent on the bus calls this for the next step right after it sent its torque, so
-        the inverse kinematics runs while the torque travels, not between state and torque.
+        that even the table lookup (:class:`agents.time_part.TimeParts`), or the inverse
+        kinematics of an off-grid time, runs while the torque travels.
         """
         self._prepared = (t, self._time_part(t))
 
@@ -149,23 +141,7 @@ class ControllerObserver:
         ready = self._prepared
         if ready is not None and ready[0] == t:
             return ready[1]
-        tl = self.timeline
-        k = tl.index(t)  # once: every signal below is read at the same grid step
-        d = self.desired.solve(t, *tl.path(t, k))
-        x_d_world = self.desired.R_base_world.T @ d.x_d + self.desired.base_pos
-        if not tl.in_contact(t, k):
-            return TimePart(d, False, 0.0, 0.0, self._zero1, 0.0, None, x_d_world)
-        n = self.face.normal
-        return TimePart(
-            d,
-            True,
-            -float(n @ d.xdot_d),
-            -float(n @ d.xddot_d),
-            np.array([tl.force(t, k)]),
-            self.face.phi(d.x_d),
-            self.tangential_force(t, k),
-            x_d_world,
-        )
+        return self.time_parts(t)
 
     def complete(self) -> None:
         """The observer's update (13)-(14) of the last step, if :meth:`step` deferred it."""

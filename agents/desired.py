@@ -18,11 +18,16 @@ from typing import NamedTuple
 
 import numpy as np
 
+from agents.batch_kinematics import BatchKinematics, NotASerialRevoluteChain
 from agents.robot_model import RobotModel
 from coop.errors import CoopError
 
 IK_TOLERANCE_M = 1e-12
 IK_MAX_ITERATIONS = 50
+#: :meth:`JointDesired.tabulate` solves every this many grid times in sequence (the seeds).
+SEED_EVERY = 50
+#: ... and takes the Newton steps of this many times at once (arrays that stay in the cache).
+CHUNK = 4096
 
 
 class InverseKinematicsError(CoopError):
@@ -137,3 +142,50 @@ class JointDesired:
                 return q, J
             guess = q
         return solve_ik(self.robot, x, guess)
+
+    def tabulate(self, t: np.ndarray, x: np.ndarray, xd: np.ndarray, xdd: np.ndarray):
+        """q_d, qdot_d, qddot_d (each (N, n)) at the sorted times t (N,) [s] of the fingertip's
+        x_d, xdot_d, xddot_d (each (N, 3), base frame): what :meth:`solve` gives at each t,
+        computed as arrays.
+
+        Every SEED_EVERY-th time is solved in sequence, as :meth:`solve` does; the times between
+        start from a second-order Taylor guess of the seed before them and take Newton steps
+        together (:class:`agents.batch_kinematics.BatchKinematics`), each until it meets the same
+        IK_TOLERANCE_M, or :func:`solve_ik` alone if it does not within IK_MAX_ITERATIONS. The
+        rates are then J^-1 xdot_d and J^-1 (xddot_d - dJ/dt qdot_d), at q_d. A model that is not
+        a serial revolute chain is solved time by time.
+        """
+        try:
+            batch = BatchKinematics(self.robot)
+        except NotASerialRevoluteChain:
+            rows = [self.solve(float(ti), x[i], xd[i], xdd[i]) for i, ti in enumerate(t)]
+            return tuple(np.array([getattr(r, f) for r in rows]) for f in ("q_d", "qdot_d", "qddot_d"))
+        seeds = np.arange(0, len(t), SEED_EVERY)
+        solved = [self.solve(float(t[i]), x[i], xd[i], xdd[i]) for i in seeds]
+        q0, v0, a0 = (np.array([getattr(r, f) for r in solved]) for f in ("q_d", "qdot_d", "qddot_d"))
+        j = np.arange(len(t)) // SEED_EVERY  # each time's seed
+        h = (t - t[seeds[j]])[:, None]
+        q = q0[j] + h * v0[j] + 0.5 * h * h * a0[j]
+        qdot, qddot = np.empty_like(q), np.empty_like(q)
+        for c in range(0, len(t), CHUNK):  # chunks that stay in the cache: 3x faster here
+            s = slice(c, c + CHUNK)
+            q[s], qdot[s], qddot[s] = self._newton_rows(batch, q[s], x[s], xd[s], xdd[s])
+        return q, qdot, qddot
+
+    def _newton_rows(self, batch: BatchKinematics, q, x, xd, xdd):
+        """:meth:`tabulate`'s Newton steps and rates for rows of guesses q."""
+        q = q.copy()
+        for _ in range(IK_MAX_ITERATIONS):
+            p, J = batch.tip_jacobian(q)
+            err = x - p
+            open_ = np.einsum("ij,ij->i", err, err) >= IK_TOLERANCE_M**2
+            if not open_.any():
+                break
+            q[open_] += np.linalg.solve(J[open_], err[open_][:, :, None])[:, :, 0]
+        for i in np.flatnonzero(open_):
+            q[i] = solve_ik(self.robot, x[i], q[i])[0]  # raises if it cannot reach it either
+        if open_.any():
+            J = batch.tip_jacobian(q)[1]
+        qdot = np.linalg.solve(J, xd[:, :, None])[:, :, 0]
+        qddot = np.linalg.solve(J, (xdd - batch.tip_velocity_product(q, qdot))[:, :, None])[:, :, 0]
+        return q, qdot, qddot
