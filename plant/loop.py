@@ -75,7 +75,9 @@ class PlantLoop:
             q_meas = {}
             for name in names:
                 q_meas[name] = self.encoders[name].measure(truths[name].q)
-                states[name] = StateMsg(seq=k, sim_time_s=t, q=q_meas[name])
+                # Our own values (an int, a float, the encoders' fresh float64 array): the
+                # constructor's normalisation has nothing to do (as agents.node's TorqueMsg).
+                states[name] = StateMsg._trusted(k, t, q_meas[name])
 
             def record_row(k=k, truths=truths, q_meas=q_meas) -> None:
                 for name in names:

@@ -192,9 +192,12 @@ def test_start_order_does_not_matter(tmp_path, plant_first):
 
 def test_agent_exits_within_a_second_when_the_plant_dies(tmp_path):
     run, port = keys.new_run_id(), free_port()
-    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path)))
-    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
-    time.sleep(4.0)  # the run is under way (short lasts about 10 s over the bus)
+    # The paper's first 30 s (about 15 s over the bus): still under way when the plant dies
+    # (the short scenario's 6 s may be over by then: about 3 s over the bus, session 5).
+    longer = ("--scenario", "paper", "--duration", "30")
+    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *longer))
+    agents = [coop(*role_args(run, port, "agent", "--robot", r, *longer)) for r in ROBOTS]
+    time.sleep(4.0)  # the run is under way
     assert plant.poll() is None and all(a.poll() is None for a in agents)
     plant.kill()
     killed = time.monotonic()

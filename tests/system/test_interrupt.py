@@ -51,7 +51,9 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     launcher = coop(
         "run",
         "--scenario",
-        "short",
+        "paper",
+        "--duration",
+        "30",  # about 15 s over the bus: under way at the signal (short may be over by then)
         "--access-control",
         "--out",
         str(out),
@@ -94,4 +96,4 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     # its SIGKILL: the plant ended its run as "stopped" and wrote the run directory.
     assert took < 5.0, took
     m = rundir.read_metrics(out)
-    assert m["end_reason"] == "stopped" and 0 < m["steps"] < 6000, (m["end_reason"], m["steps"])
+    assert m["end_reason"] == "stopped" and 0 < m["steps"] < 30000, (m["end_reason"], m["steps"])
