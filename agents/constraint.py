@@ -42,7 +42,7 @@ class FaceConstraint:
     _outward: np.ndarray = field(init=False, repr=False, compare=False)  # -n, for row()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_outward", -np.asarray(self.normal, dtype=float))
+        object.__setattr__(self, "_outward", -np.asarray(self.normal))
 
     def phi(self, tip_pos: np.ndarray) -> float:
         """Constrained position p = phi(q) [m] from the fingertip centre (base frame)."""
@@ -199,7 +199,7 @@ class FreeMotion:
 
     __slots__ = ("J_phi", "_zeros")
 
-    def __init__(self, n: int, m: int = 1):
+    def __init__(self, n: int, m: int):
         self.J_phi = np.zeros((m, n))
         self._zeros = np.zeros(n)
 

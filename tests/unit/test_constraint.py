@@ -8,7 +8,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from agents.constraint import FaceConstraint, free_motion, orthogonalize, pseudo_inverse
+from agents.constraint import (
+    FaceConstraint,
+    OneContact,
+    Orthogonalization,
+    free_motion,
+    orthogonalize,
+    pseudo_inverse,
+)
 from agents.controller import contact_face
 from agents.robot_model import RobotModel
 from coop import models
@@ -81,6 +88,28 @@ def test_free_motion():
     for a in (o.J_phi, o.J_plus, o.J_plus_dot, o.Q_dot):
         assert not a.any()
     assert o.J_phi.shape == (1, N) and o.J_plus.shape == (N, 1)
+    assert free_motion(N, 2).J_phi.shape == (2, N)
+
+
+@pytest.mark.parametrize("m", [1, 2])
+def test_orthogonalize_keeps_J_phi_and_takes_the_vector_path_for_one_contact(m):
+    """One contact takes OneContact (the vector path every step in contact uses), more take
+    the matrices; either way J_phi is the one given."""
+    rng = np.random.default_rng(5)
+    J, Jd = _full_rank(rng, m, N), rng.normal(size=(m, N))
+    o = orthogonalize(J, Jd)
+    assert isinstance(o, OneContact if m == 1 else Orthogonalization)
+    np.testing.assert_array_equal(o.J_phi, J)
+
+
+def test_face_row_is_the_one_row_of_J_phi():
+    """FaceConstraint.row(J) = J_phi^T = -J^T n: the jacobian's row, exactly (seed 6)."""
+    rng = np.random.default_rng(6)
+    n = rng.normal(size=3)
+    face = FaceConstraint(normal=n / np.linalg.norm(n), offset_m=0.1)
+    J = rng.normal(size=(3, N))
+    np.testing.assert_array_equal(face.row(J), face.jacobian(J)[0])
+    assert face.row(J).shape == (N,)
 
 
 @pytest.mark.parametrize("name", ["a465", "a255"])
