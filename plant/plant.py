@@ -10,6 +10,8 @@ step where it happened, instead of letting NaNs or a silent reset through.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, field
 
 import mujoco
@@ -121,12 +123,13 @@ class Plant:
         """
         ctrl = self._ctrl[name]
         tau = np.asarray(tau, dtype=float)
-        if tau.shape != self._tau[name].shape or not np.isfinite(tau).all():
+        # A few joints: Python's math on the list is cheaper than numpy's reductions here.
+        if tau.shape != self._tau[name].shape or not all(map(math.isfinite, tau.tolist())):
             self.counters[name].rejected += 1
             tau = self._tau[name]
         lo, hi = self._ctrl_lo[ctrl], self._ctrl_hi[ctrl]
-        clipped = np.clip(tau, lo, hi)
-        if (clipped != tau).any():
+        clipped = np.minimum(np.maximum(tau, lo), hi)  # np.clip, without its wrappers (finite tau)
+        if clipped.tolist() != tau.tolist():
             self.counters[name].clipped += 1
         self._tau[name] = clipped
         self.data.ctrl[ctrl] = clipped
