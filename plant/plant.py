@@ -11,7 +11,6 @@ step where it happened, instead of letting NaNs or a silent reset through.
 from __future__ import annotations
 
 import math
-
 from dataclasses import dataclass, field
 
 import mujoco
