@@ -119,7 +119,7 @@ class ControllerObserver:
             self.desired,
             self.face,
             self._f_t,
-            lambda t: self.desired.R_base_world @ self.tangential(t),
+            self.tangential_force,
         )
         self._prepared: tuple[float, TimePart] | None = None
         self._pending: tuple[np.ndarray, int] | None = None  # a deferred observer update
@@ -150,13 +150,12 @@ class ControllerObserver:
             self._pending = None
             self.velocity.update(qddot_r, periods)  # type: ignore[union-attr]  # set by the step that deferred
 
-    def tangential_force(self, t: float, k: int | None = -1) -> np.ndarray | None:
+    def tangential_force(self, t: float) -> np.ndarray | None:
         """f_td(t) [N], base frame (coop.scenario.tangential_force), or None if force.tangential
-        is "zero". ``k``: t's grid step if the caller has it (:meth:`Timeline.index`)."""
+        is "zero"."""
         if self._f_t is None:
             return None
-        if k == -1:
-            k = self.timeline.index(t)
+        k = self.timeline.index(t)
         return self._f_t[k] if k is not None else self.desired.R_base_world @ self.tangential(t)
 
     def step(
