@@ -7,6 +7,10 @@ see :mod:`coop.scenario.task_path`). The agent moves it into its base frame and 
     qdot_d  = J^-1 xdot_d
     qddot_d = J^-1 (xddot_d - dJ/dt(q_d, qdot_d) qdot_d)
 
+The agent tabulates them for every control step at start-up (:meth:`JointDesired.tabulate`,
+used by :mod:`agents.time_part`); :meth:`JointDesired.solve` computes one instant, for times
+off the control grid and for the table's seeds. Both stop Newton at |x_d - p(q_d)| < 1e-12 m.
+
 Assumption 1 of the paper (no singularity) is what makes J invertible along the path; the test
 suite checks its smallest singular value along the whole paper trajectory.
 """
