@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import time
 from typing import Protocol
 
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
+from coop.errors import CoopError
 from plant.plant import RobotTruth
 
 #: The exchange's reply for one robot: its torque, and its diagnostics if it gives them.
@@ -23,3 +25,28 @@ class Exchange(Protocol):
     def __call__(
         self, states: dict[str, StateMsg], truths: dict[str, RobotTruth], /, *args
     ) -> dict[str, Reply]: ...
+
+
+class ExchangeFault(CoopError):
+    """The plant cannot go on: a reply timed out in lockstep, or an agent went away.
+
+    Attributes:
+        role: liveliness role of the agent at fault, e.g. ``"agent/a465"``.
+        kind: ``"agent_gone"``, ``"timeout"`` or ``"deadline"``.
+        step: control step k at which it was detected.
+        detected_unix_s: wall time (time.time()) at which the plant learned of it [s]:
+            for "agent_gone", when the liveliness DELETE reached the plant.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        role: str = "",
+        kind: str = "timeout",
+        step: int = 0,
+        detected_unix_s: float | None = None,
+    ):
+        super().__init__(message)
+        self.role, self.kind, self.step = role, kind, step
+        self.detected_unix_s = time.time() if detected_unix_s is None else detected_unix_s

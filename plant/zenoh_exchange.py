@@ -55,7 +55,10 @@ from bus_schema import (
     keys,
     topology,
 )
-from coop.errors import CoopError
+from plant.exchange import ExchangeFault
+from plant.zero_order_hold import ZeroOrderHold
+
+__all__ = ["ExchangeFault", "ZenohExchange"]
 
 TAU, GONE = "tau", "gone"
 
@@ -77,31 +80,6 @@ EARLY_DECAY = 0.005
 WATCHDOG_S = 0.05
 #: Attachment of the session-local samples that wake the plant's blocked ``recv()``.
 WAKE = b"coop-wake"
-
-
-class ExchangeFault(CoopError):
-    """The plant cannot go on: a reply timed out in lockstep, or an agent went away.
-
-    Attributes:
-        role: liveliness role of the agent at fault, e.g. ``"agent/a465"``.
-        kind: ``"agent_gone"``, ``"timeout"`` or ``"deadline"``.
-        step: control step k at which it was detected.
-        detected_unix_s: wall time (time.time()) at which the plant learned of it [s]:
-            for "agent_gone", when the liveliness DELETE reached the plant.
-    """
-
-    def __init__(
-        self,
-        message: str,
-        *,
-        role: str = "",
-        kind: str = "timeout",
-        step: int = 0,
-        detected_unix_s: float | None = None,
-    ):
-        super().__init__(message)
-        self.role, self.kind, self.step = role, kind, step
-        self.detected_unix_s = time.time() if detected_unix_s is None else detected_unix_s
 
 
 class ZenohExchange:
@@ -173,11 +151,8 @@ class ZenohExchange:
         # Step bookkeeping [s on time.perf_counter's clock].
         self.sent_at: dict[int, float] = {}
         self.latency_s: dict[str, list[float]] = {r: [] for r in self.names}
-        self.held: dict[str, TorqueMsg] = {}
-        self.miss = dict.fromkeys(self.names, 0)
-        self.silence_s = silence_s
-        self.heard: dict[str, float] = {}  # robot -> perf_counter of its newest valid torque
-        self.late = dict.fromkeys(self.names, 0)
+        self.hold = ZeroOrderHold(n, silence_s, FIRST_REPLY_S)  # real time
+        self.miss, self.late = self.hold.miss, self.hold.late
         self.start: float | None = None
         self.k = -1
         self.wait_s = 0.0  # wall time spent waiting for torques [s]
@@ -234,27 +209,11 @@ class ZenohExchange:
         for r in self.names:
             tau = got.get((TAU, r))
             if tau is None:  # only in real time: lockstep raised already
-                self.miss[r] += 1
-                heard = self.heard.get(r)
-                silent = time.perf_counter() - (heard if heard is not None else self.start)  # type: ignore[operator]
-                if silent > (self.silence_s if heard is not None else FIRST_REPLY_S):
-                    raise ExchangeFault(
-                        f"no torque from the agent of {r} for {silent * 1e3:.0f} ms (step {k})",
-                        role=f"agent/{r}",
-                        kind="deadline",
-                        step=k,
-                    )
-                tau = self.held.get(r)
-                if tau is None:  # nothing valid yet: no torque rather than a guess
-                    # Not held: a late first reply (seq 0 too) replaces it when it comes.
-                    tau = self._zero_torque(k, r)
+                tau = self.hold.at_deadline(r, k, self.start, time.perf_counter())  # type: ignore[arg-type]
             else:
-                self.held[r] = tau
+                tau = self.hold.in_time(r, tau)
             replies[r] = (tau, None)
         return replies
-
-    def _zero_torque(self, k: int, robot: str) -> TorqueMsg:
-        return TorqueMsg(seq=k, tau=np.zeros(self.n[robot]), compute_s=0.0)
 
     def _collect(self, k: int, until: float) -> dict:
         """Replies of step k, until all are in or the wall clock reaches ``until``."""
@@ -319,12 +278,10 @@ class ZenohExchange:
         msg = self._decode(TAU, r, str(sample.key_expr), payload, k)
         if msg is None:
             return
-        self.heard[r] = arrived
+        self.hold.heard_from(r, arrived)
         sent = self.sent_at.get(msg.seq)
         if sent is not None:
             self.latency_s[r].append(arrived - sent)
-        if msg.seq < k:  # real time only: a late reply of an earlier step
-            self.late[r] += 1
         if msg.seq == k:
             got[TAU, r] = msg
             want.discard(r)
@@ -336,14 +293,8 @@ class ZenohExchange:
                 self._expected += 0.05 * (since - self._expected)
             else:
                 self._expected *= 1.0 - EARLY_DECAY
-        elif self.mode == "realtime":
-            self._hold_newer(r, msg)
-
-    def _hold_newer(self, r: str, msg) -> None:
-        # A late reply is still the newest valid one: zero-order hold uses it from now on.
-        tau = self.held.get(r)
-        if tau is None or msg.seq > tau.seq:
-            self.held[r] = msg
+        elif msg.seq < k:  # a late reply of an earlier step (real time only: lockstep waits)
+            self.hold.late_reply(r, msg)
 
     def _decode(self, kind: str, r: str, key: str, payload: bytes, k: int):
         guard = self.guards[kind, r]

@@ -1,0 +1,76 @@
+"""Real time's zero-order hold: the torque each robot gets at a deadline its agent missed.
+
+At the deadline of step k, a robot whose torque k is not in keeps its newest valid torque
+(zero before the first one: no torque rather than a guess), and the miss is counted. A torque
+of an earlier step that arrives late is counted as late and held from then on if it is the
+newest. An agent from which no valid torque at all (late ones included) arrived for
+``silence_s`` (``first_reply_s`` before its first) is frozen: :class:`ExchangeFault` of kind
+"deadline". Deadline misses alone are not a fault: on 2 shared cores a slow but alive agent
+misses many, and the hold covers them.
+
+The clock is the caller's (``time.perf_counter`` seconds), passed in, so that the tests can
+script it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bus_schema import TorqueMsg
+from plant.exchange import ExchangeFault
+
+
+class ZeroOrderHold:
+    """The held torques, misses, late replies and last valid replies of every robot.
+
+    Args:
+        n: robot name -> number of joints.
+        silence_s: longest silence of an alive agent [s].
+        first_reply_s: longest wait for an agent's first torque, from the first state [s].
+
+    Attributes:
+        miss: robot -> deadlines missed.
+        late: robot -> torques that came after their deadline.
+    """
+
+    def __init__(self, n: dict[str, int], silence_s: float, first_reply_s: float):
+        self.n, self.silence_s, self.first_reply_s = n, silence_s, first_reply_s
+        self.held: dict[str, TorqueMsg] = {}
+        self.heard: dict[str, float] = {}  # robot -> clock of its newest valid torque [s]
+        self.miss = dict.fromkeys(n, 0)
+        self.late = dict.fromkeys(n, 0)
+
+    def heard_from(self, robot: str, arrived_s: float) -> None:
+        """A valid torque of ``robot``, of any step, arrived at ``arrived_s``."""
+        self.heard[robot] = arrived_s
+
+    def in_time(self, robot: str, torque: TorqueMsg) -> TorqueMsg:
+        """Torque k came by its deadline: it is applied and held."""
+        self.held[robot] = torque
+        return torque
+
+    def late_reply(self, robot: str, torque: TorqueMsg) -> None:
+        """A torque of an earlier step came after its deadline: still the newest valid one?"""
+        self.late[robot] += 1
+        held = self.held.get(robot)
+        if held is None or torque.seq > held.seq:
+            self.held[robot] = torque
+
+    def at_deadline(self, robot: str, k: int, start_s: float, now_s: float) -> TorqueMsg:
+        """Torque k of ``robot`` missed its deadline: what to apply, or ExchangeFault if the
+        agent has been silent too long (``start_s``: the clock at the first state)."""
+        self.miss[robot] += 1
+        heard = self.heard.get(robot)
+        silent = now_s - (heard if heard is not None else start_s)
+        if silent > (self.silence_s if heard is not None else self.first_reply_s):
+            raise ExchangeFault(
+                f"no torque from the agent of {robot} for {silent * 1e3:.0f} ms (step {k})",
+                role=f"agent/{robot}",
+                kind="deadline",
+                step=k,
+            )
+        held = self.held.get(robot)
+        if held is not None:
+            return held
+        # Not held: a late first reply (seq 0 too) replaces it when it comes.
+        return TorqueMsg(seq=k, tau=np.zeros(self.n[robot]), compute_s=0.0)
