@@ -125,6 +125,17 @@ class JointDesired:
         self._J_inv_last = J_inv
         return DesiredState(x, xd, xdd, q_d, qdot_d, qddot_d)
 
+    def warm_start(self, t: float, q_d: np.ndarray, qdot_d: np.ndarray, qddot_d: np.ndarray) -> None:
+        """Make the next :meth:`solve` start from the trajectory at time t [s] (its Taylor guess
+        from there), e.g. a row of the table near the time asked."""
+        self._set_warm_state((q_d, qdot_d, qddot_d, t, None))
+
+    def _warm_state(self):
+        return self.q_last, self._qdot_last, self._qddot_last, self._t_last, self._J_inv_last
+
+    def _set_warm_state(self, state) -> None:
+        self.q_last, self._qdot_last, self._qddot_last, self._t_last, self._J_inv_last = state
+
     def _chord_step(self, x: np.ndarray, guess: np.ndarray):
         """q_d with |x - p(q_d)| < IK_TOLERANCE_M, and J(q_d).
 
@@ -159,14 +170,16 @@ class JointDesired:
         rates are then J^-1 xdot_d and J^-1 (xddot_d - dJ/dt qdot_d), at q_d. A model that is not
         a serial revolute chain is solved time by time.
         """
+        warm = self._warm_state()  # put back at the end: the table leaves solve() as it was
         try:
             batch = BatchKinematics(self.robot)
         except NotASerialRevoluteChain:
-            rows = [self.solve(float(ti), x[i], xd[i], xdd[i]) for i, ti in enumerate(t)]
-            return tuple(np.array([getattr(r, f) for r in rows]) for f in ("q_d", "qdot_d", "qddot_d"))
+            rows = _stack([self.solve(float(ti), x[i], xd[i], xdd[i]) for i, ti in enumerate(t)])
+            self._set_warm_state(warm)
+            return rows
         seeds = np.arange(0, len(t), SEED_EVERY)
-        solved = [self.solve(float(t[i]), x[i], xd[i], xdd[i]) for i in seeds]
-        q0, v0, a0 = (np.array([getattr(r, f) for r in solved]) for f in ("q_d", "qdot_d", "qddot_d"))
+        q0, v0, a0 = _stack([self.solve(float(t[i]), x[i], xd[i], xdd[i]) for i in seeds])
+        self._set_warm_state(warm)
         j = np.arange(len(t)) // SEED_EVERY  # each time's seed
         h = (t - t[seeds[j]])[:, None]
         q = q0[j] + h * v0[j] + 0.5 * h * h * a0[j]
@@ -193,3 +206,8 @@ class JointDesired:
         qdot = np.linalg.solve(J, xd[:, :, None])[:, :, 0]
         qddot = np.linalg.solve(J, (xdd - batch.tip_velocity_product(q, qdot))[:, :, None])[:, :, 0]
         return q, qdot, qddot
+
+
+def _stack(states: list[DesiredState]):
+    """(q_d, qdot_d, qddot_d) of a list of DesiredState, as arrays (N, n)."""
+    return tuple(np.array([getattr(d, f) for d in states]) for f in ("q_d", "qdot_d", "qddot_d"))

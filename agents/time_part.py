@@ -95,8 +95,10 @@ class TimeParts:
 
     def per_call(self, t: float) -> TimePart:
         """The TimePart of any time t [s], computed now (the inverse kinematics warm-started
-        at the last time asked this way)."""
+        at the table's nearest row, which keeps its elbow branch)."""
         tl, desired = self.timeline, self.desired
+        k = min(max(round(t / tl.T), 0), tl.n_steps)
+        desired.warm_start(k * tl.T, self.q_d[k], self.qdot_d[k], self.qddot_d[k])
         d = desired.solve(t, *tl.path(t, None))
         x_d_world = desired.R_base_world.T @ d.x_d + desired.base_pos
         if not tl.in_contact(t, None):

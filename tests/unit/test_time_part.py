@@ -52,3 +52,15 @@ def test_off_grid_time_takes_the_per_call_path():
     np.testing.assert_allclose(got.desired.x_d, c.timeline.path(t, None)[0], rtol=0, atol=1e-15)
     residual = np.linalg.norm(c.model.tip_position(got.desired.q_d) - got.desired.x_d)
     assert residual < 1e-12
+
+
+def test_tabulating_leaves_the_per_call_warm_start_as_it_was():
+    """JointDesired.tabulate solves its seeds with solve(), then puts solve()'s warm start
+    back: after the table (made at construction) it is a fresh one's, at the IK seed, with no
+    time solved yet."""
+    for robot in SHORT.robot_names:
+        desired = ControllerObserver(SHORT, robot).desired
+        q_last, qdot_last, qddot_last, t_last, J_inv_last = desired._warm_state()
+        np.testing.assert_array_equal(q_last, SHORT.robot(robot).ik_seed_rad)
+        assert t_last is None and J_inv_last is None
+        assert not qdot_last.any() and not qddot_last.any()
