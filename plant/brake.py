@@ -68,14 +68,14 @@ def safe_stop(loop, k0: int, hold_s: float = HOLD_S) -> dict:
         hold[name] = (plant.joint_positions(name), K, D, plant.robot_truth(name).tau.copy())
     pos0, _ = plant.object_pose()
     v_obj_max, v_arm_max = 0.0, 0.0
-    nan = float("nan")
     for k in range(k0, k0 + steps):
         for name in names:
             q_f, K, D, tau_f = hold[name]
             tr = plant.robot_truth(name)
             tau = tau_f + K * (q_f - tr.q) - D * tr.qdot
             tr.tau = plant.apply_torques(name, tau)
-            rec.record_robot(k, name, tr, tr.q, np.full_like(tr.q, nan), np.full_like(tr.q, nan))
+            # no agent estimates in the stop: None, recorded as NaN
+            rec.record_robot(k, name, tr, tr.q, None, None)
             v_arm_max = max(v_arm_max, float(np.max(np.abs(tr.qdot))))
         rec.record_object(k, *plant.object_pose())
         v_obj_max = max(v_obj_max, object_speed(plant))

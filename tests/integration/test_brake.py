@@ -91,19 +91,27 @@ def test_hold_is_recorded_with_nan_estimates_and_summarised(braked):
     for name in SHORT.robot_names:
         assert np.isnan(truth[f"{name}.qdot_est"][K0:]).all()
         assert np.isfinite(truth[f"{name}.qdot_est"][:K0]).all()
+        assert np.isnan(truth[f"{name}.q_d"][K0:]).all()  # no agent, no desired pose
+        assert np.isfinite(truth[f"{name}.q_d"][:K0]).all()
         assert np.isfinite(truth[f"{name}.tau"][K0:]).all()
+        # the plant measures its own joints in the stop: q_measured is the true q, not NaN
+        np.testing.assert_array_equal(truth[f"{name}.q_measured"][K0:], truth[f"{name}.q"][K0:])
     assert summary["steps"] == steps
     assert summary["start_s"] == pytest.approx(K0 * T, rel=1e-12)
     assert summary["hold_s"] == pytest.approx(steps * T, rel=1e-12)
     pos = truth["object.pos"]
-    moved = float(np.linalg.norm(pos[-1] - pos[K0]) * 1e3)
-    assert summary["object_displacement_mm"] == pytest.approx(moved, abs=0.01)
+    # from the pose at the fault (row K0) to the pose after the hold's last step (the record's
+    # last row is one step earlier): the same arithmetic, so to rounding. Measured 0.737 mm and
+    # -0.353 mm: a 0.1 % error in the mm scale (7e-4 mm) fails rel=1e-12.
+    pos_end, _ = loop.plant.object_pose()
+    moved = float(np.linalg.norm(pos_end - pos[K0]) * 1e3)
+    assert summary["object_displacement_mm"] == pytest.approx(moved, rel=1e-12)
     assert summary["object_displacement_mm"] < DISPLACEMENT_MAX_MM, summary
     assert summary["arm_speed_max_rad_s"] < ARM_SPEED_MAX, summary
     assert 0.8 * OBJECT_SPEED_MAX / 1.25 < summary["object_speed_max_m_s"] < OBJECT_SPEED_MAX, summary
     assert 0.8 * ARM_SPEED_MAX / 1.25 < summary["arm_speed_max_rad_s"], summary
-    drop = float((pos[K0][2] - pos[-1][2]) * 1e3)
-    assert summary["object_drop_mm"] == pytest.approx(drop, abs=0.01)
+    drop = float((pos[K0][2] - pos_end[2]) * 1e3)
+    assert summary["object_drop_mm"] == pytest.approx(drop, rel=1e-12)
     assert abs(summary["object_drop_mm"]) > 0.1  # measured -0.353: the box rose in the stop
     for name in SHORT.robot_names:  # the brake stops every motion
         assert np.abs(truth[f"{name}.qdot"][K0]).max() > 0.05  # it was moving at the fault
@@ -115,3 +123,15 @@ def test_hold_is_cut_at_the_scenarios_end():
     loop.run(InprocExchange(SHORT), steps=SHORT.n_steps - 10)
     summary = brake.safe_stop(loop, SHORT.n_steps - 10, hold_s=1.0)
     assert summary["steps"] == 10 and loop.recorder.rows == SHORT.n_steps
+    # a stop after the last step brakes nothing (and writes no row past the record's end)
+    after = brake.safe_stop(loop, SHORT.n_steps, hold_s=1.0)
+    assert after["steps"] == 0 and after["hold_s"] == 0.0 and loop.recorder.rows == SHORT.n_steps
+
+
+def test_object_speed_is_the_free_joints_linear_velocity():
+    """|v| over the free joint's 3 linear velocities; its 3 angular ones do not count."""
+    plant = PlantLoop(SHORT, initial_poses(SHORT)).plant
+    jnt = int(np.flatnonzero(plant.model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)[0])
+    adr = int(plant.model.jnt_dofadr[jnt])
+    plant.data.qvel[adr : adr + 6] = [0.3, 0.0, -0.4, 7.0, 11.0, 13.0]
+    assert brake.object_speed(plant) == pytest.approx(0.5, rel=1e-15)

@@ -361,7 +361,11 @@ def test_sequence_guard():
     assert check_kind(guard, 0, expected=9) == "stale_seq"
     assert check_kind(guard, 5) == "duplicate_seq"
     assert check_kind(guard, 6, expected=6) is None
-    assert check_kind(SequenceGuard(KEY), 1000) is None  # default max_gap is 1000
+    assert check_kind(SequenceGuard(KEY), 1000) is None  # a first message may start anywhere
+    default = SequenceGuard(KEY)  # default max_gap is 1000 steps (a second at 1 kHz)
+    default.accept(0)
+    assert check_kind(default, 1000) is None
+    assert check_kind(default, 1001) == "future_seq"
 
 
 def _reason(guard: SequenceGuard, seq: int, expected=None) -> str:
@@ -398,8 +402,13 @@ def test_reject_counter_counts_and_logs_once_per_kind(caplog):
     assert sum(counts.values()) == 8 and list(counts) == list(REJECT_KINDS)
     records = [r for r in caplog.records if r.name == "bus_schema"]
     assert len(records) == 2
-    assert "bad shape 0" in records[0].getMessage() and "shape" in records[0].getMessage()
-    assert "non_finite" in records[1].getMessage()
+    assert records[0].getMessage() == (
+        f"rejected a message (shape): {KEY}: bad shape 0; further 'shape' rejections are counted, not logged"
+    )
+    assert records[1].getMessage() == (
+        f"rejected a message (non_finite): {KEY}: NaN; "
+        "further 'non_finite' rejections are counted, not logged"
+    )
     assert all(r.levelno == logging.WARNING for r in records)
     counter.as_dict()["shape"] = 0  # a copy: callers cannot reset the counts
     assert counter.as_dict()["shape"] == 5

@@ -85,6 +85,9 @@ def test_noise_is_the_seeded_normal_sample_added_per_joint():
     for _ in range(3):
         np.testing.assert_array_equal(enc.measure(q), q + rng.normal(0.0, std, size=3))
     assert np.array_equal(Encoders(noise_std_rad=0.0).measure(q), q)
+    # the default seed is 0, the bundled scenarios' sensing seed
+    rng0 = np.random.default_rng(0)
+    np.testing.assert_array_equal(Encoders(noise_std_rad=std).measure(q), q + rng0.normal(0.0, std, size=3))
 
 
 def test_coarse_encoder_below_one_count_per_degree():
