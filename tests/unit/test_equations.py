@@ -372,3 +372,33 @@ def test_control_torque_in_free_motion(arm):
         m, d, robot.inertia(q), q, qdot_r, qddot_r, qdot_o, arm.K_R, arm.face.normal, np.zeros(1)
     )
     np.testing.assert_allclose(tau, expected, rtol=0, atol=TORQUE_TOL)
+
+
+def test_control_torque_with_the_tangential_feedforward(arm):
+    """With f_t (the desired tangential force on the object, base frame [N]) and J the tip's
+    position Jacobian, the law is (11) + J^T f_t (agents/law.py's docstring), J^T from MuJoCo's
+    site Jacobian here; f_t None is (11) bit for bit. f_t = 2.45 N upward: half the weight of
+    the paper's 0.5 kg box, a torque of order 1 N m, far above TORQUE_TOL."""
+    robot = arm.robot
+    m, d = _mujoco(arm.name)
+    rng = np.random.default_rng(12)
+    f_t = np.array([0.0, 0.0, 0.5 * 0.5 * 9.81])
+    for _ in range(5):
+        q = rng.uniform(robot.q_lower, robot.q_upper)
+        qdot_r, qddot_r, qdot_o = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
+        lambda_d = np.array([30.0])
+        _, J = robot.tip_jacobian(q)
+        J_phi = arm.face.jacobian(J)
+        paper = control_torque(robot, q, qdot_r, qddot_r, qdot_o, arm.K_R, J_phi, lambda_d)
+        assert np.array_equal(
+            paper, control_torque(robot, q, qdot_r, qddot_r, qdot_o, arm.K_R, J_phi, lambda_d, J)
+        )
+        tau = control_torque(robot, q, qdot_r, qddot_r, qdot_o, arm.K_R, J_phi, lambda_d, J, f_t)
+        expected, _, _ = _law_by_mujoco(
+            m, d, robot.inertia(q), q, qdot_r, qddot_r, qdot_o, arm.K_R, arm.face.normal, lambda_d
+        )
+        jac = np.zeros((3, m.nv))
+        mujoco.mj_jacSite(m, d, jac, None, m.site(models.TIP_SITE).id)  # d is at q (mj_inverse)
+        feedforward = jac.T @ f_t
+        assert np.abs(feedforward).max() > 1e6 * TORQUE_TOL
+        np.testing.assert_allclose(tau, expected + feedforward, rtol=0, atol=TORQUE_TOL)
