@@ -165,11 +165,25 @@ def test_difference_filter_has_unit_dc_gain():
 
 def test_oracle_refuses_without_true_velocity():
     src = OracleVelocity()
-    with pytest.raises(ConfigError):
+    with pytest.raises(ConfigError) as caught:
         src.estimate(Q0)
+    assert (caught.value.field, caught.value.value) == ("velocity", "oracle")
+    assert caught.value.fix == (
+        "the oracle needs the true velocity, which only the in-process transport has: use --transport inproc"
+    )
     e = src.estimate(Q0, qdot_true=np.array([1.0, 2.0, 3.0]))
     np.testing.assert_array_equal(e.qdot_hat, [1.0, 2.0, 3.0])
     assert not e.z.any()
+
+
+def test_oracle_estimate_is_the_true_state_as_floats():
+    """q_hat = q, qdot_hat = qdot_o = the true qdot, z = 0: float arrays, qdot_o its own copy
+    (the law may not change the estimate through it), whatever the input types."""
+    q, qdot = [1, 0, -1], [2, -3, 4]  # integers: the estimate is still float
+    e = OracleVelocity().estimate(q, qdot_true=qdot)
+    for x, want in ((e.q_hat, q), (e.qdot_hat, qdot), (e.qdot_o, qdot), (e.z, [0, 0, 0])):
+        assert x.dtype == np.float64 and np.array_equal(x, want)
+    assert e.qdot_o is not e.qdot_hat
 
 
 def test_unknown_velocity_variant_is_a_config_error():
