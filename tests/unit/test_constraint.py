@@ -49,6 +49,7 @@ def test_property5_identities(m, n, seed):
     rng = np.random.default_rng(seed)
     J = _full_rank(rng, m, n)
     o = orthogonalize(J, rng.normal(size=(m, n)))
+    np.testing.assert_array_equal(o.J_phi, J)  # the law reads J_phi back from the projection
     np.testing.assert_allclose(o.J_plus, pseudo_inverse(J), atol=IDENTITY_TOL)
     np.testing.assert_allclose(o.J_plus, np.linalg.pinv(J), atol=1e-10)  # the Penrose inverse
     np.testing.assert_allclose(o.Q @ o.Q, o.Q, atol=IDENTITY_TOL)  # projector
