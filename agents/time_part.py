@@ -99,9 +99,9 @@ class TimeParts:
         tl, desired = self.timeline, self.desired
         k = min(max(round(t / tl.T), 0), tl.n_steps)
         desired.warm_start(k * tl.T, self.q_d[k], self.qdot_d[k], self.qddot_d[k])
-        d = desired.solve(t, *tl.path(t, None))
+        d = desired.solve(t, *tl.path(t, table=False))
         x_d_world = desired.R_base_world.T @ d.x_d + desired.base_pos
-        if not tl.in_contact(t, None):
+        if not tl.in_contact(t, table=False):
             return TimePart(d, False, 0.0, 0.0, self._zero1, 0.0, None, x_d_world)
         n = self.face.normal
         f_t = None if self._f_t is None else self._tangential_at(t)  # type: ignore[misc]
@@ -110,7 +110,7 @@ class TimeParts:
             True,
             -float(n @ d.xdot_d),
             -float(n @ d.xddot_d),
-            np.array([tl.force(t, None)]),
+            np.array([tl.force(t, table=False)]),
             self.face.phi(d.x_d),
             f_t,
             x_d_world,

@@ -54,27 +54,24 @@ class Timeline:
         k = round(t / self.T)
         return k if 0 <= k <= self.n_steps and k * self.T == t else None
 
-    # ``k``: t's grid step, :meth:`index` (-1: not given, computed here), so that a caller
-    # reading several signals at one t computes it once.
+    # ``table=False``: the per-call path even at a grid time (an independent computation, for
+    # :meth:`agents.time_part.TimeParts.per_call` and its test against the table).
 
-    def path(self, t: float, k: int | None = -1):
+    def path(self, t: float, table: bool = True):
         """(x_d, xdot_d, xddot_d) at t, base frame, from the table or the per-call path."""
-        if k == -1:
-            k = self.index(t)
+        k = self.index(t) if table else None
         if k is not None:
             return self.x_d[k], self.xdot_d[k], self.xddot_d[k]
         x, xd, xdd = self._task_path(t)
         R = self._R
         return R @ (x - self._base_pos), R @ xd, R @ xdd
 
-    def force(self, t: float, k: int | None = -1) -> float:
+    def force(self, t: float, table: bool = True) -> float:
         """lambda_d(t) [N]."""
-        if k == -1:
-            k = self.index(t)
+        k = self.index(t) if table else None
         return float(self.lambda_d[k]) if k is not None else self._force(t)
 
-    def in_contact(self, t: float, k: int | None = -1) -> bool:
+    def in_contact(self, t: float, table: bool = True) -> bool:
         """Whether the scenario's phase at t is constrained (the paper's contact phases)."""
-        if k == -1:
-            k = self.index(t)
+        k = self.index(t) if table else None
         return bool(self.constrained[k]) if k is not None else self._scenario.constrained_at(t)

@@ -49,7 +49,7 @@ def test_off_grid_time_takes_the_per_call_path():
     t = 3.5 + 0.3 * SHORT.control_period_s
     assert c.timeline.index(t) is None
     got = c.time_parts(t)
-    np.testing.assert_allclose(got.desired.x_d, c.timeline.path(t, None)[0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(got.desired.x_d, c.timeline.path(t, table=False)[0], rtol=0, atol=1e-15)
     residual = np.linalg.norm(c.model.tip_position(got.desired.q_d) - got.desired.x_d)
     assert residual < 1e-12
 
