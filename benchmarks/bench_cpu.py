@@ -59,6 +59,7 @@ def sample(last: dict) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="short")
+    parser.add_argument("--by-thread", action="store_true", help="name every thread kind, not only Zenoh's")
     parser.add_argument("extra", nargs="*", help="more `coop run` arguments, after --")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as out:
@@ -73,7 +74,8 @@ def main() -> None:
     steps = m["steps"]
     per_role: dict = defaultdict(lambda: defaultdict(float))
     for (role, _, kind), cpu in last.items():
-        per_role[role][kind if kind in ("main", "tx", "app", "rx", "acc") else "other"] += cpu
+        named = args.by_thread or kind in ("main", "tx", "app", "rx", "acc")
+        per_role[role][kind if named else "other"] += cpu
     print(f"{args.scenario}, {m['mode']}: {steps} steps, loop {m.get('loop_wall_s', m['wall_s']):.2f} s wall")
     total = 0.0
     for role in sorted(per_role):

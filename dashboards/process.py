@@ -20,6 +20,7 @@ Exit status: 0 after an EndMsg (whatever its reason: the dashboard itself did no
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -38,6 +39,13 @@ from dashboards.viewer import open_recording
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
+
+#: The dashboard's nice value: it yields the cores to the plant and the agents when they
+#: want them. At 0 its Rerun flushes (about 12 ms of CPU every 0.1 s, BENCHMARKS.md) took a
+#: core from the lockstep loop; niced, it runs in the loop's idle time. Real time needs no
+#: nice, the roles run under SCHED_FIFO there, but it does no harm. Every thread inherits it,
+#: so it is set before the first one starts.
+NICE = 10
 
 DASHBOARD_JSON = "dashboard.json"
 #: Longest wait for the recording's sinks at exit [s]: a viewer that never came up (a spawn
@@ -99,6 +107,7 @@ def main(options: DashboardOptions) -> int:
     sigterm_as_interrupt()
     scenario = load_with_overrides(options.scenario)
     viewer = options.validate(scenario)
+    os.nice(NICE)
     run = options.run
     out = Path(options.out) if options.out else default_out_dir(scenario.name)
     out.mkdir(parents=True, exist_ok=True)
@@ -119,7 +128,11 @@ def main(options: DashboardOptions) -> int:
             time.sleep(0.2)  # the last truth may trail the end message
     finally:
         live.close()
-        stats = {**live.stats(), "cpu_s": round(time.process_time(), 3)}  # all threads [s]
+        stats = {
+            **live.stats(),
+            "cpu_s": round(time.process_time(), 3),
+            "nice": os.nice(0),
+        }  # cpu: all threads [s]
         (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
         try:
             if rec is not None:

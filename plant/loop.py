@@ -96,7 +96,6 @@ class PlantLoop:
             for name in names:
                 torque, diag = replies[name]
                 applied = plant.apply_torques(name, torque.tau)
-                truths[name].tau = applied
                 # What the agent estimated at this step: its DiagMsg if the exchange gives one
                 # (a delayed exchange: the undelayed reply), else its torque, which carries it.
                 src = diag if diag is not None else torque

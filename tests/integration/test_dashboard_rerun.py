@@ -23,6 +23,7 @@ from coop.results import rundir
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 from dashboards import live as live_mod
+from dashboards import process as dashboard_process
 from dashboards.live import LiveDashboard
 
 REPO = Path(__file__).resolve().parents[2]
@@ -74,6 +75,14 @@ def short_run(tmp_path_factory):
     )
     assert p.returncode == 0, p.stderr[-3000:]
     return out, read_rrd(out / "recording.rrd")
+
+
+def test_the_dashboard_runs_niced(short_run):
+    """It yields the cores to the control loop (dashboards.process.NICE); the launcher's own
+    nice is 0 here, so the dashboard's is NICE exactly."""
+    out, _ = short_run
+    stats = json.loads((out / "dashboard.json").read_text())
+    assert stats["nice"] == dashboard_process.NICE + os.nice(0) == 10
 
 
 def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):

@@ -93,12 +93,9 @@ def test_huge_control_raises_simulation_error(plant, log_in_tmp):
     assert "BADCTRL" in err.value.reason
 
 
-def test_fingertip_force_is_along_the_push_direction(plant):
-    """Each fingertip placed 2 mm into its face (by IK): the contact force it applies on the
-    object points along its push direction (+x for the a465, -x for the a255), and is mostly
-    normal (tangential part below 5 % of it)."""
-    depth = 0.002  # [m]
-    for name in plant.robot_names:
+def _press_fingertips(plant, depth=0.002, names=None):
+    """Each fingertip (of ``names``, default all) placed ``depth`` [m] into its face by IK."""
+    for name in names or plant.robot_names:
         spec = SHORT.robot(name)
         robot = RobotModel(spec.model)
         path = TaskPath(SHORT, name, models.fingertip_radius_m(spec.model))
@@ -108,12 +105,52 @@ def test_fingertip_force_is_along_the_push_direction(plant):
         q, _ = solve_ik(robot, target_base, initial_joint_positions(SHORT, name))
         plant.set_joint_positions(name, q)
         np.testing.assert_allclose(plant.robot_truth(name).tip_pos, target_world, atol=1e-9)
+
+
+def test_fingertip_force_is_along_the_push_direction(plant):
+    """Each fingertip placed 2 mm into its face (by IK): the contact force it applies on the
+    object points along its push direction (+x for the a465, -x for the a255), and is mostly
+    normal (tangential part below 5 % of it)."""
+    _press_fingertips(plant)
     for name in plant.robot_names:
         push = np.asarray(SHORT.robot(name).push_direction_in_world)
         f = plant.fingertip_force_world(name)
         normal = f @ push
         assert normal > 1.0  # [N]
         assert np.linalg.norm(f - normal * push) < 0.05 * normal
+
+
+def test_fingertip_force_is_the_sum_over_its_object_contacts_only(plant):
+    """fingertip_force_world against the same sum written with numpy masks over every contact
+    MuJoCo reports: only the fingertip-object pairs count. One fingertip presses on the object
+    sunk 1 mm into its stand, so the stand's contacts carry force too, and the other fingertip
+    touches nothing: its force is zero whatever the others carry. (MuJoCo puts the geom of
+    lower type first: a fingertip sphere before a box or a mesh, so every scene here has the
+    fingertip first; the other order is kept for other shapes.)"""
+    pressing, free = plant.robot_names
+    _press_fingertips(plant, names=[pressing])
+    m, d = plant.model, plant.data
+    d.qpos[plant.idx.object_qpos + 2] -= 0.001  # [m], into the stand
+    mujoco.mj_forward(m, d)
+    con = d.contact
+    g1, g2 = con.geom1[: d.ncon], con.geom2[: d.ncon]
+    obj = plant.idx.object_geom
+    f_world = np.zeros((d.ncon, 3))
+    for i in range(d.ncon):
+        f = np.zeros(6)
+        mujoco.mj_contactForce(m, d, i, f)
+        f_world[i] = con.frame[i].reshape(3, 3).T @ f[:3]  # the force geom1 applies on geom2
+    tips = [plant.idx.fingertip_geom[n] for n in plant.robot_names]
+    others = ~np.isin(g1, tips) & ~np.isin(g2, tips)
+    assert np.linalg.norm(f_world[others].sum(axis=0)) > 1.0  # the stand pushes back [N]
+    tip = plant.idx.fingertip_geom[pressing]
+    tip_first, obj_first = (g1 == tip) & (g2 == obj), (g1 == obj) & (g2 == tip)
+    assert tip_first.any()
+    expected = f_world[tip_first].sum(axis=0) - f_world[obj_first].sum(axis=0)
+    assert np.linalg.norm(expected) > 1.0  # [N]
+    np.testing.assert_allclose(plant.fingertip_force_world(pressing), expected, rtol=1e-12, atol=1e-12)
+    assert d.ncon > 0 and not np.isin(plant.idx.fingertip_geom[free], np.r_[g1, g2])
+    np.testing.assert_array_equal(plant.fingertip_force_world(free), np.zeros(3))
 
 
 def test_no_force_without_contact(plant):
