@@ -2,8 +2,8 @@
 
 The exchanges here stand in for the agents (a fixed torque, or a fault at a chosen step), so
 that each test sees one thing the loop does: which encoder stream each robot reads, which rows
-a run that stops on a fault keeps, and that the truth it records is the plant's at the state
-it sent, although the loop now reads it after sending the states (StepTruths).
+a run that stops on a fault keeps, that the truth it records is the plant's at the state it
+sent, and that the torque it records is the one applied.
 """
 
 from __future__ import annotations
