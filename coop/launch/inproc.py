@@ -1,8 +1,13 @@
 """``coop run --transport inproc``: plant and agents in one process, through the bus's messages.
 
-Every message is encoded and decoded exactly as over Zenoh, so the in-process run exercises
-the same schema, and the same bytes reach the same handlers. Only the oracle velocity variant
-needs something the bus never carries (the true joint velocity), and it exists only here.
+The messages are handed over as they are, the very StateMsg and TorqueMsg objects the bus
+would encode: the codec is lossless (float64 arrays as their bytes, floats as msgpack
+doubles), so the bytes would decode to the same values, and tests/system/test_determinism.py
+checks that truth.npz is bit-identical to a Zenoh run's. Skipping the encode-decode round trip
+took about 10 % off the in-process step (BENCHMARKS.md, session 6); the schema's checks are the
+bus's business, and tests/unit/test_bus_schema_messages.py covers them. The measurement an
+agent gets is read-only, as a decoded one is. Only the oracle velocity variant needs something
+the bus never carries (the true joint velocity), and it exists only here.
 
 A non-finite torque from an agent (a diverged closed loop) raises
 :class:`coop.errors.SimulationError`, so the run stops there like a MuJoCo instability.
@@ -18,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from agents.node import AgentNode, initial_poses
-from bus_schema import StateMsg, TorqueMsg, keys
+from bus_schema import keys
 from coop.errors import SimulationError
 from coop.results.faults import fault_record
 from coop.results.summary import finish, stop_steps, summarize
@@ -40,18 +45,17 @@ class InprocExchange:
         replies = {}
         for name, state in states.items():
             agent = self.agents[name]
-            msg = StateMsg.decode(state.encode(), key=keys.state(self.run, name), n=agent.n)
+            state.q.flags.writeable = False  # the plant records this array: the agent only reads it
             qdot_true = truths[name].qdot if self.velocity == "oracle" else None
-            torque, diag = agent.on_state(msg, qdot_true, diag=False)  # no dashboard in process
+            torque, diag = agent.on_state(state, qdot_true, diag=False)  # no dashboard in process
             if not np.isfinite(torque.tau).all():
                 # The bus would reject it (and a lockstep Zenoh run time out); in process the
                 # diverged closed loop ends the run as an unstable simulation, recorded so far.
                 raise SimulationError(
-                    msg.sim_time_s,
+                    state.sim_time_s,
                     f"the agent of {name} computed a non-finite "
-                    f"torque at step {msg.seq} (the closed loop diverged)",
+                    f"torque at step {state.seq} (the closed loop diverged)",
                 )
-            torque = TorqueMsg.decode(torque.encode(), key=keys.torque(self.run, name), n=agent.n)
             # The diagnostics feed no control path: they are handed over as they are.
             replies[name] = (torque, diag)
         return replies
