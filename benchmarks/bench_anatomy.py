@@ -92,9 +92,12 @@ def main() -> None:
         out = Path(tmp) / "run"
         env = {**os.environ, "COOP_ANATOMY_DIR": tmp}
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(SITE), env.get("PYTHONPATH")]))
-        cmd = [sys.executable, "-m", "coop.cli", "run", "--scenario", args.scenario, "--viewer", "none"]
-        cmd += ["--no-progress", "--out", str(out), *args.extra]
-        subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL)
+        cmd = [sys.executable, "-m", "coop.cli", "run", "--scenario", args.scenario, "--no-progress"]
+        if "--no-dashboard" not in args.extra:  # the viewer flag is the dashboard's
+            cmd += ["--viewer", "none"]
+        cmd += ["--out", str(out), *args.extra]
+        if subprocess.run(cmd, env=env, stdout=subprocess.DEVNULL).returncode != 0:
+            sys.exit(f"bench_anatomy: the run failed: {' '.join(cmd)}")
         m = json.loads((out / "metrics.json").read_text())
         if m["mode"] != "lockstep" or m["transport"] != "zenoh":
             sys.exit("bench_anatomy: only a lockstep run over Zenoh has these sections")
