@@ -156,6 +156,7 @@ class ZenohExchange:
         self.start: float | None = None
         self.k = -1
         self.wait_s = 0.0  # wall time spent waiting for torques [s]
+        self.start_late_s: list[float] = []  # real time: when step k's states went out, after start + k T [s]
 
     def agent_gone(self, robot: str) -> None:
         """Called (from any thread) when an agent's liveliness token disappears."""
@@ -190,6 +191,10 @@ class ZenohExchange:
             if pause > 0:
                 time.sleep(pause)
         now = time.perf_counter()
+        if self.mode == "realtime":
+            # Late by the sleep's wake-up, or by the previous period's overrun: the plant's own
+            # work after a late torque's deadline can spill into this period.
+            self.start_late_s.append(now - self.start - k * self.T)  # type: ignore[operator]
         self.sent_at[k] = now
         self.sent_at.pop(k - 1000, None)  # keep a second of history for late replies
         for r in self.names:
@@ -329,14 +334,8 @@ class ZenohExchange:
     # --- for metrics.json ---
     def timing_metrics(self) -> dict:
         """Latency percentiles [µs] and (real time) deadline misses."""
-        lat = np.concatenate([np.asarray(v) for v in self.latency_s.values()]) * 1e6
-        out = {
-            "latency_us": {
-                "p50": float(np.percentile(lat, 50)) if lat.size else None,
-                "p99": float(np.percentile(lat, 99)) if lat.size else None,
-                "max": float(lat.max()) if lat.size else None,
-            }
-        }
+        lat = np.concatenate([np.asarray(v) for v in self.latency_s.values()])
+        out = {"latency_us": _percentiles_us(lat)}
         steps = self.k + 1
         if self.mode == "realtime":
             count = sum(self.miss.values())
@@ -347,6 +346,15 @@ class ZenohExchange:
                 "late": dict(self.late),  # type: ignore[dict-item]
                 "deadline_s": self.deadline_s,
             }
+            out["period_start_late_us"] = _percentiles_us(np.asarray(self.start_late_s))
         out["bus_rejects"] = self.rejects.as_dict()  # type: ignore[assignment]
         out["plant_wait_s"] = self.wait_s  # type: ignore[assignment]
         return out
+
+
+def _percentiles_us(seconds: np.ndarray) -> dict:
+    """p50, p99 and max of durations in seconds, in µs (None for no sample)."""
+    us = seconds * 1e6
+    if not us.size:
+        return {"p50": None, "p99": None, "max": None}
+    return {"p50": float(np.percentile(us, 50)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}

@@ -184,6 +184,21 @@ def test_zero_torque_before_the_first_valid_reply(clock):
     assert ex.miss == dict.fromkeys(ROBOTS, 2) and ex.late == dict.fromkeys(ROBOTS, 0)
 
 
+def test_a_period_that_starts_late_is_measured(clock):
+    """period_start_late_us: when step k's states go out, after start + k T. On the fake
+    clock a sleep ends exactly on time, so every step is 0 µs late but step 3, which the
+    test starts 300 µs after its time (the plant's previous step overran)."""
+    ex = make_exchange(clock, lambda robot, k: [(ON_TIME, tau_of(k))])
+    for k in range(6):
+        if k == 3:
+            clock.now = ex.start + 3 * T + 300e-6  # type: ignore[operator]
+        step(ex, k)
+    late = ex.timing_metrics()["period_start_late_us"]
+    assert late["max"] == pytest.approx(300.0, abs=1e-3)
+    assert late["p50"] == pytest.approx(0.0, abs=1e-3)
+    assert ex.miss == dict.fromkeys(ROBOTS, 0)  # 0.3 ms late + 0.2 ms answer: inside 0.5 ms
+
+
 def test_a_miss_holds_the_latest_valid_torque(clock):
     """Step 1's reply never comes: step 1 applies step 0's torque (zero-order hold)."""
     ex = make_exchange(clock, lambda robot, k: [] if k == 1 else [(ON_TIME, tau_of(k))])
