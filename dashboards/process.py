@@ -128,11 +128,8 @@ def main(options: DashboardOptions) -> int:
             time.sleep(0.2)  # the last truth may trail the end message
     finally:
         live.close()
-        stats = {
-            **live.stats(),
-            "cpu_s": round(time.process_time(), 3),
-            "nice": os.nice(0),
-        }  # cpu: all threads [s]
+        # cpu_s: every thread's CPU [s]; nice: the value this process ran at
+        stats = {**live.stats(), "cpu_s": round(time.process_time(), 3), "nice": os.nice(0)}
         (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
         try:
             if rec is not None:

@@ -184,17 +184,17 @@ class ZenohExchange:
         TruthMsg while the agents compute, then collect the torques."""
         k = next(iter(states.values())).seq
         self.k = k
-        if self.mode == "realtime":
-            if self.start is None:
-                self.start = time.perf_counter()
-            pause = self.start + k * self.T - time.perf_counter()
-            if pause > 0:
-                time.sleep(pause)
         now = time.perf_counter()
         if self.mode == "realtime":
+            if self.start is None:
+                self.start = now
+            due = self.start + k * self.T
+            if due > now:
+                time.sleep(due - now)
+                now = time.perf_counter()
             # Late by the sleep's wake-up, or by the previous period's overrun: the plant's own
             # work after a late torque's deadline can spill into this period.
-            self.start_late_s.append(now - self.start - k * self.T)  # type: ignore[operator]
+            self.start_late_s.append(now - due)
         self.sent_at[k] = now
         self.sent_at.pop(k - 1000, None)  # keep a second of history for late replies
         for r in self.names:

@@ -78,11 +78,13 @@ def short_run(tmp_path_factory):
 
 
 def test_the_dashboard_runs_niced(short_run):
-    """It yields the cores to the control loop (dashboards.process.NICE); the launcher's own
-    nice is 0 here, so the dashboard's is NICE exactly."""
+    """It yields the cores to the control loop (dashboards.process.NICE = 10), on top of the
+    nice the launcher runs at (this test's own, 0 unless the suite itself is niced; Linux caps
+    the sum at 19)."""
     out, _ = short_run
     stats = json.loads((out / "dashboard.json").read_text())
-    assert stats["nice"] == dashboard_process.NICE + os.nice(0) == 10
+    assert dashboard_process.NICE == 10
+    assert stats["nice"] == min(19, dashboard_process.NICE + os.nice(0))
 
 
 def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):

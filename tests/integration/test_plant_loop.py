@@ -23,7 +23,7 @@ SHORT = load_scenario(bundled("short"))
 NOISY = with_overrides(SHORT, sensing__noise_std_rad=1e-3, sensing__seed=7)
 
 
-class GravityHold:
+class ConstantTorque:
     """Answers every state with a constant torque per robot [N m] and records what it saw.
 
     ``fail_at``: at that step it calls ``during`` (the row is recorded) and then raises, as
@@ -49,7 +49,7 @@ def _zero_torques(scenario):
 def test_each_robot_reads_its_own_encoder_stream_seeded_seed_plus_its_index():
     """Robot i's noise is seeded ``sensing.seed + i``: adding a robot changes no other's."""
     loop = PlantLoop(NOISY, initial_poses(NOISY))
-    ex = GravityHold(_zero_torques(NOISY))
+    ex = ConstantTorque(_zero_torques(NOISY))
     loop.run(ex, steps=1)
     for i, name in enumerate(NOISY.robot_names):
         q_sent, q_true = ex.seen[0][name]
@@ -62,7 +62,7 @@ def test_the_truth_recorded_is_the_plants_at_the_state_sent():
     """The loop reads the truth after the states went out; the row must still be the state
     the measurement was taken of: true q of row k = the q the encoders read at step k."""
     loop = PlantLoop(SHORT, initial_poses(SHORT))
-    ex = GravityHold(_zero_torques(SHORT))
+    ex = ConstantTorque(_zero_torques(SHORT))
     loop.run(ex, steps=20)
     rows = loop.recorder.arrays
     for name in SHORT.robot_names:
@@ -79,7 +79,7 @@ def test_a_fault_keeps_only_the_rows_that_were_simulated():
     the run keeps rows 0..k-1."""
     loop = PlantLoop(SHORT, initial_poses(SHORT))
     with pytest.raises(ExchangeFault):
-        loop.run(GravityHold(_zero_torques(SHORT), fail_at=5), steps=20)
+        loop.run(ConstantTorque(_zero_torques(SHORT), fail_at=5), steps=20)
     assert loop.recorder.rows == 5
     assert len(loop.recorder.truth()["t"]) == 5
 
@@ -88,7 +88,7 @@ def test_the_applied_torque_is_recorded_clipped():
     """The row's tau is what the plant applied: an out-of-range request is clipped."""
     loop = PlantLoop(SHORT, initial_poses(SHORT))
     huge = {r: np.full(3, 1e6) for r in SHORT.robot_names}
-    loop.run(GravityHold(huge), steps=3)
+    loop.run(ConstantTorque(huge), steps=3)
     for name in SHORT.robot_names:
         hi = loop.plant._ctrl_hi[loop.plant._ctrl[name]]
         np.testing.assert_array_equal(loop.recorder.arrays[f"{name}.tau"][2], hi)
