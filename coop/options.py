@@ -157,10 +157,19 @@ class RoleOptions:
 
 @dataclass(frozen=True, kw_only=True)
 class PlantOptions(Timing, RoleOptions):
-    """``coop plant``: the simulation, which writes the run directory ``out``."""
+    """``coop plant``: the simulation, which writes the run directory ``out``.
+
+    Attributes:
+        await_dashboard: before the first step, wait this long for a dashboard that is
+            ready to record [s]; 0: start as soon as the agents are there. ``coop run``
+            asks for it when it starts a dashboard, so the live view starts at t = 0 instead
+            of catching up on a backlog (issue 10, item 7). A dashboard that does not come
+            in time is left to join late: it is a monitor, never part of the loop.
+    """
 
     out: str | None = None
     net: NetOptions = field(default_factory=NetOptions)
+    await_dashboard: float = 0.0
 
     def validate(self, scenario: Scenario) -> NetFaults | None:
         """The plant's checks; returns its network faults (None: off)."""
@@ -169,6 +178,10 @@ class PlantOptions(Timing, RoleOptions):
             raise ConfigError("--timeout", self.timeout, "give a positive number of seconds")
         if self.truth_every < 0:
             raise ConfigError("--truth-every", self.truth_every, "give 0 (never) or a step count")
+        if not self.await_dashboard >= 0:  # NaN included
+            raise ConfigError(
+                "--await-dashboard", self.await_dashboard, "give 0 (do not wait) or a number of seconds"
+            )
         self.check_run()
         return self.net.faults(self.mode)
 

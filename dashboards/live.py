@@ -195,7 +195,9 @@ class LiveDashboard:
                 self._decode(*self.queue.popleft())
             if time.monotonic() >= next_flush or stopping:
                 self._flush(final=stopping)
-                next_flush = time.monotonic() + FLUSH_S
+                # On a fixed beat, not FLUSH_S after the flush ended: a flush's own time
+                # (20-100 ms while the roles hold the cores) must not add to the next wait.
+                next_flush = max(next_flush + FLUSH_S, time.monotonic())
             self.busy_s += time.perf_counter() - start
             if stopping and not self.queue:
                 return

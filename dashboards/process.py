@@ -6,7 +6,10 @@ no flag (the ``coop`` command does, :mod:`coop.cli`).
 It subscribes to the plant's TruthMsg and every agent's DiagMsg, and logs them to
 ``DIR/recording.rrd`` and to the chosen viewer (``--viewer spawn|web|none``, see
 :mod:`dashboards.viewer`) on the blueprint of :mod:`dashboards.blueprint`. The plant never
-waits for it: a dashboard may join late, leave early, or not run at all. The Zenoh callbacks
+depends on it: a dashboard may join late, leave early, or not run at all. It declares its
+liveliness token (``alive/dashboard``) once its recording is ready, and a plant started with
+``--await-dashboard S`` (as ``coop run`` starts it) holds its first step until then, at most
+S seconds, so that the view starts with the run. The Zenoh callbacks
 only queue the payloads; decoding and logging happen on a worker thread
 (:mod:`dashboards.live`), which drops and counts what it cannot keep up with. At exit it
 writes ``DIR/dashboard.json`` (counters: "dropped", "unpaired", "logged_samples",
@@ -72,7 +75,14 @@ class DashboardProcess(RunMember):
         ]
         for r, key in subs[keys.DIAG].items():
             self.subs.append(session.declare_subscriber(key, live.diag_callback(str(r))))
-        self.token = session.liveliness().declare_token(bus.holds[keys.ALIVE][None])
+        self._session, self._token_key = session, bus.holds[keys.ALIVE][None]
+        self.token = None
+
+    def ready(self) -> None:
+        """Declare the dashboard's token: it records now. A plant started with
+        ``--await-dashboard`` waits for it, so the view starts with the run, not seconds
+        behind it (the recording's start-up, about 2 s of scene and styles, is over)."""
+        self.token = self._session.liveliness().declare_token(self._token_key)
 
     @property
     def counts(self) -> dict:
@@ -120,6 +130,7 @@ def main(options: DashboardOptions) -> int:
             try:
                 logger, rec, url = start_recording(scenario, run, out, viewer, options.web_port)
                 live.attach(logger)
+                dash.ready()
                 if url:
                     print(f"coop dashboard: web viewer at {url}", flush=True)
                 status = dash.wait(options.startup_timeout)

@@ -6,8 +6,8 @@ Entities (world frame = the scenario's palm frame, z up, metres):
                              geom names keep MuJoCo's ``"<robot>/"`` prefix, e.g. ``a465/forearm_geom``
     world/path/<robot>       the desired fingertip-centre path over the whole scenario (static)
 
-Each geom's shape is logged once, in the geom's own frame; its pose (MuJoCo's geom_xpos,
-geom_xmat) is sent per sample with :meth:`SceneGeometry.pose_columns`. MuJoCo conventions:
+Each geom's shape is logged once, in the geom's own frame; its pose (MuJoCo's geom_xpos and
+geom_xmat, sent as a quaternion) is sent per sample with :meth:`SceneGeometry.send_poses`. MuJoCo conventions:
 a capsule or cylinder is centred on its frame with its axis along z, ``size[1]`` its half
 length; a box's ``size`` is its half sizes; a sphere's ``size[0]`` its radius; a mesh's vertices
 (``mesh_vert``) are in the geom's frame, re-centred by the compiler.
@@ -125,14 +125,17 @@ class SceneGeometry:
             object_pos: (N, 3) [m]; object_quat: (N, 4), (w, x, y, z), object -> world.
 
         Returns:
-            positions (G, N, 3) [m] and rotation matrices (G, N, 3, 3), geom frame -> world,
-            in the order of :attr:`geoms`.
+            positions (G, N, 3) [m] and unit quaternions (G, N, 4) in Rerun's order
+            (x, y, z, w), geom frame -> world, in the order of :attr:`geoms`. A quaternion,
+            not MuJoCo's matrix: Rerun builds a Transform3D column of quaternions in about
+            70 % of the time of one of matrices (BENCHMARKS.md), and 13 of them go out a flush.
         """
         N = len(object_pos)
         G = len(self.geoms)
         ids = [g for g, _ in self.geoms]
-        pos, rot = np.empty((G, N, 3)), np.empty((G, N, 3, 3))
+        pos, quat = np.empty((G, N, 3)), np.empty((G, N, 4))
         m, d, a = self.model, self.data, self.object_qpos
+        wxyz = np.empty(4)
         for k in range(N):
             for r, adr in self.robot_qpos.items():
                 d.qpos[adr] = q[r][k]
@@ -140,8 +143,10 @@ class SceneGeometry:
             d.qpos[a + 3 : a + 7] = object_quat[k]
             mujoco.mj_kinematics(m, d)
             pos[:, k] = d.geom_xpos[ids]
-            rot[:, k] = d.geom_xmat[ids].reshape(G, 3, 3)
-        return pos, rot
+            for i, g in enumerate(ids):
+                mujoco.mju_mat2Quat(wxyz, d.geom_xmat[g])
+                quat[i, k, :3], quat[i, k, 3] = wxyz[1:], wxyz[0]
+        return pos, quat
 
     def send_poses(
         self, rec, t: np.ndarray, q: dict, object_pos: np.ndarray, object_quat: np.ndarray
@@ -149,9 +154,9 @@ class SceneGeometry:
         """Send the moving geoms' poses at sim times ``t`` [s] as one column per geom."""
         if len(t) == 0:
             return
-        pos, rot = self.poses(q, object_pos, object_quat)
+        pos, quat = self.poses(q, object_pos, object_quat)
         index = [rr.TimeColumn("sim_time", duration=t)]
         for i, (_, path) in enumerate(self.geoms):
             rec.send_columns(
-                path, indexes=index, columns=rr.Transform3D.columns(translation=pos[i], mat3x3=rot[i])
+                path, indexes=index, columns=rr.Transform3D.columns(translation=pos[i], quaternion=quat[i])
             )

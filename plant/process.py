@@ -5,7 +5,8 @@ and parses no flag (the ``coop`` command does, :mod:`coop.cli`).
 Sequence:
   1. open the session (router, listening), declare the ``alive/plant`` token;
   2. wait until the agent of every robot of the scenario is alive (``--startup-timeout``),
-     and ask each for its pid (:mod:`coop.runtime.queries`) for metrics.json;
+     and ask each for its pid (:mod:`coop.runtime.queries`) for metrics.json; with
+     ``--await-dashboard S``, wait up to S s more for a dashboard ready to record;
   3. run :class:`plant.loop.PlantLoop` with a :class:`plant.zenoh_exchange.ZenohExchange`;
      on a fault of the exchange (an agent went away, a reply timed out, deadlines missed),
      brake every arm for ``HOLD_S`` of simulated time (:func:`plant.brake.safe_stop`) and
@@ -56,6 +57,18 @@ if TYPE_CHECKING:
 LINGER_S = 2.0
 #: Braked hold after a fault of the exchange [s of simulated time].
 HOLD_S = 1.0
+
+
+def await_dashboard(live: Liveliness, timeout_s: float) -> bool:
+    """Wait up to ``timeout_s`` [s] for the dashboard's token (it holds one once it can
+    record); True if it came. Not coming is no error: the run starts, the dashboard may
+    still join late."""
+    if timeout_s <= 0:
+        return False
+    if live.wait_for(lambda roles, seen: keys.DASHBOARD_ROLE in roles, timeout_s):
+        return True
+    print(f"coop plant: no dashboard ready after {timeout_s:g} s; starting without it", file=sys.stderr)
+    return False
 
 
 def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str, np.ndarray]]) -> int:
@@ -112,6 +125,7 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
                 )
                 return 1
             pids = {r: query_pid(session, run, r) for r in scenario.robot_names}
+            await_dashboard(live, options.await_dashboard)
         except KeyboardInterrupt:
             return 130
         running[0] = True

@@ -173,6 +173,14 @@ def add_role_parsers(sub) -> None:
     )
     flags.add_timing_arguments(plant)
     flags.add_realtime_arguments(plant)
+    plant.add_argument(
+        "--await-dashboard",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="before the first step, wait up to S s for a dashboard ready to record "
+        "(default 0: do not wait; coop run sets it when it starts one)",
+    )
     plant.set_defaults(func=cmd_plant)
 
     agent = sub.add_parser("agent", help="one robot's controller-observer")

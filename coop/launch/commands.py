@@ -23,6 +23,11 @@ from coop.runtime.netfault import NetFaults, net_argv
 if TYPE_CHECKING:
     from coop.scenario import Scenario
 
+#: How long the plant of ``coop run`` waits for its dashboard to be ready to record [s]
+#: (``coop plant --await-dashboard``). Its start-up (scene, styles, the viewer) took 1-3 s
+#: here; a dashboard that fails to come costs the run this much, and then joins late or not.
+DASHBOARD_WAIT_S = 10.0
+
 
 def role_commands(
     scenario_file: Path,
@@ -72,6 +77,7 @@ def role_commands(
             *faults,
         ]
     if not options.no_dashboard:
+        cmds["plant"] += ["--await-dashboard", str(DASHBOARD_WAIT_S)]
         cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint, "--out", str(out)]
         if options.viewer:
             cmds["dashboard"] += ["--viewer", options.viewer]

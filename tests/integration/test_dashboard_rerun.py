@@ -119,6 +119,19 @@ def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):
     assert metrics["dashboard_dropped"] == 0 and metrics["dashboard_unpaired"] == stats["unpaired"]
 
 
+def test_the_view_starts_with_the_run(short_run):
+    """`coop run` starts its plant with --await-dashboard, and the dashboard holds its token
+    only once it can record: the plant waits for it, so the recording has the truth of every
+    step from k = 0 on (lockstep, on localhost Zenoh loses none), instead of catching up on
+    the seconds its start-up took (the lag of 1.2-2.1 s that a real-time run showed at its
+    start, BENCHMARKS.md)."""
+    out, rrd = short_run
+    steps = rundir.read_metrics(out)["steps"]
+    t = rrd["/forces/a465/fx/measured"]["t"]
+    assert t[0] == 0.0
+    assert len(t) == -(-steps // TRUTH_EVERY)  # k = 0, 10, ..., every truth published
+
+
 def test_rrd_values_are_the_truth_at_those_steps(short_run):
     out, rrd = short_run
     truth = rundir.read_truth(out)

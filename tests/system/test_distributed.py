@@ -7,6 +7,7 @@ Every test uses its own run id and its own free port, so tests can run in parall
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -188,6 +189,26 @@ def test_start_order_does_not_matter(tmp_path, plant_first):
     results = [finish(p) for p in procs]
     assert [code for code, _ in results] == [0] * len(procs), results
     assert rundir.read_metrics(tmp_path)["steps"] == 200
+
+
+def test_the_plant_awaits_a_late_dashboard(tmp_path):
+    """`--await-dashboard S`: the plant holds its first step until a dashboard can record (its
+    token comes after its start-up), so even one started 3 s after the others sees every step
+    from k = 0. Without the wait, this 0.5 s run is over long before the dashboard is up."""
+    run, port = keys.new_run_id(), free_port()
+    dash_out = tmp_path / "dash"
+    plant = coop(
+        *role_args(run, port, "plant", "--duration", "0.5", "--out", str(tmp_path), "--await-dashboard", "30")
+    )
+    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
+    time.sleep(3.0)
+    assert plant.poll() is None  # still waiting: the agents alone do not start it
+    dashboard = coop(*role_args(run, port, "dashboard", "--out", str(dash_out), "--viewer", "none"))
+    results = [finish(p) for p in (plant, *agents, dashboard)]
+    assert [code for code, _ in results] == [0] * 4, results
+    assert "no dashboard ready" not in results[0][1]
+    stats = json.loads((dash_out / "dashboard.json").read_text())
+    assert stats["received"]["truth"] == 50 and stats["logged_samples"] == 50  # k = 0, 10, ..., 490
 
 
 def test_agent_exits_within_a_second_when_the_plant_dies(tmp_path):

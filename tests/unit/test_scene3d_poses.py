@@ -1,0 +1,57 @@
+"""The geom poses the dashboard sends (dashboards/scene3d.py, SceneGeometry.poses): positions
+and quaternions in Rerun's (x, y, z, w) order, checked against MuJoCo's own forward kinematics
+of the same configurations in a fresh MjData.
+
+The quaternion is turned back into a matrix here with the closed form of a unit quaternion,
+independently of MuJoCo's mju_mat2Quat that made it; tolerance 1e-12 (rounding of unit vectors).
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from coop.scenario import load_scenario
+from coop.scenarios import resolve_scenario_path
+from dashboards.scene3d import SceneGeometry
+
+
+def matrix_of_xyzw(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrix of the unit quaternion (x, y, z, w)."""
+    x, y, z, w = quat
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def test_poses_are_mujocos_geom_frames_as_xyzw_quaternions():
+    scenario = load_scenario(resolve_scenario_path("short"))
+    geometry = SceneGeometry(scenario)
+    rng = np.random.default_rng(7)
+    N = 5
+    q = {r: rng.uniform(-1.0, 1.0, size=(N, len(a))) for r, a in geometry.robot_qpos.items()}
+    object_pos = rng.uniform(0.3, 0.7, size=(N, 3))
+    object_quat = rng.normal(size=(N, 4))
+    object_quat /= np.linalg.norm(object_quat, axis=1, keepdims=True)
+    pos, quat = geometry.poses(q, object_pos, object_quat)
+    G = len(geometry.geoms)
+    assert pos.shape == (G, N, 3) and quat.shape == (G, N, 4)
+    np.testing.assert_allclose(np.linalg.norm(quat, axis=2), 1.0, atol=1e-12)
+
+    m = geometry.model
+    d = mujoco.MjData(m)
+    a = geometry.object_qpos
+    for k in range(N):
+        for r, adr in geometry.robot_qpos.items():
+            d.qpos[adr] = q[r][k]
+        d.qpos[a : a + 3], d.qpos[a + 3 : a + 7] = object_pos[k], object_quat[k]
+        mujoco.mj_kinematics(m, d)
+        for i, (g, path) in enumerate(geometry.geoms):
+            np.testing.assert_allclose(pos[i, k], d.geom_xpos[g], atol=1e-12, err_msg=path)
+            np.testing.assert_allclose(
+                matrix_of_xyzw(quat[i, k]), d.geom_xmat[g].reshape(3, 3), atol=1e-12, err_msg=path
+            )
