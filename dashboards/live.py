@@ -27,6 +27,7 @@ import numpy as np
 
 from bus_schema import SCHEMA_VERSION, BusSchemaError, DiagMsg, RejectCounter, TruthMsg, keys
 from bus_schema.codec import read_seq, unpack_map
+from coop.results.percentiles import percentiles
 from dashboards.series import Sample
 
 #: Most payloads waiting for the worker; beyond this they are dropped (and counted).
@@ -73,6 +74,7 @@ class LiveDashboard:
         self.logged = 0
         self.busy_s = 0.0  # worker time spent decoding and logging [s]
         self.lags_s: list[float] = []  # per sample sent: wall time from its truth's arrival [s]
+        self.flush_s: list[float] = []  # per batch sent: wall time of its flush [s]
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._work, name="dashboard-worker", daemon=True)
         self.thread.start()
@@ -180,10 +182,12 @@ class LiveDashboard:
     def _flush(self, final: bool = False) -> None:
         if self.logger is None:
             return
+        start = time.monotonic()
         batch = self._ready(final)
         if batch:
             self.logger.send(batch)
             self.logged += len(batch)
+            self.flush_s.append(time.monotonic() - start)
 
     def _work(self) -> None:
         next_flush = time.monotonic() + FLUSH_S
@@ -220,16 +224,11 @@ class LiveDashboard:
             "received": dict(self.counts),
             "worker_busy_s": round(self.busy_s, 3),
             "lag_s": self.lag_summary(),
+            # a flush's wall time, its wait for the cores included: what adds to the lag
+            "flush_s": percentiles(self.flush_s),
         }
 
     def lag_summary(self) -> dict | None:
         """p50, p99 and max [s] of the lag from a TruthMsg's arrival to its batch's send
         to Rerun (the view's delay behind the plant, Rerun's own drawing excluded)."""
-        if not self.lags_s:
-            return None
-        lag = np.asarray(self.lags_s)
-        return {
-            "p50": float(np.percentile(lag, 50)),
-            "p99": float(np.percentile(lag, 99)),
-            "max": float(lag.max()),
-        }
+        return percentiles(self.lags_s)

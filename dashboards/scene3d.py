@@ -53,11 +53,14 @@ class SceneGeometry:
         self.robot_qpos = idx.robot_qpos
         self.object_qpos = idx.object_qpos
         self.geoms: list[tuple[int, str]] = []
-        self.static_geoms: list[tuple[int, str]] = []  # attached to the world body: never move
+        # Welded to the world (no joint between their body and it, as the arms' bases): they
+        # never move, so their pose is logged once, not in every flush (2 calls fewer of 13).
+        self.static_geoms: list[tuple[int, str]] = []
         for g in range(self.model.ngeom):
             name = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
             path = f"world/geoms/{name}"
-            (self.static_geoms if self.model.geom_bodyid[g] == 0 else self.geoms).append((g, path))
+            welded = self.model.body_weldid[self.model.geom_bodyid[g]] == 0
+            (self.static_geoms if welded else self.geoms).append((g, path))
         mujoco.mj_kinematics(self.model, self.data)  # initial pose, for the static geoms
 
     def shape(self, g: int):

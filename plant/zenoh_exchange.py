@@ -55,6 +55,7 @@ from bus_schema import (
     keys,
     topology,
 )
+from coop.results.percentiles import KEYS, percentiles
 from plant.exchange import ExchangeFault
 from plant.zero_order_hold import ZeroOrderHold
 
@@ -346,15 +347,13 @@ class ZenohExchange:
                 "late": dict(self.late),  # type: ignore[dict-item]
                 "deadline_s": self.deadline_s,
             }
-            out["period_start_late_us"] = _percentiles_us(np.asarray(self.start_late_s))
+            out["period_start_late_us"] = _percentiles_us(self.start_late_s)
         out["bus_rejects"] = self.rejects.as_dict()  # type: ignore[assignment]
         out["plant_wait_s"] = self.wait_s  # type: ignore[assignment]
         return out
 
 
-def _percentiles_us(seconds: np.ndarray) -> dict:
-    """p50, p99 and max of durations in seconds, in µs (None for no sample)."""
-    us = seconds * 1e6
-    if not us.size:
-        return {"p50": None, "p99": None, "max": None}
-    return {"p50": float(np.percentile(us, 50)), "p99": float(np.percentile(us, 99)), "max": float(us.max())}
+def _percentiles_us(seconds) -> dict:
+    """p50, p99 and max of durations in seconds, in µs (None each for no sample: the keys
+    of metrics.json are there whatever the run)."""
+    return percentiles(seconds, 1e6) or dict.fromkeys(KEYS)

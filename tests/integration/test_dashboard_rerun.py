@@ -111,6 +111,8 @@ def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):
         ):
             assert rrd[e]["rows"] == n, e
         assert rrd[f"/world/path/{r}"]["static"] == 1
+        base = rrd[f"/world/geoms/{r}/base_geom"]  # welded to the world: placed once
+        assert base["rows"] == 0 and base["static"] >= 2, base  # its shape and its pose
         assert len(rrd[f"/errors/{r}/velocity"]["values"][0]) == 3  # one series per joint
     assert rrd["/world/geoms/object"]["rows"] == n
     assert rrd["/world/geoms/stand"]["static"] >= 1 and rrd["/world/geoms/stand"]["rows"] == 0
@@ -250,6 +252,31 @@ def test_a_step_an_agent_skipped_is_sent_without_waiting_for_its_diag():
     assert live.unpaired == 1
     # sent at the first flushes (FLUSH_S = 0.1 s), not after the 1 s pairing wait
     assert max(live.lags_s) < 0.5 * live_mod.PAIR_WAIT_S, live.lags_s
+
+
+class _SlowLogger(_Logger):
+    """A logger whose send takes SEND_S, as Rerun's calls do when the roles hold the cores."""
+
+    SEND_S = 0.05
+
+    def send(self, batch):
+        time.sleep(self.SEND_S)
+        super().send(batch)
+
+
+def test_flush_s_is_each_sent_batchs_wall_time():
+    """dashboard.json's "flush_s": p50 / p99 / max of the flushes that sent a batch, the send
+    included (what a slow flush adds to the lag); None before any batch."""
+    scenario = load_scenario(bundled("short"))
+    logger = _SlowLogger()
+    live = LiveDashboard(scenario, "testrun", logger)
+    assert live.stats()["flush_s"] is None
+    for k in (0, 10, 20):
+        live.on_truth(_Sample(_truth(k)))
+    live.close()
+    flush = live.stats()["flush_s"]
+    assert len(live.flush_s) == len(logger.batches) >= 1
+    assert _SlowLogger.SEND_S <= flush["p50"] <= flush["p99"] <= flush["max"], flush
 
 
 def test_worker_drops_and_counts_when_the_queue_is_full(monkeypatch):

@@ -1,6 +1,7 @@
 """The geom poses the dashboard sends (dashboards/scene3d.py, SceneGeometry.poses): positions
 and quaternions in Rerun's (x, y, z, w) order, checked against MuJoCo's own forward kinematics
-of the same configurations in a fresh MjData.
+of the same configurations in a fresh MjData; the geoms it places once (the floor, the stand,
+the arms' bases) stay where they were placed, whatever the configuration.
 
 The quaternion is turned back into a matrix here with the closed form of a unit quaternion,
 independently of MuJoCo's mju_mat2Quat that made it; tolerance 1e-12 (rounding of unit vectors).
@@ -50,6 +51,9 @@ def test_poses_are_mujocos_geom_frames_as_xyzw_quaternions():
             d.qpos[adr] = q[r][k]
         d.qpos[a : a + 3], d.qpos[a + 3 : a + 7] = object_pos[k], object_quat[k]
         mujoco.mj_kinematics(m, d)
+        for g, path in geometry.static_geoms:  # logged once: they must not move
+            np.testing.assert_array_equal(d.geom_xpos[g], geometry.data.geom_xpos[g], err_msg=path)
+            np.testing.assert_array_equal(d.geom_xmat[g], geometry.data.geom_xmat[g], err_msg=path)
         for i, (g, path) in enumerate(geometry.geoms):
             np.testing.assert_allclose(pos[i, k], d.geom_xpos[g], atol=1e-12, err_msg=path)
             np.testing.assert_allclose(
