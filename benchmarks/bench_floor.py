@@ -15,9 +15,11 @@ Variants (all but the handler settings are the project's own, from :mod:`coop.ru
   (A fourth way, ``try_recv()`` with 20 µs sleeps, hung within seconds here: not measured.)
 - ``--client callback|recv``: the clients answer from a Python callback or from ``recv()``.
 - ``--tuned``: what the roles of ``coop run`` use: express publishers, fewer runtime threads
-  (:data:`coop.runtime.session.LATENCY_RUNTIME`) and the CPUs kept out of deep idle states
-  (:mod:`coop.runtime.cpu_latency`); ``--low-latency`` adds Zenoh's low-latency transport, which
-  the roles leave off (see :func:`coop.runtime.session.make_config`).
+  (:data:`coop.runtime.session.LATENCY_RUNTIME`), the CPUs kept out of deep idle states
+  (:mod:`coop.runtime.cpu_latency`) and, since session 7, SCHED_FIFO at the roles' default
+  priority (:mod:`coop.runtime.rt_priority`; normal scheduling where it is refused);
+  ``--low-latency`` adds Zenoh's low-latency transport, which the roles leave off (see
+  :func:`coop.runtime.session.make_config`).
 
 Run: ``.venv/bin/python benchmarks/bench_floor.py [--rounds 5000] [--all]`` (``--all``: every
 variant, alternated, about 1 min).
@@ -37,7 +39,7 @@ import time
 import numpy as np
 import zenoh
 
-from coop.runtime import cpu_latency
+from coop.runtime import cpu_latency, rt_priority
 from coop.runtime.session import LATENCY_RUNTIME, free_port, local_endpoint, make_config, open_session
 
 PAYLOAD = bytes(48)
@@ -48,6 +50,7 @@ def client(port: int, index: int, mode: str, tuned: bool, low_latency: bool = Fa
     """One client: answer every ping on its own key until told to stop."""
     if tuned:
         cpu_latency.hold(0, "bench client")
+        rt_priority.apply(rt_priority.DEFAULT_PRIORITY, "bench client", quiet=True)
     conf = make_config(connect=[local_endpoint(port)], low_latency=low_latency)
     with open_session(conf, latency_runtime=tuned) as s:
         pub = s.declare_publisher(f"floor/{index}/pong", express=tuned, congestion_control=BLOCK)
@@ -76,6 +79,7 @@ def measure(
     """Round times [s] of one variant, after 300 rounds of warm-up."""
     if tuned:
         cpu_latency.hold(0, "bench")
+        rt_priority.apply(rt_priority.DEFAULT_PRIORITY, "bench", quiet=True)
     port = free_port()
     env = {k: v for k, v in os.environ.items() if k != "ZENOH_RUNTIME"}
     if tuned:

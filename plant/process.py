@@ -91,7 +91,9 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
     n = {r: len(loop.plant.idx.robot_dof[r]) for r in scenario.robot_names}
 
     cpu_latency.hold(options.cpu_dma_latency, "plant")
-    priority = rt_priority.apply(options.priority, "plant")  # before the session: its threads inherit it
+    # Before the session: its threads inherit it.
+    quiet = not rt_priority.refusal_matters(options.mode, options.rt_priority)
+    priority = rt_priority.apply(options.priority, "plant", quiet=quiet)
     startup_timeout = options.startup_timeout
     with open_session(options.endpoints.config(connect_timeout_s=startup_timeout)) as session:
         exchange = ZenohExchange(

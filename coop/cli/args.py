@@ -103,8 +103,9 @@ def add_realtime_arguments(p: argparse.ArgumentParser) -> None:
         "--rt-priority",
         type=int,
         metavar="N",
-        help=f"realtime: run under SCHED_FIFO priority N, 1-99 (default "
-        f"{rt_priority.DEFAULT_PRIORITY} in --mode realtime; 0: normal scheduling)",
+        help=f"run the plant and the agents under SCHED_FIFO priority N, 1-99 (default "
+        f"{rt_priority.DEFAULT_PRIORITY}; 0: normal scheduling; in lockstep it only makes the "
+        "run faster, and a refusal is silent)",
     )
     p.add_argument(
         "--cpu-dma-latency",

@@ -3,14 +3,21 @@
 A control loop on a shared machine is only as punctual as the scheduler lets it be: on 2 cores
 with other work running, a normal-priority agent was descheduled for up to 250 ms (BENCHMARKS.md).
 Robot controllers run under a real-time policy for that reason (libfranka asks for SCHED_FIFO on
-a PREEMPT_RT kernel). Here a role in ``--mode realtime`` puts its threads under SCHED_FIFO at
-priority N (1-99, default :data:`DEFAULT_PRIORITY`) before it opens its Zenoh session, so that
+a PREEMPT_RT kernel). Here the plant and the agents put their threads under SCHED_FIFO at
+priority N (1-99, default :data:`DEFAULT_PRIORITY`) before they open their Zenoh session, so that
 the session's threads, created after, inherit it. The kernel's RT throttling
 (/proc/sys/kernel/sched_rt_runtime_us, 95 % by default) still leaves the rest of the machine
 some CPU if a loop ever spins.
 
-Without the right (root, or CAP_SYS_NICE, or an rtprio limit), the role says so in one line and
-runs with normal scheduling: lateness is then counted in deadline misses, not raised.
+In ``--mode realtime`` it keeps the deadlines. In lockstep it changes no number (the truth is
+bit-identical whatever the scheduling) but every wake-up of the step's chain comes at once: the
+short scenario's loop took 0.76 of the time with it, 5 pairs (BENCHMARKS.md, session 7), so it is
+the default there too.
+
+Without the right (root, or CAP_SYS_NICE, or an rtprio limit), the role runs with normal
+scheduling. In real time, or when ``--rt-priority`` was given, it says so in one line: lateness is
+then counted in deadline misses, not raised. In lockstep by default it says nothing, since only
+the speed depends on it (metrics.json's "plant_rt_priority" tells which it was).
 """
 
 from __future__ import annotations
@@ -20,15 +27,15 @@ import sys
 
 from coop.errors import ConfigError
 
-#: SCHED_FIFO priority of the plant and the agents in --mode realtime, unless --rt-priority.
+#: SCHED_FIFO priority of the plant and the agents, unless --rt-priority.
 DEFAULT_PRIORITY = 20
 
 
 def requested(mode: str, rt_priority: int | None) -> int:
     """The priority asked for (0: normal scheduling): ``rt_priority``, or by default
-    :data:`DEFAULT_PRIORITY` in ``mode`` "realtime"; ConfigError if out of range."""
+    :data:`DEFAULT_PRIORITY` (in either mode); ConfigError if out of range."""
     if rt_priority is None:
-        return DEFAULT_PRIORITY if mode == "realtime" else 0
+        return DEFAULT_PRIORITY
     if rt_priority != 0 and not 1 <= rt_priority <= 99:
         raise ConfigError(
             "--rt-priority",
@@ -38,14 +45,22 @@ def requested(mode: str, rt_priority: int | None) -> int:
     return rt_priority
 
 
-def apply(prio: int, role: str) -> int:
+def refusal_matters(mode: str, rt_priority: int | None) -> bool:
+    """Whether a refused priority is worth a line: in real time (deadlines), or when the
+    user asked for one; not for lockstep's default, where only the speed depends on it."""
+    return mode == "realtime" or rt_priority is not None
+
+
+def apply(prio: int, role: str, quiet: bool = False) -> int:
     """Put this process under SCHED_FIFO priority ``prio`` (0: leave it); returns the priority
-    in force (0: none)."""
+    in force (0: none). ``quiet``: a refusal prints nothing (:func:`refusal_matters`)."""
     if prio == 0 or not hasattr(os, "sched_setscheduler"):
         return 0
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
     except OSError as e:
+        if quiet:
+            return 0
         print(
             f"coop {role}: running with normal scheduling, SCHED_FIFO {prio} was refused "
             f"({e.strerror}): run as root, or grant CAP_SYS_NICE or an rtprio limit",

@@ -19,7 +19,9 @@ from coop.runtime import rt_priority
 
 def test_default_is_fifo_in_realtime_only():
     assert rt_priority.requested("realtime", None) == rt_priority.DEFAULT_PRIORITY
-    assert rt_priority.requested("lockstep", None) == 0
+    assert rt_priority.requested("lockstep", None) == rt_priority.DEFAULT_PRIORITY  # faster, same numbers
+    assert rt_priority.refusal_matters("realtime", None) and rt_priority.refusal_matters("lockstep", 7)
+    assert not rt_priority.refusal_matters("lockstep", None)
     assert rt_priority.requested("realtime", 0) == 0
     assert rt_priority.requested("lockstep", 7) == 7
 
@@ -89,3 +91,15 @@ def test_apply_without_the_right_runs_normally_and_says_why():
     assert len(lines) == 1 and lines[0].startswith(
         "coop test: running with normal scheduling, SCHED_FIFO 5 was refused"
     ), err
+
+
+def test_a_quiet_refusal_runs_normally_and_says_nothing():
+    """Lockstep's default (`quiet`): without the right it runs normally, in silence."""
+    quiet = "got = r.apply(5, 'test', quiet=True); print(got, r.current())"
+    if os.geteuid() == 0:
+        code = IMPORT + DROP_ROOT + quiet
+    elif _fifo_grantable() is None:
+        pytest.skip("this process may take SCHED_FIFO and is not root: it cannot be refused here")
+    else:
+        code = IMPORT + quiet
+    assert _run(code) == (0, 0, "")
