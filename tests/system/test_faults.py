@@ -26,9 +26,15 @@ from tests.system.test_distributed import ROBOTS, coop, finish, role_args
 REALTIME_PERIOD_S = 0.004
 
 
-def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False):
+#: Normal scheduling for the roles of a test whose intruder must be able to race them: under
+#: the roles' default SCHED_FIFO a normal process never answers a state first.
+NORMAL_SCHEDULING = ("--rt-priority", "0")
+
+
+def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=()):
+    """Plant and agents (and a dashboard) by hand; ``roles``: flags for the plant and the agents."""
     run, port = keys.new_run_id(), free_port()
-    m = ["--mode", mode]
+    m = ["--mode", mode, *roles]
     if mode == "realtime":
         m += ["--control-period", str(REALTIME_PERIOD_S)]
     plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *plant_extra))
@@ -140,8 +146,9 @@ def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
 
 def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
     """An intruder (no access control) answers every a465 state first with a huge torque,
-    or with a NaN one: the plant clips the first, rejects the second, applies no NaN."""
-    run, port, plant, agents, _ = _start(tmp_path, "--duration", "0.5")
+    or with a NaN one: the plant clips the first, rejects the second, applies no NaN. The roles
+    run under normal scheduling, so that the intruder can win the race."""
+    run, port, plant, agents, _ = _start(tmp_path, "--duration", "0.5", roles=NORMAL_SCHEDULING)
     sent = {"huge": 0, "nan": 0}
     with open_session(make_config(connect=[local_endpoint(port)])) as s:
         pub = s.declare_publisher(keys.torque(run, "a465"))

@@ -91,7 +91,10 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
 
     run, port = keys.new_run_id(), free_port()
     out = tmp_path / "fuzzed"
-    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5"))
+    # Normal scheduling (not the roles' default SCHED_FIFO): the fuzzer, a normal process,
+    # must get its share of the cores to send all its messages while the run lasts.
+    normal = ("--rt-priority", "0")
+    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5", *normal))
     dash = coop(*role_args(run, port, "dashboard"))
     fuzzer = subprocess.Popen(
         [
@@ -118,7 +121,7 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     # The agents last: the run itself takes about 5 s, less than the fuzzer's start-up on 2
     # busy cores, and the plant starts its loop only once every agent is on the bus.
     assert "connected" in fuzzer.stderr.readline()  # blocks until the fuzzer's session is open
-    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
+    agents = [coop(*role_args(run, port, "agent", "--robot", r, *normal)) for r in ROBOTS]
     results = {
         name: finish(p, 180)
         for name, p in [
