@@ -199,9 +199,10 @@ class LiveDashboard:
                 self._decode(*self.queue.popleft())
             if time.monotonic() >= next_flush or stopping:
                 self._flush(final=stopping)
-                # On a fixed beat, not FLUSH_S after the flush ended: a flush's own time
-                # (20-100 ms while the roles hold the cores) must not add to the next wait.
-                next_flush = max(next_flush + FLUSH_S, time.monotonic())
+                # FLUSH_S after this flush ended, not on a fixed beat: every flush costs the
+                # same 33 Rerun calls however few samples it holds, and on a fixed beat a
+                # starved dashboard flushed back to back, with 35 % more CPU (BENCHMARKS.md).
+                next_flush = time.monotonic() + FLUSH_S
             self.busy_s += time.perf_counter() - start
             if stopping and not self.queue:
                 return
