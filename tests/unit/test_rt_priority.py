@@ -78,28 +78,23 @@ def test_apply_sets_sched_fifo_where_it_can_be_granted():
     assert (got, current, err) == (5, 5, "")  # granted, in force, and nothing said
 
 
-def test_apply_without_the_right_runs_normally_and_says_why():
+@pytest.mark.parametrize("quiet", [False, True], ids=["says-why", "quiet"])
+def test_apply_without_the_right_runs_normally(quiet):
+    """Refused: normal scheduling, with one line saying why, or nothing at all where the
+    refusal does not matter (``quiet``: lockstep's default)."""
+    call = f"got = r.apply(r.requested('realtime', 5), 'test', quiet={quiet}); print(got, r.current())"
     if os.geteuid() == 0:
-        code = IMPORT + DROP_ROOT + APPLY
+        code = IMPORT + DROP_ROOT + call
     elif _fifo_grantable() is None:
         pytest.skip("this process may take SCHED_FIFO and is not root: it cannot be refused here")
     else:
-        code = IMPORT + APPLY
+        code = IMPORT + call
     got, current, err = _run(code)
     assert (got, current) == (0, 0)
+    if quiet:
+        assert err == ""
+        return
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(
         "coop test: running with normal scheduling, SCHED_FIFO 5 was refused"
     ), err
-
-
-def test_a_quiet_refusal_runs_normally_and_says_nothing():
-    """Lockstep's default (`quiet`): without the right it runs normally, in silence."""
-    quiet = "got = r.apply(5, 'test', quiet=True); print(got, r.current())"
-    if os.geteuid() == 0:
-        code = IMPORT + DROP_ROOT + quiet
-    elif _fifo_grantable() is None:
-        pytest.skip("this process may take SCHED_FIFO and is not root: it cannot be refused here")
-    else:
-        code = IMPORT + quiet
-    assert _run(code) == (0, 0, "")
