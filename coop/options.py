@@ -98,6 +98,7 @@ class RunOptions(Timing):
     port: int | None = None
     no_dashboard: bool = False
     viewer: str | None = None
+    linger: float = 0.0
     access_control: bool = False
     tls: bool = False
     net: NetOptions = field(default_factory=NetOptions)
@@ -106,6 +107,10 @@ class RunOptions(Timing):
         """Every check of ``coop run`` that needs more than one flag; the network faults."""
         if self.transport != "inproc":
             check_bus_velocity(scenario)
+        if not self.linger >= 0:  # NaN included
+            raise ConfigError("--linger", self.linger, "give 0 or a positive number of seconds")
+        if self.linger and self.viewer != "web":
+            raise ConfigError("--linger", self.linger, "it keeps the web viewer up: add --viewer web")
         if self.viewer and (self.transport == "inproc" or self.no_dashboard):
             raise ConfigError(
                 "--viewer",

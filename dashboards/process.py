@@ -130,9 +130,9 @@ def main(options: DashboardOptions) -> int:
             try:
                 logger, rec, url = start_recording(scenario, run, out, viewer, options.web_port)
                 live.attach(logger)
-                dash.ready()
                 if url:
                     print(f"coop dashboard: web viewer at {url}", flush=True)
+                dash.ready()  # after the URL: a browser opened at once misses less of the run
                 status = dash.wait(options.startup_timeout)
             except KeyboardInterrupt:
                 print("coop dashboard: interrupted", file=sys.stderr)

@@ -153,6 +153,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
     flags.add_viewer_argument(run)
+    run.add_argument(
+        "--linger",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="--viewer web: keep serving the web viewer S s after the end of the run, for a "
+        "browser opened late (default 0)",
+    )
     run.set_defaults(func=cmd_run)
     add_role_parsers(sub)
     add_security_parsers(sub)  # `coop access`, run's --access-control, the --net-* flags

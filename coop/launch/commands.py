@@ -81,6 +81,8 @@ def role_commands(
         cmds["dashboard"] = base + ["dashboard", *common, "--connect", endpoint, "--out", str(out)]
         if options.viewer:
             cmds["dashboard"] += ["--viewer", options.viewer]
+        if options.linger:
+            cmds["dashboard"] += ["--linger", str(options.linger)]
     return cmds
 
 

@@ -143,6 +143,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
         ) as session:
             watcher = _TruthWatcher(session, run, scenario.robot_names)
             plant_done_at = None
+            grace = GRACE_S + options.linger  # a web viewer asked to linger is not late
             while any(p.poll() is None for p in procs.values()):
                 if watcher.latest is not None:
                     if progress is None:  # start the RTF clock when the sim clock starts
@@ -152,9 +153,9 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
                 if procs["plant"].poll() is not None:
                     plant_done_at = plant_done_at or time.monotonic()
                     late = time.monotonic() - plant_done_at
-                    if late > 2 * GRACE_S:
+                    if late > grace + GRACE_S:
                         _signal_all(procs, signal.SIGKILL)  # it ignored the SIGTERM too
-                    elif late > GRACE_S:
+                    elif late > grace:
                         _signal_all(procs, signal.SIGTERM)  # a role that missed the end
                 time.sleep(POLL_S)
     except (KeyboardInterrupt, _Terminated) as stop:

@@ -278,10 +278,11 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     assert miss["ratio"] == pytest.approx(miss["count"] / (m["steps"] * len(ROBOTS)))
     # Every late reply was a miss first (counted when it came in, after its deadline).
     assert all(0 <= miss["late"][r] <= miss["per_robot"][r] for r in ROBOTS), miss
-    # Measured 0.2 % and 2.3 % (two runs, 6 and 68 of 3000 replies): a wall-clock figure on
-    # shared cores, so the bound is loose; it guards against a systematic loss, e.g. agents
-    # that answer every state too late, or a hold that never takes the newest reply.
-    assert miss["ratio"] < 0.10, miss
+    # Measured 0.2 % and 2.3 % (two runs, 6 and 68 of 3000 replies), and 18.3 % in session 7's
+    # CI on a host at load 5: a wall-clock figure on shared cores, so the bound is loose; it
+    # guards against a systematic loss, e.g. agents that answer every state too late (about
+    # 100 %), or a hold that never takes the newest reply.
+    assert miss["ratio"] < 0.5, miss
     # Measured p50 826 us, p99 4149 us, max 6666 us (session 7, the suite running on a loaded
     # host): the tail is the host's, so only the median is bounded, by the deadline (2000 us)
     # plus the plant's poll: most torques come in by it. A round trip with an agent's step

@@ -37,6 +37,9 @@ ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMEDRIVER = shutil.which("chromedriver")
 WINDOW = (1600, 1000)
+#: The viewer keeps serving this long after the run [s]; the test stops at the first
+#: screenshot that shows every series.
+LINGER_S = 15
 #: Where the last screenshot is kept for a person to look at (inside pytest's tmp dir).
 SHOT = "web_viewer.png"
 
@@ -119,6 +122,10 @@ def _series_pixels(rgb: np.ndarray, robot: int = 0) -> int:
 
 @pytest.mark.parametrize("scenario, robots", [("short", 2), ("three_short", 3)])
 def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario, robots):
+    # The browser first: its start takes seconds on a loaded host, and the short run (about
+    # 5 s once its plant starts, which it does as soon as the viewer is up) may be over by
+    # then, its viewer gone with it.
+    driver = WebDriver(tempfile.mkdtemp(dir=tmp_path, prefix="chromium-"))
     run = subprocess.Popen(
         [
             sys.executable,
@@ -129,6 +136,8 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario,
             scenario,
             "--viewer",
             "web",
+            "--linger",  # the short run may end before the viewer, slow to start here, fetches
+            str(LINGER_S),
             "--out",
             str(tmp_path / "run"),
             "--no-progress",
@@ -146,10 +155,9 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario,
     while url is None and time.monotonic() < deadline and run.poll() is None:
         url = next((ln.split(" at ", 1)[1].strip() for ln in list(lines) if "web viewer at" in ln), None)
         time.sleep(0.1)
-    assert url and url.startswith("http://127.0.0.1:"), "".join(lines)[-3000:]
-    driver = WebDriver(tempfile.mkdtemp(dir=tmp_path, prefix="chromium-"))
     best, best_png = -1, b""
     try:
+        assert url and url.startswith("http://127.0.0.1:"), "".join(lines)[-3000:]
         driver.open(url)
         end = time.monotonic() + 90
         while time.monotonic() < end:  # while the run goes on, and once after it ended
@@ -158,12 +166,14 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario,
             n = min(_series_pixels(_rgb(png), i) for i in range(robots))  # every robot's series
             if n >= best:
                 best, best_png = n, png
-            if done:
+            if done or best > 100:
                 break
             time.sleep(2.0)
     finally:
         driver.close()
-        if run.poll() is None:
+        try:
+            run.wait(LINGER_S + 60)  # the run and the viewer's linger
+        except subprocess.TimeoutExpired:
             run.terminate()
         run.wait(30)
     (tmp_path / SHOT).write_bytes(best_png)

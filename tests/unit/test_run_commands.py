@@ -1,0 +1,53 @@
+"""coop/launch/commands.py and RunOptions: what `coop run` hands its children about the
+dashboard (no process is started).
+
+The plant of a run with a dashboard awaits it (--await-dashboard DASHBOARD_WAIT_S); one without
+does not. --linger reaches the dashboard, needs --viewer web, and is at least 0.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from coop.errors import ConfigError
+from coop.launch.commands import DASHBOARD_WAIT_S, role_commands
+from coop.options import RunOptions
+from coop.scenario import load_scenario
+from coop.scenarios import bundled
+
+ROBOTS = ("a465", "a255")
+
+
+def commands(**kw) -> dict[str, list[str]]:
+    return role_commands(Path("s.toml"), Path("out"), "run-01", "tcp/127.0.0.1:1", ROBOTS, RunOptions(**kw))
+
+
+def flag(argv: list[str], name: str) -> str | None:
+    return argv[argv.index(name) + 1] if name in argv else None
+
+
+def test_the_plant_awaits_the_dashboard_it_is_started_with():
+    cmds = commands()
+    assert float(flag(cmds["plant"], "--await-dashboard")) == DASHBOARD_WAIT_S  # type: ignore[arg-type]
+    assert "--await-dashboard" not in commands(no_dashboard=True)["plant"]
+    assert "dashboard" not in commands(no_dashboard=True)
+
+
+def test_linger_reaches_the_dashboard_only():
+    cmds = commands(viewer="web", linger=15.0)
+    assert float(flag(cmds["dashboard"], "--linger")) == 15.0  # type: ignore[arg-type]
+    assert all("--linger" not in argv for name, argv in cmds.items() if name != "dashboard")
+    assert "--linger" not in commands(viewer="web")["dashboard"]
+
+
+@pytest.mark.parametrize(
+    "linger, viewer, fix",
+    [(-1.0, "web", "positive"), (math.nan, "web", "positive"), (5.0, None, "--viewer web")],
+)
+def test_bad_linger_is_one_sentence_naming_the_flag(linger, viewer, fix):
+    with pytest.raises(ConfigError, match="--linger") as err:
+        RunOptions(linger=linger, viewer=viewer).validate(load_scenario(bundled("short")))
+    assert fix in str(err.value)
