@@ -219,11 +219,7 @@ def main(options: AgentOptions) -> int:
     run, robot = options.run, options.robot
     cpu_latency.hold(options.cpu_dma_latency, f"agent {robot}")
     # Before the session: its threads inherit the scheduling.
-    priority = rt_priority.apply(
-        rt_priority.requested(options.mode, options.rt_priority),
-        f"agent {robot}",
-        quiet=not rt_priority.refusal_matters(options.mode, options.rt_priority),
-    )
+    priority = rt_priority.take(options.mode, options.rt_priority, f"agent {robot}")
     conf = options.endpoints.config(connect_timeout_s=options.startup_timeout)
     with open_session(conf) as session:
         agent = AgentProcess(

@@ -131,7 +131,8 @@ class SceneGeometry:
             positions (G, N, 3) [m] and unit quaternions (G, N, 4) in Rerun's order
             (x, y, z, w), geom frame -> world, in the order of :attr:`geoms`. A quaternion,
             not MuJoCo's matrix: Rerun builds a Transform3D column of quaternions in about
-            70 % of the time of one of matrices (BENCHMARKS.md), and 13 of them go out a flush.
+            70 % of the time of one of matrices (BENCHMARKS.md), and one goes out a flush per
+            moving geom (11 for two arms and the object).
         """
         N = len(object_pos)
         G = len(self.geoms)

@@ -92,8 +92,7 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
 
     cpu_latency.hold(options.cpu_dma_latency, "plant")
     # Before the session: its threads inherit it.
-    quiet = not rt_priority.refusal_matters(options.mode, options.rt_priority)
-    priority = rt_priority.apply(options.priority, "plant", quiet=quiet)
+    priority = rt_priority.take(options.mode, options.rt_priority, "plant")
     startup_timeout = options.startup_timeout
     with open_session(options.endpoints.config(connect_timeout_s=startup_timeout)) as session:
         exchange = ZenohExchange(

@@ -70,6 +70,13 @@ def apply(prio: int, role: str, quiet: bool = False) -> int:
     return prio
 
 
+def take(mode: str, rt_priority: int | None, role: str) -> int:
+    """What a role calls before its session: :func:`apply` of :func:`requested`, quiet where
+    a refusal does not matter (:func:`refusal_matters`); returns the priority in force."""
+    quiet = not refusal_matters(mode, rt_priority)
+    return apply(requested(mode, rt_priority), role, quiet=quiet)
+
+
 def current() -> int:
     """SCHED_FIFO priority of this thread, 0 under any other policy."""
     if not hasattr(os, "sched_getscheduler") or os.sched_getscheduler(0) != os.SCHED_FIFO:
