@@ -169,17 +169,33 @@ def open_session(conf, latency_runtime: bool = True):
     try:
         session = zenoh.open(conf)
     except Exception as e:
-        fix = "check the endpoints and the config file (is the port free?)"
-        if config_uses_tls(conf):  # a TLS handshake that fails looks like a timeout
-            fix = (
-                "check the endpoints and the config file; with TLS, the client's ca.pem must "
-                "be the router's CA and the endpoint's host a name in router.pem"
-            )
-        raise ConfigError("zenoh", str(e).splitlines()[0] if str(e) else type(e).__name__, fix) from None
+        message = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise ConfigError("zenoh", message, open_error_fix(message, config_uses_tls(conf))) from None
     try:
         yield session
     finally:
         session.close()
+
+
+def open_error_fix(message: str, tls: bool) -> str:
+    """The advice that goes with Zenoh's error ``message`` from ``zenoh.open``.
+
+    A connecting session that times out found nothing accepting it: no router there (yet, or
+    any more once a run is over), refused credentials, or, with TLS, a failed handshake.
+    Other errors are mostly a listen endpoint already taken.
+    """
+    if tls:  # a TLS handshake that fails looks like a timeout
+        return (
+            "check the endpoints and the config file; with TLS, the client's ca.pem must "
+            "be the router's CA and the endpoint's host a name in router.pem"
+        )
+    if "Unable to connect" in message:
+        return (
+            "nothing accepted the connection in time: start the plant that listens there "
+            "(a finished run's plant no longer does), raise --startup-timeout, or check the "
+            "endpoint and the credentials"
+        )
+    return "check the endpoints and the config file (is the port free?)"
 
 
 def free_port(host: str = "127.0.0.1") -> int:

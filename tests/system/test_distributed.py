@@ -169,17 +169,12 @@ def test_an_agent_session_receives_nothing_of_the_other_robot(tmp_path):
 @pytest.mark.parametrize("plant_first", [False, True], ids=["agents-first", "plant-first"])
 def test_start_order_does_not_matter(tmp_path, plant_first):
     run, port = keys.new_run_id(), free_port()
-    start_plant = lambda: coop(
-        *role_args(
-            run,
-            port,
-            "plant",
-            "--duration",
-            "0.2",  # noqa: E731
-            "--out",
-            str(tmp_path),
-        )
+    # The plant waits for the dashboard: a 0.2 s run is otherwise over before a dashboard on a
+    # loaded host has opened its session, and the dashboard then times out on a closed port.
+    plant_argv = role_args(
+        run, port, "plant", "--duration", "0.2", "--out", str(tmp_path), "--await-dashboard", "20"
     )
+    start_plant = lambda: coop(*plant_argv)  # noqa: E731
     procs = [start_plant()] if plant_first else []
     procs += [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     procs.append(coop(*role_args(run, port, "dashboard")))

@@ -37,7 +37,9 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=()):
     m = ["--mode", mode, *roles]
     if mode == "realtime":
         m += ["--control-period", str(REALTIME_PERIOD_S)]
-    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *plant_extra))
+    # With a dashboard, the plant waits for it, so a dashboard slow to start is there before the fault.
+    wait = ["--await-dashboard", "20"] if dashboard else []
+    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *wait, *plant_extra))
     agents = {r: coop(*role_args(run, port, "agent", "--robot", r, *m)) for r in ROBOTS}
     dash = coop(*role_args(run, port, "dashboard")) if dashboard else None
     return run, port, plant, agents, dash

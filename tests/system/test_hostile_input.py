@@ -94,7 +94,8 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     # Normal scheduling (not the roles' default SCHED_FIFO): the fuzzer, a normal process,
     # must get its share of the cores to send all its messages while the run lasts.
     normal = ("--rt-priority", "0")
-    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5", *normal))
+    wait = ("--await-dashboard", "20")  # the dashboard is up before the fuzzing starts
+    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5", *normal, *wait))
     dash = coop(*role_args(run, port, "dashboard"))
     fuzzer = subprocess.Popen(
         [
