@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -25,9 +23,8 @@ from coop.scenarios import bundled
 from dashboards import live as live_mod
 from dashboards import process as dashboard_process
 from dashboards.live import LiveDashboard
+from tests.processes import ENV, cli
 
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 ROBOTS = ("a465", "a255")
 TRUTH_EVERY = 10
 
@@ -54,25 +51,7 @@ def read_rrd(path: Path) -> dict[str, dict]:
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("dash-short")
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "run",
-            "--scenario",
-            "short",
-            "--out",
-            str(out),
-            "--no-progress",
-            "--viewer",
-            "none",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=180,
-    )
+    p = cli("run", "--scenario", "short", "--out", str(out), "--no-progress", "--viewer", "none", timeout=180)
     assert p.returncode == 0, p.stderr[-3000:]
     return out, read_rrd(out / "recording.rrd")
 
@@ -300,23 +279,16 @@ def test_worker_drops_and_counts_when_the_queue_is_full(monkeypatch):
 def test_wrong_viewer_is_one_sentence(tmp_path):
     env = {k: v for k, v in ENV.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     for viewer, words in (("bogus", "use one of spawn, web, none"), ("spawn", "no display")):
-        p = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "coop.cli",
-                "run",
-                "--scenario",
-                "short",
-                "--viewer",
-                viewer,
-                "--out",
-                str(tmp_path / viewer),
-            ],
-            env=env,
-            capture_output=True,
-            text=True,
+        p = cli(
+            "run",
+            "--scenario",
+            "short",
+            "--viewer",
+            viewer,
+            "--out",
+            str(tmp_path / viewer),
             timeout=60,
+            env=env,
         )
         assert p.returncode == 2 and words in p.stderr and "Traceback" not in p.stderr, p.stderr
         assert len(p.stderr.strip().splitlines()) == 1

@@ -9,10 +9,7 @@ the same path carrying messages for the user that is allowed.
 from __future__ import annotations
 
 import json
-import os
 import stat
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -34,9 +31,8 @@ from coop.runtime.access import (
 from coop.runtime.session import free_port, local_endpoint, make_config
 from coop.scenario import load_scenario
 from coop.scenarios import resolve_scenario_path
+from tests.processes import cli
 
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 N = 200  # messages per attempt
 
 
@@ -205,24 +201,7 @@ def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
     from coop.launch.inproc import run_inproc
 
     out = tmp_path / "secure"
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "run",
-            "--scenario",
-            "short",
-            "--access-control",
-            "--out",
-            str(out),
-            "--no-progress",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    p = cli("run", "--scenario", "short", "--access-control", "--out", str(out), "--no-progress", timeout=120)
     assert p.returncode == 0, p.stdout + p.stderr
     m = rundir.read_metrics(out)
     assert m["steps"] == 6000 and m["object_held"] is True
@@ -237,31 +216,10 @@ def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
 
 
 def test_coop_access_command(tmp_path):
-    ok = subprocess.run(
-        [sys.executable, "-m", "coop.cli", "access", "--scenario", "short", "--out", str(tmp_path / "a")],
-        env=ENV,
-        capture_output=True,
-        text=True,
-    )
+    ok = cli("access", "--scenario", "short", "--out", str(tmp_path / "a"))
     assert ok.returncode == 0, ok.stderr
     assert (tmp_path / "a" / "agent-a465.json5").is_file()
-    bad = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "access",
-            "--scenario",
-            "short",
-            "--out",
-            str(tmp_path / "b"),
-            "--run",
-            "a/b",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
-    )
+    bad = cli("access", "--scenario", "short", "--out", str(tmp_path / "b"), "--run", "a/b")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr and "run" in bad.stderr
 
 

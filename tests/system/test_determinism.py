@@ -15,8 +15,7 @@ import numpy as np
 from bus_schema import keys
 from coop.results import rundir
 from coop.runtime.session import free_port
-from tests.system.test_distributed import ROBOTS, coop, finish, role_args
-from tests.system.test_faults import _wait_for_steps
+from tests.processes import ROBOTS, coop, finish, role_args, wait_for_steps
 
 
 def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path):
@@ -44,7 +43,7 @@ def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path
     plant = coop(*role_args(run, port, "plant", *noise, "--out", str(second)))
     agents = [coop(*role_args(run, port, "agent", "--robot", r, *noise)) for r in ROBOTS]
     dash = coop(*role_args(run, port, "dashboard", *noise))
-    _wait_for_steps(port, run, 2000)
+    wait_for_steps(port, run, 2000)
     dash.send_signal(signal.SIGKILL)
     results = [finish(p, 120) for p in (plant, *agents)]
     finish(dash)

@@ -1,8 +1,8 @@
 """Integration tests of the distributed runtime: real processes, real Zenoh on localhost.
 
-Every test uses its own run id and its own free port, so tests can run in parallel
-(pytest -n) without hearing each other. The short scenario over Zenoh takes about 10 s on
-2 shared cores; the hand-started runs are cut to a fraction of a second with --duration.
+Every test uses its own run id and its own free port (tests/processes.py). The short scenario
+over Zenoh takes about 10 s on 2 shared cores; the hand-started runs are cut to a fraction of
+a second with --duration.
 """
 
 from __future__ import annotations
@@ -11,10 +11,8 @@ import json
 import os
 import subprocess
 import sys
-import tempfile
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -23,41 +21,7 @@ from agents.process import agent_keys
 from bus_schema import keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
-ROBOTS = ("a465", "a255")
-
-
-def coop(*argv: str, **kw) -> subprocess.Popen:
-    """``python -m coop.cli ARGV`` as a child process."""
-    return subprocess.Popen(
-        [sys.executable, "-m", "coop.cli", *argv],
-        env=ENV,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        **kw,
-    )
-
-
-def finish(p: subprocess.Popen, timeout: float = 60) -> tuple[int, str]:
-    try:
-        out, err = p.communicate(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        out, err = p.communicate()
-        pytest.fail(f"{p.args[3]} did not finish in {timeout} s: {err[-2000:]}")
-    return p.returncode, out + err
-
-
-def role_args(run: str, port: int, role: str, *extra: str) -> list[str]:
-    ep = local_endpoint(port)
-    flag = ["--listen", ep] if role == "plant" else ["--connect", ep]
-    if role == "dashboard" and "--out" not in extra:
-        # its recording.rrd goes to a temporary folder, not into the checkout's runs/
-        flag += ["--out", tempfile.mkdtemp(prefix="coop-dashboard-")]
-    return [role, "--run", run, "--scenario", "short", *flag, "--startup-timeout", "20", *extra]
+from tests.processes import ROBOTS, coop, finish, role_args
 
 
 @pytest.fixture(scope="module")

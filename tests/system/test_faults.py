@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import re
 import signal
-import threading
 import time
 
 import numpy as np
@@ -18,7 +17,7 @@ import pytest
 from bus_schema import StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.system.test_distributed import ROBOTS, coop, finish, role_args
+from tests.processes import ROBOTS, coop, finish, role_args, wait_for_steps
 
 #: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up
 #: (BENCHMARKS.md: 99 % of deadlines missed and the object lost), and a run that has already
@@ -45,25 +44,11 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=()):
     return run, port, plant, agents, dash
 
 
-def _wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
-    """Block until the plant published state k of a465 (the run is under way)."""
-    seen = threading.Event()
-    with open_session(make_config(connect=[local_endpoint(port)])) as s:
-
-        def on_state(sample):
-            if StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465")).seq >= k:
-                seen.set()
-
-        sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
-        assert seen.wait(timeout), "the run did not start"
-        del sub
-
-
 @pytest.mark.parametrize("mode", ["lockstep", "realtime"])
 def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     run, port, plant, agents, _ = _start(tmp_path, mode=mode)
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
-    _wait_for_steps(port, run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
+    wait_for_steps(port, run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
     killed_at = time.time()
     agents["a465"].send_signal(signal.SIGKILL)
     code, log = finish(plant, 30)
@@ -129,7 +114,7 @@ def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_p
 
 def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
     run, port, plant, agents, dash = _start(tmp_path, dashboard=True)
-    _wait_for_steps(port, run, 1000)
+    wait_for_steps(port, run, 1000)
     plant.kill()
     killed = time.monotonic()
     exits = {}
@@ -192,7 +177,7 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     timeout; the watchdog wakes it once a reply is ``--timeout`` overdue (checked every
     plant.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
     run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5")
-    _wait_for_steps(port, run, 2500)  # t = 2.5 s: the lift, object squeezed
+    wait_for_steps(port, run, 2500)  # t = 2.5 s: the lift, object squeezed
     frozen_at = time.time()
     agents["a465"].send_signal(signal.SIGSTOP)
     try:
@@ -243,7 +228,7 @@ def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tm
     in truth.npz), no fault; once resumed, the agent finds the states of the pause queued and
     skips to the newest one; the run completes."""
     run, port, plant, agents, _ = _start(tmp_path, mode="realtime")
-    _wait_for_steps(port, run, round(2.5 / REALTIME_PERIOD_S))
+    wait_for_steps(port, run, round(2.5 / REALTIME_PERIOD_S))
     agents["a465"].send_signal(signal.SIGSTOP)
     time.sleep(0.1)
     agents["a465"].send_signal(signal.SIGCONT)

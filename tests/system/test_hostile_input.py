@@ -20,8 +20,8 @@ import pytest
 from bus_schema import BusSchemaError, StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
+from tests.processes import ENV, REPO, ROBOTS, coop, finish, role_args
 from tests.system.fuzz_bus import CATEGORIES, HostileGenerator
-from tests.system.test_distributed import ENV, REPO, ROBOTS, coop, finish, role_args
 
 FUZZ_COUNT = 10_000
 

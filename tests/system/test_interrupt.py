@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from coop.results import rundir
-from tests.system.test_distributed import coop, finish
+from tests.processes import coop, finish
 
 
 def children_of(pid: int) -> list[int]:

@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-import os
 import re
-import subprocess
-import sys
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,9 +12,7 @@ import pytest
 from coop.errors import ConfigError
 from coop.results import rundir
 from coop.runtime.netfault import NetFaults
-
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+from tests.processes import cli
 
 
 class FakePublisher:
@@ -84,23 +78,7 @@ def test_bad_settings_are_config_errors(kw):
 
 
 def coop_run(*argv, timeout=120):
-    return subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "run",
-            "--scenario",
-            "short",
-            "--no-progress",
-            "--no-dashboard",
-            *argv,
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
+    return cli("run", "--scenario", "short", "--no-progress", "--no-dashboard", *argv, timeout=timeout)
 
 
 def test_loss_in_lockstep_and_kinds_missing_are_refused(tmp_path):
@@ -159,36 +137,28 @@ def realtime_until_held(
     failures = []
     for attempt in range(2):
         out = tmp_path / f"rt{attempt}"
-        p = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "coop.cli",
-                "run",
-                "--scenario",
-                scenario,
-                "--no-progress",
-                "--no-dashboard",
-                "--out",
-                str(out),
-                "--mode",
-                "realtime",
-                *timing,
-                *extra,
-                "--net-loss",
-                "0.01",
-                "--net-delay-ms",
-                "2",
-                "--net-jitter-ms",
-                "1",
-                "--net-keys",
-                "torque",
-                "--net-seed",
-                "0",
-            ],
-            env=ENV,
-            capture_output=True,
-            text=True,
+        p = cli(
+            "run",
+            "--scenario",
+            scenario,
+            "--no-progress",
+            "--no-dashboard",
+            "--out",
+            str(out),
+            "--mode",
+            "realtime",
+            *timing,
+            *extra,
+            "--net-loss",
+            "0.01",
+            "--net-delay-ms",
+            "2",
+            "--net-jitter-ms",
+            "1",
+            "--net-keys",
+            "torque",
+            "--net-seed",
+            "0",
             timeout=timeout,
         )
         m = rundir.read_metrics(out) if (out / rundir.METRICS).is_file() else {}

@@ -16,16 +16,14 @@ import secrets
 import shutil
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bus_schema import keys
 from coop.results import rundir
+from tests.processes import ENV
 
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 SUBNET = "10.77.0"
 PORT = 7447
 

@@ -9,9 +9,6 @@ record all three robots in the dashboard's recording.
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,32 +16,23 @@ import pytest
 from coop.results import rundir
 from coop.scenarios import bundled
 from tests.integration.test_dashboard_rerun import read_rrd
+from tests.processes import cli
 
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 ROBOTS = ("a465", "a255_left", "a255_right")
 
 
 @pytest.fixture(scope="module")
 def three_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("three-short")
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "run",
-            "--scenario",
-            "three_short",
-            "--out",
-            str(out),
-            "--no-progress",
-            "--viewer",
-            "none",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
+    p = cli(
+        "run",
+        "--scenario",
+        "three_short",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--viewer",
+        "none",
         timeout=240,
     )
     assert p.returncode == 0, p.stderr[-3000:]

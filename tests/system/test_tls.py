@@ -13,8 +13,6 @@ import json
 import os
 import socket
 import stat
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -30,10 +28,9 @@ from coop.runtime.session import free_port, local_endpoint, make_config
 from coop.runtime.tls import DEFAULT_HOSTS, write_ca
 from coop.scenario import load_scenario
 from coop.scenarios import resolve_scenario_path
+from tests.processes import cli
 from tests.system.test_access_control import Counter  # counts samples, thread-safe
 
-REPO = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 N = 200  # messages per attempt
 MARKER = b"coop-tls-plaintext-marker-0123456789"
 
@@ -98,24 +95,16 @@ def states_received(router, session, run: str, payload: bytes | None = None) -> 
 def test_tls_files_are_private_and_the_certificate_names_the_hosts(tmp_path):
     from cryptography import x509
 
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "access",
-            "--scenario",
-            "short",
-            "--out",
-            str(tmp_path / "a"),
-            "--tls-host",
-            "plant.lab",
-            "--tls-host",
-            "10.77.0.1",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
+    p = cli(
+        "access",
+        "--scenario",
+        "short",
+        "--out",
+        str(tmp_path / "a"),
+        "--tls-host",
+        "plant.lab",
+        "--tls-host",
+        "10.77.0.1",
     )
     assert p.returncode == 0, p.stderr
     d = tmp_path / "a"
@@ -138,12 +127,7 @@ def test_tls_files_are_private_and_the_certificate_names_the_hosts(tmp_path):
         assert link == {"protocols": ["tls"], "tls": {"root_ca_certificate": str(d / "ca.pem")}}
     assert "ca.key" in p.stdout and "tls/" in p.stdout
     # Without --tls: no certificates, plain configs (the files of test_access_control).
-    plain = subprocess.run(
-        [sys.executable, "-m", "coop.cli", "access", "--scenario", "short", "--out", str(tmp_path / "b")],
-        env=ENV,
-        capture_output=True,
-        text=True,
-    )
+    plain = cli("access", "--scenario", "short", "--out", str(tmp_path / "b"))
     assert plain.returncode == 0 and not (tmp_path / "b" / "ca.pem").exists()
     assert "link" not in json.loads((tmp_path / "b" / "plant.json5").read_text())["transport"]
 
@@ -289,50 +273,34 @@ def test_bad_tls_files_stop_with_one_sentence(tmp_path, scenario):
     with pytest.raises(ConfigError, match="TLS links only"):  # tcp/ with a TLS-only config
         make_config(str(files.config_of(PLANT_USER)), listen=["tcp/127.0.0.1:7447"])
     os.remove(files.tls.router_key)
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "plant",
-            "--run",
-            "r1",
-            "--scenario",
-            "short",
-            "--zenoh-config",
-            str(files.config_of(PLANT_USER)),
-            "--listen",
-            "tls/127.0.0.1:7447",
-            "--out",
-            str(tmp_path / "run"),
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
+    p = cli(
+        "plant",
+        "--run",
+        "r1",
+        "--scenario",
+        "short",
+        "--zenoh-config",
+        str(files.config_of(PLANT_USER)),
+        "--listen",
+        "tls/127.0.0.1:7447",
+        "--out",
+        str(tmp_path / "run"),
         timeout=60,
     )
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and str(files.tls.router_key) in p.stderr
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "agent",
-            "--run",
-            "r1",
-            "--scenario",
-            "short",
-            "--robot",
-            "a465",
-            "--zenoh-config",
-            str(missing),
-            "--connect",
-            "tls/127.0.0.1:7447",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
+    p = cli(
+        "agent",
+        "--run",
+        "r1",
+        "--scenario",
+        "short",
+        "--robot",
+        "a465",
+        "--zenoh-config",
+        str(missing),
+        "--connect",
+        "tls/127.0.0.1:7447",
         timeout=60,
     )
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
@@ -345,25 +313,17 @@ def test_a_lockstep_run_over_tls_equals_the_in_process_run(tmp_path):
     from coop.launch.inproc import run_inproc
 
     out = tmp_path / "tls"
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "run",
-            "--scenario",
-            "short",
-            "--tls",
-            "--duration",
-            "1",
-            "--no-dashboard",
-            "--out",
-            str(out),
-            "--no-progress",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
+    p = cli(
+        "run",
+        "--scenario",
+        "short",
+        "--tls",
+        "--duration",
+        "1",
+        "--no-dashboard",
+        "--out",
+        str(out),
+        "--no-progress",
         timeout=120,
     )
     assert p.returncode == 0, p.stdout + p.stderr

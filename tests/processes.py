@@ -1,0 +1,85 @@
+"""The tests' way to start the project's commands as child processes (real processes, real
+Zenoh): one place for the interpreter, the environment and the hand-started roles' flags.
+
+Every test that starts roles by hand uses its own run id and its own free port, so tests
+can run in parallel (pytest -n) without hearing each other.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+from pathlib import Path
+
+import pytest
+
+from bus_schema import StateMsg, keys
+from coop.runtime.session import local_endpoint, make_config, open_session
+
+REPO = Path(__file__).resolve().parents[1]
+#: The children import the checkout's packages, whatever the working directory.
+ENV = {**os.environ, "PYTHONPATH": str(REPO)}
+ROBOTS = ("a465", "a255")
+
+
+def cli(*argv: str, timeout: float | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
+    """``python -m coop.cli ARGV`` to its end, output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "coop.cli", *argv],
+        env=ENV if env is None else env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def coop(*argv: str, **kw) -> subprocess.Popen:
+    """``python -m coop.cli ARGV`` as a child process that runs on (pipes for its output)."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "coop.cli", *argv],
+        env=ENV,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kw,
+    )
+
+
+def finish(p: subprocess.Popen, timeout: float = 60) -> tuple[int, str]:
+    """Wait for ``p`` [s]; (exit code, stdout + stderr). A child still running is killed and
+    the test fails with the end of its stderr."""
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        out, err = p.communicate()
+        pytest.fail(f"{p.args[3]} did not finish in {timeout} s: {err[-2000:]}")
+    return p.returncode, out + err
+
+
+def role_args(run: str, port: int, role: str, *extra: str) -> list[str]:
+    """The argv of one hand-started role of the short scenario on ``127.0.0.1:port``: the
+    plant listens, the others connect; a dashboard records into a temporary folder."""
+    ep = local_endpoint(port)
+    flag = ["--listen", ep] if role == "plant" else ["--connect", ep]
+    if role == "dashboard" and "--out" not in extra:
+        # its recording.rrd goes to a temporary folder, not into the checkout's runs/
+        flag += ["--out", tempfile.mkdtemp(prefix="coop-dashboard-")]
+    return [role, "--run", run, "--scenario", "short", *flag, "--startup-timeout", "20", *extra]
+
+
+def wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
+    """Block until the plant published state k of a465 (the run is under way)."""
+    seen = threading.Event()
+    with open_session(make_config(connect=[local_endpoint(port)])) as s:
+
+        def on_state(sample):
+            if StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465")).seq >= k:
+                seen.set()
+
+        sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
+        assert seen.wait(timeout), "the run did not start"
+        del sub
