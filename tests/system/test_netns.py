@@ -101,6 +101,8 @@ def test_lockstep_across_namespaces_equals_localhost(tmp_path):
                 duration,
                 "--out",
                 str(tmp_path / "ns"),
+                "--await-dashboard",  # the dashboard must see every truth from k = 0
+                "30",
             )
         }
         for r in ("a465", "a255"):
