@@ -6,8 +6,9 @@ records; the DiagMsgs go to the dashboard only). The torque subscribers are FIFO
 that the plant's own thread drains: no Python callback thread sits between Zenoh and the
 loop (each one cost a thread wake-up and two GIL hand-offs per message, BENCHMARKS.md), and
 all decoding and checking happens on the plant's thread, so the bookkeeping needs no lock.
-Lockstep blocks in ``recv()``; real time polls with ``try_recv()`` and short sleeps, since
-``recv()`` has no timeout and the deadline must be kept to the tens of µs. Rare events (an
+Lockstep blocks in ``recv()``; real time polls with ``try_recv()`` and sleeps, since ``recv()``
+has no timeout and the deadline must be kept to the tens of µs (:mod:`plant.period_clock`
+says when). Rare events (an
 agent's liveliness token gone, a lockstep timeout) wake a blocked ``recv()`` with a
 session-local sample (:data:`WAKE`), which never leaves this process.
 
@@ -57,6 +58,7 @@ from bus_schema import (
 )
 from coop.results.percentiles import KEYS, percentiles
 from plant.exchange import ExchangeFault
+from plant.period_clock import PeriodClock
 from plant.zero_order_hold import ZeroOrderHold
 
 __all__ = ["ExchangeFault", "ZenohExchange"]
@@ -70,12 +72,6 @@ TAU, GONE = "tau", "gone"
 SILENCE_S = 0.25
 #: Real time: the agents' first torque may take this long after the first state [s].
 FIRST_REPLY_S = 2.0
-#: Real time: sleep between two polls of the torque channels while waiting [s].
-POLL_S = 50e-6
-#: Real time: when a torque is already waiting at the first poll, the plant overslept its
-#: arrival by an unknown amount, so the typical wait is lowered by this fraction instead of
-#: learnt from the time it was found (which made it ratchet up to the deadline).
-EARLY_DECAY = 0.005
 #: Lockstep: how often the watchdog looks for a reply overdue by ``timeout_s`` [s]; the
 #: timeout is thus kept to within this.
 WATCHDOG_S = 0.05
@@ -144,8 +140,7 @@ class ZenohExchange:
             self.subs[r] = session.declare_subscriber(key)  # FIFO channel, drained in _collect
             self._wakes[r] = session.declare_publisher(key, allowed_destination=local)
         self._waiting_since: float | None = None  # perf_counter when the wait began
-        self._expected = 0.0  # real time: typical wait for a torque [s], a running mean
-        self._sleeps = 0  # real time: sleeps so far in the current wait
+        self.clock = PeriodClock(self.T, self.deadline_s, time.perf_counter, time.sleep)  # real time
         self._closed = threading.Event()
         if mode == "lockstep":
             threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
@@ -154,10 +149,8 @@ class ZenohExchange:
         self.latency_s: dict[str, list[float]] = {r: [] for r in self.names}
         self.hold = ZeroOrderHold(n, silence_s, FIRST_REPLY_S)  # real time
         self.miss, self.late = self.hold.miss, self.hold.late
-        self.start: float | None = None
         self.k = -1
         self.wait_s = 0.0  # wall time spent waiting for torques [s]
-        self.start_late_s: list[float] = []  # real time: when step k's states went out, after start + k T [s]
 
     def agent_gone(self, robot: str) -> None:
         """Called (from any thread) when an agent's liveliness token disappears."""
@@ -185,17 +178,8 @@ class ZenohExchange:
         TruthMsg while the agents compute, then collect the torques."""
         k = next(iter(states.values())).seq
         self.k = k
-        now = time.perf_counter()
-        if self.mode == "realtime":
-            if self.start is None:
-                self.start = now
-            due = self.start + k * self.T
-            if due > now:
-                time.sleep(due - now)
-                now = time.perf_counter()
-            # Late by the sleep's wake-up, or by the previous period's overrun: the plant's own
-            # work after a late torque's deadline can spill into this period.
-            self.start_late_s.append(now - due)
+        realtime = self.mode == "realtime"
+        now = self.clock.period_start(k) if realtime else time.perf_counter()
         self.sent_at[k] = now
         self.sent_at.pop(k - 1000, None)  # keep a second of history for late replies
         for r in self.names:
@@ -204,10 +188,7 @@ class ZenohExchange:
             during()
         if self.truth_every and k % self.truth_every == 0:
             self._publish_truth(k, truths)
-        if self.mode == "realtime":
-            until = self.start + k * self.T + self.deadline_s
-        else:
-            until = now + self.timeout_s
+        until = self.clock.deadline(k) if realtime else now + self.timeout_s
         waited = time.perf_counter()
         got = self._collect(k, until)
         self.wait_s += time.perf_counter() - waited
@@ -215,7 +196,7 @@ class ZenohExchange:
         for r in self.names:
             tau = got.get((TAU, r))
             if tau is None:  # only in real time: lockstep raised already
-                tau = self.hold.at_deadline(r, k, self.start, time.perf_counter())  # type: ignore[arg-type]
+                tau = self.hold.at_deadline(r, k, self.clock.start, time.perf_counter())  # type: ignore[arg-type]
             else:
                 tau = self.hold.in_time(r, tau)
             replies[r] = (tau, None)
@@ -227,7 +208,8 @@ class ZenohExchange:
         got: dict = {}
         realtime = self.mode == "realtime"
         self._waiting_since = time.perf_counter()
-        self._sleeps = 0  # real time: sleeps so far in this wait
+        if realtime:
+            self.clock.begin_wait(self._waiting_since)
         try:
             while want:
                 for r in tuple(want):
@@ -249,11 +231,7 @@ class ZenohExchange:
                         step=k,
                     )
                 if realtime:
-                    # Each poll is a wake-up, and wake-ups are what a step costs here: the first
-                    # sleep goes to just before the torques usually arrive, then short polls.
-                    first = self._expected - (now - self._waiting_since) - POLL_S
-                    time.sleep(min(max(first, POLL_S), until - now))
-                    self._sleeps += 1
+                    self.clock.poll(now, until)
                 else:  # block on one missing robot; the watchdog or agent_gone wakes us
                     r = min(want)
                     self._take(k, r, self.subs[r].recv(), got, want)
@@ -291,14 +269,8 @@ class ZenohExchange:
         if msg.seq == k:
             got[TAU, r] = msg
             want.discard(r)
-            # A running estimate of how long after the states a torque comes in [s]. Found
-            # after an empty poll, it arrived within the last poll interval: learn from it.
-            # Found at once, or at the first wake, it may have waited: only lower the estimate.
-            if self._sleeps >= 2:
-                since = arrived - self._waiting_since  # type: ignore[operator]
-                self._expected += 0.05 * (since - self._expected)
-            else:
-                self._expected *= 1.0 - EARLY_DECAY
+            if self.mode == "realtime":
+                self.clock.found(arrived)
         elif msg.seq < k:  # a late reply of an earlier step (real time only: lockstep waits)
             self.hold.late_reply(r, msg)
 
@@ -347,7 +319,7 @@ class ZenohExchange:
                 "late": dict(self.late),  # type: ignore[dict-item]
                 "deadline_s": self.deadline_s,
             }
-            out["period_start_late_us"] = _percentiles_us(self.start_late_s)
+            out["period_start_late_us"] = _percentiles_us(self.clock.start_late_s)
         out["bus_rejects"] = self.rejects.as_dict()  # type: ignore[assignment]
         out["plant_wait_s"] = self.wait_s  # type: ignore[assignment]
         return out

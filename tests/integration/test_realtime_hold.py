@@ -191,7 +191,7 @@ def test_a_period_that_starts_late_is_measured(clock):
     ex = make_exchange(clock, lambda robot, k: [(ON_TIME, tau_of(k))])
     for k in range(6):
         if k == 3:
-            clock.now = ex.start + 3 * T + 300e-6  # type: ignore[operator]
+            clock.now = ex.clock.start + 3 * T + 300e-6  # type: ignore[operator]
         step(ex, k)
     late = ex.timing_metrics()["period_start_late_us"]
     assert late["max"] == pytest.approx(300.0, abs=1e-3)

@@ -1,0 +1,94 @@
+"""Real time's clock: step k starts at start + k T, and its torques are due by start + k T + deadline.
+
+It also says when to look for the torques while the plant waits. Each poll of the torque
+channels is a wake-up, and on 2 shared cores wake-ups are what a step costs: so the first
+sleep of a wait goes to just before the torques usually arrive, then short polls follow.
+"Usually" is a running mean of how long after its states a torque comes in, learnt only from
+torques found after an empty poll (they arrived within the last poll interval). A torque found
+at the first look may have waited for an unknown time, so it only lowers the estimate: learning
+from it made the estimate ratchet up to the deadline.
+
+Times are ``time.perf_counter`` seconds; the clock and the sleep are the caller's, so that
+the tests can script them.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+#: Sleep between two polls of the torque channels while waiting [s].
+POLL_S = 50e-6
+#: A torque already there at the first look lowers the typical wait by this fraction.
+EARLY_DECAY = 0.005
+#: Weight of one torque found after an empty poll in the running mean of the wait.
+LEARN_RATE = 0.05
+
+
+class PeriodClock:
+    """The start and deadline of every period, and the polls of a wait.
+
+    Args:
+        T: control period [s].
+        deadline_s: time after the start of step k by which torque k must be in [s].
+        clock: the time now [s].
+        sleep: sleeps for a duration [s].
+
+    Attributes:
+        start: clock at step 0's start [s], None before it.
+        start_late_s: for each step so far, how late its start was, after start + k T [s].
+        expected_s: typical wait for a torque after the states went out [s].
+    """
+
+    def __init__(
+        self,
+        T: float,
+        deadline_s: float,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+    ):
+        self.T, self.deadline_s = T, deadline_s
+        self._clock, self._sleep = clock, sleep
+        self.start: float | None = None
+        self.start_late_s: list[float] = []
+        self.expected_s = 0.0
+        self._since = 0.0  # clock when the current wait began [s]
+        self._sleeps = 0  # sleeps so far in the current wait
+
+    def period_start(self, k: int) -> float:
+        """Sleep until step k's start, start + k T, unless it is past; the clock then [s].
+
+        The lateness it records comes from the sleep's wake-up, or from the previous period's
+        overrun: the plant's own work after a late torque's deadline can spill into this period.
+        """
+        now = self._clock()
+        if self.start is None:
+            self.start = now
+        due = self.start + k * self.T
+        if due > now:
+            self._sleep(due - now)
+            now = self._clock()
+        self.start_late_s.append(now - due)
+        return now
+
+    def deadline(self, k: int) -> float:
+        """start + k T + deadline: when torque k must be in [s]."""
+        assert self.start is not None, "period_start(0) comes first"
+        return self.start + k * self.T + self.deadline_s
+
+    def begin_wait(self, now: float) -> None:
+        """The states of a step went out at ``now`` [s]; the wait for its torques begins."""
+        self._since, self._sleeps = now, 0
+
+    def poll(self, now: float, until: float) -> None:
+        """Nothing missing came in yet at ``now``: sleep until the next look, at most to ``until``."""
+        first = self.expected_s - (now - self._since) - POLL_S
+        self._sleep(min(max(first, POLL_S), until - now))
+        self._sleeps += 1
+
+    def found(self, arrived: float) -> None:
+        """A torque of the step waited for was found at ``arrived`` [s]: learn the typical wait."""
+        if self._sleeps >= 2:
+            self.expected_s += LEARN_RATE * (arrived - self._since - self.expected_s)
+        else:
+            self.expected_s *= 1.0 - EARLY_DECAY

@@ -1,0 +1,74 @@
+"""plant.period_clock.PeriodClock with a scripted clock: period starts, deadlines, the polls of
+a wait and the learnt typical wait, against closed forms (exact to 1e-12 s)."""
+
+from __future__ import annotations
+
+import pytest
+
+from plant.period_clock import EARLY_DECAY, LEARN_RATE, POLL_S, PeriodClock
+
+
+class FakeTime:
+    """Stands in for time.perf_counter and time.sleep: a sleep moves the clock on exactly."""
+
+    def __init__(self, now: float = 100.0):
+        self.now, self.slept = now, []
+
+    def clock(self) -> float:
+        return self.now
+
+    def sleep(self, s: float) -> None:
+        self.slept.append(s)
+        self.now += s
+
+
+def make(T=1e-3, deadline=0.9e-3):
+    t = FakeTime()
+    return t, PeriodClock(T, deadline, clock=t.clock, sleep=t.sleep)
+
+
+def test_periods_start_at_start_plus_kT_and_record_their_lateness():
+    t, c = make()
+    assert c.period_start(0) == 100.0 and c.start == 100.0 and t.slept == []
+    t.now += 0.2e-3  # the plant's step took 0.2 ms: sleep the rest of the period
+    assert c.period_start(1) == pytest.approx(100.001, abs=1e-12)
+    assert t.slept == [pytest.approx(0.8e-3, abs=1e-12)]
+    t.now += 1.3e-3  # an overrun: step 2 is already 0.3 ms late, no sleep
+    assert c.period_start(2) == pytest.approx(100.0023, abs=1e-12) and len(t.slept) == 1
+    assert c.start_late_s == [0.0, pytest.approx(0.0, abs=1e-12), pytest.approx(0.3e-3, abs=1e-12)]
+    assert c.deadline(2) == pytest.approx(100.0 + 2e-3 + 0.9e-3, abs=1e-12)
+
+
+def test_the_first_sleep_goes_to_just_before_the_typical_wait_then_short_polls():
+    t, c = make()
+    c.period_start(0)
+    c.expected_s = 0.4e-3
+    c.begin_wait(t.now)
+    until = c.deadline(0)
+    c.poll(t.now, until)
+    assert t.slept[-1] == pytest.approx(0.4e-3 - POLL_S, abs=1e-12)
+    c.poll(t.now, until)  # past the typical wait: the shortest poll
+    assert t.slept[-1] == pytest.approx(POLL_S, abs=1e-12)
+    t.now = until - 10e-6
+    c.poll(t.now, until)  # never beyond the deadline
+    assert t.slept[-1] == pytest.approx(10e-6, abs=1e-12)
+
+
+def test_the_typical_wait_is_learnt_only_from_torques_found_after_an_empty_poll():
+    t, c = make()
+    c.period_start(0)
+    c.expected_s = 0.4e-3
+    c.begin_wait(t.now)
+    c.found(t.now + 1e-3)  # there at the first look: it may have waited, only lower
+    assert c.expected_s == pytest.approx(0.4e-3 * (1 - EARLY_DECAY), rel=1e-12)
+    c.begin_wait(t.now)
+    c.poll(t.now, c.deadline(0))
+    c.found(t.now)  # after one sleep: still the first look after the long sleep
+    assert c.expected_s == pytest.approx(0.4e-3 * (1 - EARLY_DECAY) ** 2, rel=1e-12)
+    before = c.expected_s
+    c.begin_wait(t.now)
+    start = t.now
+    c.poll(t.now, start + 1)
+    c.poll(t.now, start + 1)  # an empty poll, then found: learn from when it came in
+    c.found(t.now)
+    assert c.expected_s == pytest.approx(before + LEARN_RATE * ((t.now - start) - before), rel=1e-12)
