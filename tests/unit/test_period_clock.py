@@ -69,6 +69,18 @@ def test_the_typical_wait_is_learnt_only_from_torques_found_after_an_empty_poll(
     c.begin_wait(t.now)
     start = t.now
     c.poll(t.now, start + 1)
-    c.poll(t.now, start + 1)  # an empty poll, then found: learn from when it came in
-    c.found(t.now)
-    assert c.expected_s == pytest.approx(before + LEARN_RATE * ((t.now - start) - before), rel=1e-12)
+    c.poll(t.now, start + 1)  # an empty poll, then found 1 ms after the states: learn from it
+    c.found(start + 1e-3)
+    assert c.expected_s == pytest.approx(before + LEARN_RATE * (1e-3 - before), rel=1e-12)
+    assert c.expected_s > before  # a later torque raises the typical wait
+
+
+def test_a_new_clock_expects_nothing_so_its_first_wait_polls_at_once():
+    """Before any torque was seen, the first sleep is the shortest poll, not one to the
+    deadline: a wrong start value (1 s, say) would hold every early torque until its
+    deadline for thousands of steps."""
+    t, c = make()
+    c.period_start(0)
+    c.begin_wait(t.now)
+    c.poll(t.now, c.deadline(0))
+    assert c.expected_s == 0.0 and t.slept == [pytest.approx(POLL_S, abs=1e-12)]
