@@ -8,9 +8,8 @@ loop (each one cost a thread wake-up and two GIL hand-offs per message, BENCHMAR
 all decoding and checking happens on the plant's thread, so the bookkeeping needs no lock.
 Lockstep blocks in ``recv()``; real time polls with ``try_recv()`` and sleeps, since ``recv()``
 has no timeout and the deadline must be kept to the tens of µs (:mod:`plant.period_clock`
-says when). Rare events (an
-agent's liveliness token gone, a lockstep timeout) wake a blocked ``recv()`` with a
-session-local sample (:data:`WAKE`), which never leaves this process.
+says when). Rare events (an agent's liveliness token gone, a lockstep timeout) wake a blocked
+``recv()`` with a session-local sample (:data:`WAKE`), which never leaves this process.
 
 Two modes:
 
