@@ -1,0 +1,67 @@
+"""plant.zero_order_hold.ZeroOrderHold on its own, with times passed in [s]: what a missed
+deadline applies, which late reply is held, and when silence is a fault (the mutation run of
+session 8 found these paths seen only through ZenohExchange, where the sequence guard hides
+the hold's own checks)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bus_schema import TorqueMsg
+from plant.exchange import ExchangeFault
+from plant.zero_order_hold import ZeroOrderHold
+
+N = 3
+
+
+def tau(seq: int, value: float | None = None) -> TorqueMsg:
+    return TorqueMsg(seq=seq, tau=np.full(N, float(seq if value is None else value)), compute_s=1e-4)
+
+
+def make() -> ZeroOrderHold:
+    return ZeroOrderHold({"a465": N}, silence_s=0.25, first_reply_s=2.0)
+
+
+def test_before_any_torque_a_miss_applies_zero_with_no_compute_time():
+    """Zero torque rather than a guess; its compute_s, recorded as the agent's compute time
+    in metrics.json, is 0, not a made-up figure."""
+    h = make()
+    got = h.at_deadline("a465", 0, start_s=10.0, now_s=10.0009)
+    assert got.seq == 0 and np.array_equal(got.tau, np.zeros(N)) and got.compute_s == 0.0
+    assert h.miss == {"a465": 1} and h.late == {"a465": 0}
+
+
+def test_a_miss_applies_the_newest_valid_torque():
+    h = make()
+    h.heard_from("a465", 10.0)
+    held = h.in_time("a465", tau(4))
+    assert h.at_deadline("a465", 5, start_s=0.0, now_s=10.001) is held
+
+
+def test_a_late_reply_is_held_only_if_newer_than_the_held_one():
+    h = make()
+    h.in_time("a465", tau(2, value=2.0))
+    h.late_reply("a465", tau(1))  # older: counted, not held
+    assert h.held["a465"].seq == 2 and h.late == {"a465": 1}
+    h.late_reply("a465", tau(2, value=-9.0))  # the same step again: not newer, not held
+    assert h.held["a465"].tau[0] == 2.0 and h.late == {"a465": 2}
+    h.late_reply("a465", tau(3))  # newer: held
+    assert h.held["a465"].seq == 3 and h.late == {"a465": 3}
+
+
+def test_silence_is_a_fault_only_beyond_its_bound_and_says_how_long():
+    """silence_s after the newest torque (first_reply_s after the first state before one);
+    times chosen exact in binary, so the boundary itself is tested: exactly 0.25 s is
+    allowed."""
+    h = make()
+    h.heard_from("a465", 1.0)
+    h.at_deadline("a465", 7, start_s=0.0, now_s=1.25)  # exactly silence_s: still alive
+    with pytest.raises(ExchangeFault) as e:
+        h.at_deadline("a465", 8, start_s=0.0, now_s=1.3125)
+    assert str(e.value) == "no torque from the agent of a465 for 312 ms (step 8)"
+    assert e.value.kind == "deadline" and e.value.role == "agent/a465" and e.value.step == 8
+    first = make()
+    first.at_deadline("a465", 0, start_s=1.0, now_s=3.0)  # exactly first_reply_s
+    with pytest.raises(ExchangeFault):
+        first.at_deadline("a465", 1, start_s=1.0, now_s=3.0625)
