@@ -64,3 +64,37 @@ def test_tabulating_leaves_the_per_call_warm_start_as_it_was():
         np.testing.assert_array_equal(q_last, SHORT.robot(robot).ik_seed_rad)
         assert t_last is None and J_inv_last is None
         assert not qdot_last.any() and not qddot_last.any()
+
+
+def test_a_tilted_face_gives_the_same_nonzero_path_rates_both_ways():
+    """In the bundled scenarios the finger moves along its face in contact, so pdot_d and
+    pddot_d are exactly 0 there and their sign went unseen (session 8's mutation run: ``+``
+    for ``-`` in the per-call path survived). On a face tilted by 0.3 rad about the base z
+    axis the path crosses the face: pdot_d = -n . xdot_d is nonzero, and the table and the
+    per-call path must agree on it to 1e-12."""
+    from agents.constraint import FaceConstraint
+    from agents.time_part import TimeParts
+
+    c = ControllerObserver(SHORT, SHORT.robot_names[0])
+    n0, a = c.face.normal, 0.3
+    Rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    tilted = FaceConstraint(Rz @ n0, c.face.offset_m)
+    parts = TimeParts(c.timeline, c.desired, tilted, c._f_t, c.tangential_force)
+    T, rates = SHORT.control_period_s, []
+    for k in np.flatnonzero(c.timeline.constrained)[::250]:
+        got, want = parts(k * T), parts.per_call(k * T)
+        np.testing.assert_allclose([got.pdot_d, got.pddot_d], [want.pdot_d, want.pddot_d], rtol=0, atol=1e-12)
+        assert got.pdot_d == pytest.approx(-float(tilted.normal @ got.desired.xdot_d), abs=1e-15)
+        rates.append(abs(got.pdot_d))
+    assert max(rates) > 1e-3, rates  # nonzero, so the sign is seen
+
+
+def test_the_per_call_path_in_contact_with_no_tangential_force():
+    """force.tangential = "zero" (the paper's law): f_td is None on the per-call path too
+    (no test took that path in contact with the zero force before)."""
+    plain = load_scenario(bundled("short"))
+    c = ControllerObserver(plain, plain.robot_names[0])
+    k = int(np.flatnonzero(c.timeline.constrained)[100])
+    t = (k + 0.5) * plain.control_period_s  # off the grid: the per-call path
+    got = c.time_parts(t)
+    assert got.constrained and got.f_t is None
