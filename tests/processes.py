@@ -23,6 +23,9 @@ REPO = Path(__file__).resolve().parents[1]
 #: The children import the checkout's packages, whatever the working directory.
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 ROBOTS = ("a465", "a255")
+#: Role flags for normal scheduling, for a test whose own normal process (an intruder, a
+#: fuzzer) must get its share of the cores: under the roles' default SCHED_FIFO it never would.
+NORMAL_SCHEDULING = ("--rt-priority", "0")
 
 
 def cli(*argv: str, timeout: float | None = None, env: dict | None = None) -> subprocess.CompletedProcess:

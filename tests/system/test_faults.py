@@ -17,17 +17,12 @@ import pytest
 from bus_schema import StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.processes import ROBOTS, coop, finish, role_args, wait_for_steps
+from tests.processes import NORMAL_SCHEDULING, ROBOTS, coop, finish, role_args, wait_for_steps
 
 #: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up
 #: (BENCHMARKS.md: 99 % of deadlines missed and the object lost), and a run that has already
 #: diverged would fault on its own before the kill under test.
 REALTIME_PERIOD_S = 0.004
-
-
-#: Normal scheduling for the roles of a test whose intruder must be able to race them: under
-#: the roles' default SCHED_FIFO a normal process never answers a state first.
-NORMAL_SCHEDULING = ("--rt-priority", "0")
 
 
 def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=()):

@@ -20,7 +20,7 @@ import pytest
 from bus_schema import BusSchemaError, StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.processes import ENV, REPO, ROBOTS, coop, finish, role_args
+from tests.processes import ENV, NORMAL_SCHEDULING, REPO, ROBOTS, coop, finish, role_args
 from tests.system.fuzz_bus import CATEGORIES, HostileGenerator
 
 FUZZ_COUNT = 10_000
@@ -93,9 +93,9 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     out = tmp_path / "fuzzed"
     # Normal scheduling (not the roles' default SCHED_FIFO): the fuzzer, a normal process,
     # must get its share of the cores to send all its messages while the run lasts.
-    normal = ("--rt-priority", "0")
     wait = ("--await-dashboard", "20")  # the dashboard is up before the fuzzing starts
-    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "5", *normal, *wait))
+    plant_flags = ("--out", str(out), "--timeout", "5", *NORMAL_SCHEDULING, *wait)
+    plant = coop(*role_args(run, port, "plant", *plant_flags))
     dash = coop(*role_args(run, port, "dashboard"))
     fuzzer = subprocess.Popen(
         [
@@ -122,7 +122,7 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     # The agents last: the run itself takes about 5 s, less than the fuzzer's start-up on 2
     # busy cores, and the plant starts its loop only once every agent is on the bus.
     assert "connected" in fuzzer.stderr.readline()  # blocks until the fuzzer's session is open
-    agents = [coop(*role_args(run, port, "agent", "--robot", r, *normal)) for r in ROBOTS]
+    agents = [coop(*role_args(run, port, "agent", "--robot", r, *NORMAL_SCHEDULING)) for r in ROBOTS]
     results = {
         name: finish(p, 180)
         for name, p in [
