@@ -109,8 +109,13 @@ def _dashboard_counters(out: Path) -> dict:
         return {"dashboard_dropped": None, "dashboard_unpaired": None, "dashboard_lag_s": None}
 
 
-class _Terminated(Exception):
-    """The launcher received SIGTERM: stop the children as on Ctrl-C."""
+class _Terminated(BaseException):
+    """The launcher received SIGTERM: stop the children as on Ctrl-C.
+
+    A BaseException, as KeyboardInterrupt is: the signal can arrive inside any call (such as
+    a session still waiting for the plant to listen), and no ``except Exception`` there may
+    take it for that call's own error.
+    """
 
 
 def _raise_terminated(signum, frame) -> None:

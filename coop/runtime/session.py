@@ -168,7 +168,7 @@ def open_session(conf, latency_runtime: bool = True):
         os.environ.setdefault("ZENOH_RUNTIME", LATENCY_RUNTIME)
     try:
         session = zenoh.open(conf)
-    except Exception as e:
+    except zenoh.ZError as e:  # not a signal's exception raised while open() waits
         message = str(e).splitlines()[0] if str(e) else type(e).__name__
         raise ConfigError("zenoh", message, open_error_fix(message, config_uses_tls(conf))) from None
     try:
