@@ -17,6 +17,7 @@ The launcher
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -140,35 +141,41 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     # Without a handler SIGTERM would end the launcher at once, skipping the finally below,
     # and its children would run on, orphaned.
     previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
+    # The session closes in the finally, after a stop was forwarded: a close that lingers
+    # must not delay the children's SIGINT.
+    session_scope = contextlib.ExitStack()
     try:
-        with open_session(
-            make_config(
-                access.launcher_config if access else None, connect=[endpoint], connect_timeout_s=30.0
+        session = session_scope.enter_context(
+            open_session(
+                make_config(
+                    access.launcher_config if access else None, connect=[endpoint], connect_timeout_s=30.0
+                )
             )
-        ) as session:
-            watcher = _TruthWatcher(session, run, scenario.robot_names)
-            plant_done_at = None
-            grace = GRACE_S + options.linger  # a web viewer asked to linger is not late
-            while any(p.poll() is None for p in procs.values()):
-                if watcher.latest is not None:
-                    if progress is None:  # start the RTF clock when the sim clock starts
-                        progress = Progress(scenario, enabled=not options.no_progress)
-                    k, t = watcher.latest
-                    progress(k - k % progress.every, t)
-                if procs["plant"].poll() is not None:
-                    plant_done_at = plant_done_at or time.monotonic()
-                    late = time.monotonic() - plant_done_at
-                    if late > grace + GRACE_S:
-                        _signal_all(procs, signal.SIGKILL)  # it ignored the SIGTERM too
-                    elif late > grace:
-                        _signal_all(procs, signal.SIGTERM)  # a role that missed the end
-                time.sleep(POLL_S)
+        )
+        watcher = _TruthWatcher(session, run, scenario.robot_names)
+        plant_done_at = None
+        grace = GRACE_S + options.linger  # a web viewer asked to linger is not late
+        while any(p.poll() is None for p in procs.values()):
+            if watcher.latest is not None:
+                if progress is None:  # start the RTF clock when the sim clock starts
+                    progress = Progress(scenario, enabled=not options.no_progress)
+                k, t = watcher.latest
+                progress(k - k % progress.every, t)
+            if procs["plant"].poll() is not None:
+                plant_done_at = plant_done_at or time.monotonic()
+                late = time.monotonic() - plant_done_at
+                if late > grace + GRACE_S:
+                    _signal_all(procs, signal.SIGKILL)  # it ignored the SIGTERM too
+                elif late > grace:
+                    _signal_all(procs, signal.SIGTERM)  # a role that missed the end
+            time.sleep(POLL_S)
     except (KeyboardInterrupt, _Terminated) as stop:
         _signal_all(procs, signal.SIGINT)
         _wait_all(procs, GRACE_S)
         _signal_all(procs, signal.SIGKILL)
         status = 143 if isinstance(stop, _Terminated) else 130
     finally:
+        session_scope.close()
         signal.signal(signal.SIGTERM, previous_term)
         if progress is not None:
             progress.close()

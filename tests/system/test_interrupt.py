@@ -82,7 +82,10 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     assert os.getpgid(launcher.pid) == launcher.pid  # its own group, as a foreground job
     deadline = time.monotonic() + 30
     kids: list[int] = []
-    while len(kids) < 4 and time.monotonic() < deadline:  # plant, two agents, dashboard
+    # Plant, two agents, dashboard; a child forked but not yet exec'd still reads "run".
+    while (
+        not (len(kids) == 4 and all(cmdline(k)[3:4] != ["run"] for k in kids)) and time.monotonic() < deadline
+    ):
         time.sleep(0.2)
         kids = children_of(launcher.pid)
     assert len(kids) == 4, (kids, [cmdline(k) for k in kids])
