@@ -84,7 +84,7 @@ class Timing:
     @property
     def priority(self) -> int:
         """The SCHED_FIFO priority asked for (0: normal scheduling)."""
-        return rt_priority.requested(self.mode, self.rt_priority)
+        return rt_priority.requested(self.rt_priority)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -111,6 +111,7 @@ class ZenohExchange:
     ):
         self._object_pose = object_pose
         self.run, self.scenario, self.n, self.mode = run, scenario, n, mode
+        self.realtime = mode == "realtime"  # read at every step: decided once
         self.names = tuple(scenario.robot_names)
         self.timeout_s = timeout_s
         self.T = scenario.control_period_s
@@ -177,8 +178,7 @@ class ZenohExchange:
         TruthMsg while the agents compute, then collect the torques."""
         k = next(iter(states.values())).seq
         self.k = k
-        realtime = self.mode == "realtime"
-        now = self.clock.period_start(k) if realtime else time.perf_counter()
+        now = self.clock.period_start(k) if self.realtime else time.perf_counter()
         self.sent_at[k] = now
         self.sent_at.pop(k - 1000, None)  # keep a second of history for late replies
         for r in self.names:
@@ -187,7 +187,7 @@ class ZenohExchange:
             during()
         if self.truth_every and k % self.truth_every == 0:
             self._publish_truth(k, truths)
-        until = self.clock.deadline(k) if realtime else now + self.timeout_s
+        until = self.clock.deadline(k) if self.realtime else now + self.timeout_s
         waited = time.perf_counter()
         got = self._collect(k, until)
         self.wait_s += time.perf_counter() - waited
@@ -205,9 +205,8 @@ class ZenohExchange:
         """Replies of step k, until all are in or the wall clock reaches ``until``."""
         want = set(self.names)
         got: dict = {}
-        realtime = self.mode == "realtime"
         self._waiting_since = time.perf_counter()
-        if realtime:
+        if self.realtime:
             self.clock.begin_wait(self._waiting_since)
         try:
             while want:
@@ -220,7 +219,7 @@ class ZenohExchange:
                     break
                 now = time.perf_counter()
                 if now >= until:
-                    if realtime:
+                    if self.realtime:
                         return got
                     missing = ", ".join(f"tau of {r}" for r in sorted(want))
                     raise ExchangeFault(
@@ -229,7 +228,7 @@ class ZenohExchange:
                         kind="timeout",
                         step=k,
                     )
-                if realtime:
+                if self.realtime:
                     self.clock.poll(now, until)
                 else:  # block on one missing robot; the watchdog or agent_gone wakes us
                     r = min(want)
@@ -268,7 +267,7 @@ class ZenohExchange:
         if msg.seq == k:
             got[TAU, r] = msg
             want.discard(r)
-            if self.mode == "realtime":
+            if self.realtime:
                 self.clock.found(arrived)
         elif msg.seq < k:  # a late reply of an earlier step (real time only: lockstep waits)
             self.hold.late_reply(r, msg)
@@ -309,7 +308,7 @@ class ZenohExchange:
         lat = np.concatenate([np.asarray(v) for v in self.latency_s.values()])
         out = {"latency_us": _percentiles_us(lat)}
         steps = self.k + 1
-        if self.mode == "realtime":
+        if self.realtime:
             count = sum(self.miss.values())
             out["deadline_miss"] = {
                 "count": count,

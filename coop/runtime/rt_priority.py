@@ -31,7 +31,7 @@ from coop.errors import ConfigError
 DEFAULT_PRIORITY = 20
 
 
-def requested(mode: str, rt_priority: int | None) -> int:
+def requested(rt_priority: int | None) -> int:
     """The priority asked for (0: normal scheduling): ``rt_priority``, or by default
     :data:`DEFAULT_PRIORITY` (in either mode); ConfigError if out of range."""
     if rt_priority is None:
@@ -74,7 +74,7 @@ def take(mode: str, rt_priority: int | None, role: str) -> int:
     """What a role calls before its session: :func:`apply` of :func:`requested`, quiet where
     a refusal does not matter (:func:`refusal_matters`); returns the priority in force."""
     quiet = not refusal_matters(mode, rt_priority)
-    return apply(requested(mode, rt_priority), role, quiet=quiet)
+    return apply(requested(rt_priority), role, quiet=quiet)
 
 
 def current() -> int:

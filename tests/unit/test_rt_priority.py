@@ -17,24 +17,23 @@ from coop.errors import ConfigError
 from coop.runtime import rt_priority
 
 
-def test_default_is_fifo_in_realtime_only():
-    assert rt_priority.requested("realtime", None) == rt_priority.DEFAULT_PRIORITY
-    assert rt_priority.requested("lockstep", None) == rt_priority.DEFAULT_PRIORITY  # faster, same numbers
+def test_default_is_fifo_in_both_modes_and_a_refusal_is_quiet_in_lockstep_only():
+    assert rt_priority.requested(None) == rt_priority.DEFAULT_PRIORITY  # lockstep: faster, same numbers
     assert rt_priority.refusal_matters("realtime", None) and rt_priority.refusal_matters("lockstep", 7)
     assert not rt_priority.refusal_matters("lockstep", None)
-    assert rt_priority.requested("realtime", 0) == 0
-    assert rt_priority.requested("lockstep", 7) == 7
+    assert rt_priority.requested(0) == 0
+    assert rt_priority.requested(7) == 7
 
 
 @pytest.mark.parametrize("bad", [-1, 100, 1000])
 def test_out_of_range_is_a_config_error(bad):
     with pytest.raises(ConfigError) as err:
-        rt_priority.requested("realtime", bad)
+        rt_priority.requested(bad)
     assert err.value.field == "--rt-priority"
 
 
 IMPORT = "import os, resource; from coop.runtime import rt_priority as r; "
-APPLY = "got = r.apply(r.requested('realtime', 5), 'test'); print(got, r.current())"
+APPLY = "got = r.apply(r.requested(5), 'test'); print(got, r.current())"
 #: Drop root in the child after the imports (nobody may not read the interpreter's library)
 #: and before the call: no right to SCHED_FIFO any more.
 DROP_ROOT = (
@@ -82,7 +81,7 @@ def test_apply_sets_sched_fifo_where_it_can_be_granted():
 def test_apply_without_the_right_runs_normally(quiet):
     """Refused: normal scheduling, with one line saying why, or nothing at all where the
     refusal does not matter (``quiet``: lockstep's default)."""
-    call = f"got = r.apply(r.requested('realtime', 5), 'test', quiet={quiet}); print(got, r.current())"
+    call = f"got = r.apply(r.requested(5), 'test', quiet={quiet}); print(got, r.current())"
     if os.geteuid() == 0:
         code = IMPORT + DROP_ROOT + call
     elif _fifo_grantable() is None:
