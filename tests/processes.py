@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from bus_schema import StateMsg, keys
+from bus_schema import StateMsg, TruthMsg, keys
 from coop.runtime.session import local_endpoint, make_config, open_session
 
 REPO = Path(__file__).resolve().parents[1]
@@ -86,3 +86,42 @@ def wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
         sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
         assert seen.wait(timeout), "the run did not start"
         del sub
+
+
+def wait_for_truth(
+    endpoint: str, run: str, seq: int, zenoh_config: str | None = None, timeout: float = 60.0
+) -> None:
+    """Block until the plant on ``endpoint`` published the truth of step ``seq`` or later: the
+    way to know that a launched run is under way (a fixed sleep was not, on a loaded host).
+    ``zenoh_config``: a role's credentials, for a run under --access-control."""
+    seen = threading.Event()
+    with open_session(make_config(zenoh_config, connect=[endpoint])) as session:
+
+        def on_truth(sample) -> None:
+            if TruthMsg.decode(sample.payload.to_bytes(), key=keys.truth(run), robots=ROBOTS).seq >= seq:
+                seen.set()
+
+        sub = session.declare_subscriber(keys.truth(run), on_truth)
+        assert seen.wait(timeout), f"no truth of step {seq} within {timeout:g} s"
+        del sub
+
+
+def children_of(pid: int) -> list[int]:
+    """The pids of ``pid``'s children (a launcher's roles)."""
+    try:
+        return [int(c) for c in open(f"/proc/{pid}/task/{pid}/children").read().split()]
+    except OSError:
+        return []
+
+
+def cmdline(pid: int) -> list[str]:
+    """``pid``'s argv, e.g. [python, -m, coop.cli, ROLE, ...]; [] once it is gone."""
+    try:
+        return open(f"/proc/{pid}/cmdline", "rb").read().decode().split("\0")
+    except OSError:
+        return []
+
+
+def flag_values(argv: list[str], *flags: str) -> dict[str, str]:
+    """The value after each of ``flags`` in ``argv``."""
+    return {flag: argv[argv.index(flag) + 1] for flag in flags}

@@ -21,7 +21,7 @@ from agents.process import agent_keys
 from bus_schema import keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.processes import ROBOTS, coop, finish, role_args
+from tests.processes import ROBOTS, coop, finish, role_args, wait_for_steps
 
 
 @pytest.fixture(scope="module")
@@ -177,7 +177,7 @@ def test_agent_exits_within_a_second_when_the_plant_dies(tmp_path):
     longer = ("--scenario", "paper", "--duration", "30")
     plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *longer))
     agents = [coop(*role_args(run, port, "agent", "--robot", r, *longer)) for r in ROBOTS]
-    time.sleep(4.0)  # the run is under way
+    wait_for_steps(port, run, 500)  # the run is under way
     assert plant.poll() is None and all(a.poll() is None for a in agents)
     plant.kill()
     killed = time.monotonic()

@@ -17,7 +17,18 @@ import pytest
 from bus_schema import StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.processes import NORMAL_SCHEDULING, ROBOTS, coop, finish, role_args, wait_for_steps
+from tests.processes import (
+    NORMAL_SCHEDULING,
+    ROBOTS,
+    children_of,
+    cmdline,
+    coop,
+    finish,
+    flag_values,
+    role_args,
+    wait_for_steps,
+    wait_for_truth,
+)
 
 #: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up
 #: (BENCHMARKS.md: 99 % of deadlines missed and the object lost), and a run that has already
@@ -76,28 +87,25 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
 
 def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_path):
     out = tmp_path / "run"
-    # The paper's first 30 s (about 15 s over the bus): still under way 4 s in, where the
-    # short scenario may already be over (about 3 s over the bus, session 5).
+    # The paper's first 30 s (about 15 s over the bus): still under way when the agent is
+    # killed, where the short scenario may already be over (about 3 s over the bus, session 5).
     launcher = coop(
         "run", "--scenario", "paper", "--duration", "30", "--out", str(out), "--no-progress", "--no-dashboard"
     )
-    agent_pid = None
+    pids: dict[str, int] = {}  # "plant", "a465"
     deadline = time.monotonic() + 30
-    while agent_pid is None and time.monotonic() < deadline:
+    while len(pids) < 2 and time.monotonic() < deadline:
         time.sleep(0.2)
-        try:
-            children = open(f"/proc/{launcher.pid}/task/{launcher.pid}/children").read().split()
-        except OSError:
-            continue
-        for pid in children:
-            try:
-                cmd = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")
-            except OSError:
-                continue
-            if b"agent" in cmd and b"a465" in cmd:
-                agent_pid = int(pid)
-    assert agent_pid, "no agent process found"
-    time.sleep(4.0)  # the plant is stepping (it starts about 2 s after the launch)
+        for pid in children_of(launcher.pid):
+            argv = cmdline(pid)
+            if argv[3:4] == ["plant"]:
+                pids["plant"] = pid
+            elif argv[3:4] == ["agent"] and "a465" in argv:
+                pids["a465"] = pid
+    assert len(pids) == 2, f"no plant or no agent a465 among the launcher's children: {pids}"
+    plant = flag_values(cmdline(pids["plant"]), "--listen", "--run")
+    wait_for_truth(plant["--listen"], plant["--run"], 500)  # the run is under way
+    agent_pid = pids["a465"]
     os.kill(agent_pid, signal.SIGKILL)
     code, log = finish(launcher, 60)
     assert code == 1, log

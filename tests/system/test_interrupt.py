@@ -12,44 +12,13 @@ from __future__ import annotations
 
 import os
 import signal
-import threading
 import time
 from pathlib import Path
 
 import pytest
 
-from bus_schema import TruthMsg, keys
 from coop.results import rundir
-from coop.runtime.session import make_config, open_session
-from tests.processes import ROBOTS, coop, finish
-
-
-def children_of(pid: int) -> list[int]:
-    try:
-        return [int(c) for c in open(f"/proc/{pid}/task/{pid}/children").read().split()]
-    except OSError:
-        return []
-
-
-def cmdline(pid: int) -> list[str]:
-    try:
-        return open(f"/proc/{pid}/cmdline", "rb").read().decode().split("\0")
-    except OSError:
-        return []
-
-
-def wait_for_truth(zenoh_config: str, endpoint: str, run: str, seq: int, timeout: float = 60.0) -> None:
-    """Block until the plant published a truth of step ``seq`` or later (0.5 s in, at 1 kHz)."""
-    seen = threading.Event()
-    with open_session(make_config(zenoh_config, connect=[endpoint])) as session:
-
-        def on_truth(sample) -> None:
-            if TruthMsg.decode(sample.payload.to_bytes(), key=keys.truth(run), robots=ROBOTS).seq >= seq:
-                seen.set()
-
-        sub = session.declare_subscriber(keys.truth(run), on_truth)
-        assert seen.wait(timeout), f"no truth of step {seq} within {timeout:g} s"
-        del sub
+from tests.processes import children_of, cmdline, coop, finish, flag_values, wait_for_truth
 
 
 def alive(pid: int) -> bool:
@@ -99,9 +68,8 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     assert all(os.getpgid(k) == k for k in kids)  # each child leads a group of its own
     # A fixed sleep was not enough on a loaded host: a signal before the first step left no
     # run directory to check. Watch the truth with the dashboard's own credentials instead.
-    dash = cmdline(roles["dashboard"])
-    arg = {flag: dash[dash.index(flag) + 1] for flag in ("--zenoh-config", "--connect", "--run")}
-    wait_for_truth(arg["--zenoh-config"], arg["--connect"], arg["--run"], seq=500)
+    arg = flag_values(cmdline(roles["dashboard"]), "--zenoh-config", "--connect", "--run")
+    wait_for_truth(arg["--connect"], arg["--run"], 500, zenoh_config=arg["--zenoh-config"])
     assert launcher.poll() is None, "the run ended before the Ctrl-C"
 
     sent = time.monotonic()
