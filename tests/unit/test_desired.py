@@ -115,6 +115,13 @@ def test_unreachable_target_raises():
     with pytest.raises(InverseKinematicsError) as err:
         solve_ik(robot, np.array([3.0, 0.0, 0.5]), np.array([0.0, 0.4, 1.4]))
     assert err.value.residual_m > 1.0
+    np.testing.assert_array_equal(err.value.target, [3.0, 0.0, 0.5])
+    # One sentence naming the target (to 0.1 mm) and the residual, and what to check.
+    text = str(err.value)
+    assert text.startswith("inverse kinematics failed for the fingertip target [3.  0.  0.5] (base"), text
+    assert text.endswith(f"residual {err.value.residual_m:.3g} m: is it within reach?"), text
+    err2 = InverseKinematicsError(np.array([0.123456, 0.0, 0.0]), 0.5)
+    assert "target [0.1235 0.     0.    ]" in str(err2), str(err2)  # rounded to 4 digits, not 5
 
 
 @pytest.mark.parametrize("name", PAPER.robot_names)

@@ -98,3 +98,33 @@ def test_the_per_call_path_in_contact_with_no_tangential_force():
     t = (k + 0.5) * plain.control_period_s  # off the grid: the per-call path
     got = c.time_parts(t)
     assert got.constrained and got.f_t is None
+
+
+def test_a_model_the_batch_refuses_is_tabulated_time_by_time(monkeypatch):
+    """JointDesired.tabulate's fallback, for a model that is not a serial revolute chain: here
+    BatchKinematics is made to refuse the A465 (a stand-in for such a model). The rows are then
+    solve()'s, time by time, and equal the batch table to the tolerances above; solve()'s warm
+    start is put back, as after the batch."""
+    import agents.desired as desired_mod
+    from agents.batch_kinematics import NotASerialRevoluteChain
+
+    c = ControllerObserver(SHORT, SHORT.robot_names[0])
+    tl, desired = c.timeline, c.desired
+    rows = slice(0, SHORT.n_steps + 1, 50)  # free motion and contact, every 50th step
+    t = (np.arange(tl.n_steps + 1) * tl.T)[rows]
+    batch = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
+    before = desired._warm_state()
+
+    def refuse(robot):
+        raise NotASerialRevoluteChain("a stand-in for a model with a prismatic joint")
+
+    monkeypatch.setattr(desired_mod, "BatchKinematics", refuse)
+    one_by_one = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
+    for name, got, want in zip(("q_d", "qdot_d", "qddot_d"), one_by_one, batch, strict=True):
+        assert got.shape == want.shape == (len(t), 3), name
+        np.testing.assert_allclose(got, want, rtol=0, atol=TOL[name], err_msg=name)
+    after = desired._warm_state()
+    for a, b in zip(after, before, strict=True):
+        assert (a is None) == (b is None)
+        if b is not None:
+            np.testing.assert_array_equal(a, b)
