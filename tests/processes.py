@@ -125,3 +125,14 @@ def cmdline(pid: int) -> list[str]:
 def flag_values(argv: list[str], *flags: str) -> dict[str, str]:
     """The value after each of ``flags`` in ``argv``."""
     return {flag: argv[argv.index(flag) + 1] for flag in flags}
+
+
+class SampleCounter:
+    """A subscriber callback that counts its samples (Zenoh calls it from its own threads)."""
+
+    def __init__(self):
+        self.n, self.lock = 0, threading.Lock()
+
+    def __call__(self, sample) -> None:
+        with self.lock:
+            self.n += 1

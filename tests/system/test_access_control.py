@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import stat
-import threading
 import time
 from pathlib import Path
 
@@ -31,7 +30,7 @@ from coop.runtime.access import (
 from coop.runtime.session import free_port, local_endpoint, make_config
 from coop.scenario import load_scenario
 from coop.scenarios import resolve_scenario_path
-from tests.processes import cli
+from tests.processes import SampleCounter, cli
 
 N = 200  # messages per attempt
 
@@ -39,15 +38,6 @@ N = 200  # messages per attempt
 @pytest.fixture(scope="module")
 def scenario():
     return load_scenario(resolve_scenario_path("short"))
-
-
-class Counter:
-    def __init__(self):
-        self.n, self.lock = 0, threading.Lock()
-
-    def __call__(self, sample) -> None:
-        with self.lock:
-            self.n += 1
 
 
 @pytest.fixture
@@ -126,7 +116,7 @@ def test_open_client_connects_with_each_roles_credentials(bus, tmp_path):
 def test_intruder_torques_never_reach_the_plant(bus, tmp_path):
     run, files, ep, router = bus
     key = keys.torque(run, "a465")
-    at_plant = Counter()
+    at_plant = SampleCounter()
     sub = router.declare_subscriber(key, at_plant)  # in the plant's (router's) own session
     payload = TorqueMsg(seq=0, tau=np.full(3, 1e6), compute_s=0.0).encode()
     attempts = {
@@ -170,7 +160,7 @@ def test_an_agent_cannot_read_the_other_robots_state(bus):
     a465 = open_client(files.config_of(agent_user("a465")), ep)
     a255 = open_client(files.config_of(agent_user("a255")), ep)
     assert a465 is not None and a255 is not None
-    spy, spy_wild, spy_truth, genuine = Counter(), Counter(), Counter(), Counter()
+    spy, spy_wild, spy_truth, genuine = SampleCounter(), SampleCounter(), SampleCounter(), SampleCounter()
     subs = [
         a465.declare_subscriber(keys.state(run, "a255"), spy),
         a465.declare_subscriber(f"coop/{run}/**", spy_wild),

@@ -28,8 +28,7 @@ from coop.runtime.session import free_port, local_endpoint, make_config
 from coop.runtime.tls import DEFAULT_HOSTS, write_ca
 from coop.scenario import load_scenario
 from coop.scenarios import resolve_scenario_path
-from tests.processes import cli
-from tests.system.test_access_control import Counter  # counts samples, thread-safe
+from tests.processes import SampleCounter, cli
 
 N = 200  # messages per attempt
 MARKER = b"coop-tls-plaintext-marker-0123456789"
@@ -78,7 +77,7 @@ def bus(tmp_path, scenario):
 
 def states_received(router, session, run: str, payload: bytes | None = None) -> int:
     """How many of N states of a465 put by the router reach ``session``'s subscriber."""
-    got = Counter()
+    got = SampleCounter()
     sub = session.declare_subscriber(keys.state(run, "a465"), got)
     time.sleep(0.3)
     msg = payload or StateMsg(seq=0, sim_time_s=0.0, q=np.zeros(3)).encode()
