@@ -367,6 +367,7 @@ def run_agent(scenario, robot, batches_of_seqs, monkeypatch):
     return agent, msgs, torques, diags
 
 
+@pytest.mark.bus  # a real Zenoh session in this process
 def test_the_agent_skips_to_the_newest_state_and_the_observer_integrates_over_the_gap(monkeypatch):
     """States 1-4 queue up while the agent computes state 0: it answers 0 and 4 only, and
     the observer's update of step 4 spans 4 periods. Its torque is bit-identical to a node
@@ -405,6 +406,7 @@ def test_the_agent_skips_to_the_newest_state_and_the_observer_integrates_over_th
     assert not np.allclose(tau5, node_tau([0, 4, 5], periods_one=True), rtol=0, atol=1e-6)
 
 
+@pytest.mark.bus  # a real Zenoh session in this process
 def test_the_difference_over_skipped_states_divides_by_the_whole_gap(monkeypatch):
     """The difference variant after a skip from state 0 to state 5: qdot_hat is
     (q_5 - q_0) / (5 T), the ramp's slope, in the torque and the diag it sent (not 5x it)."""

@@ -10,6 +10,8 @@ import pytest
 from coop.errors import ConfigError
 from coop.runtime.session import free_port, local_endpoint, make_config, open_error_fix, open_session
 
+pytestmark = pytest.mark.bus  # real Zenoh sessions in this process
+
 
 def test_a_client_with_nothing_listening_is_told_to_start_the_plant():
     """What a dashboard started after a short run's plant had exited saw in CI: a timeout."""
