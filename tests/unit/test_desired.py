@@ -124,6 +124,34 @@ def test_unreachable_target_raises():
     assert "target [0.1235 0.     0.    ]" in str(err2), str(err2)  # rounded to 4 digits, not 5
 
 
+class _RecordingModel:
+    """The A465's model, recording every configuration Newton's method evaluates."""
+
+    def __init__(self, robot: RobotModel):
+        self.robot, self.iterates = robot, []
+
+    def tip_jacobian(self, q):
+        self.iterates.append(np.array(q))
+        return self.robot.tip_jacobian(q)
+
+    def tip_position(self, q):
+        return self.robot.tip_position(q)
+
+
+def test_newton_steps_from_a_far_seed_are_bounded_to_0_2_rad():
+    """A seed 0.85 rad from the solution: solve_ik's steps are cut to 0.2 rad (so that it
+    cannot jump to the other elbow branch) and then taken whole. Measured step lengths: 0.2,
+    0.2, 0.2, 0.2, 0.172, 0.0145, 1e-4, 0 rad; the end is the configuration the target came
+    from, to 1e-9 rad."""
+    model = _RecordingModel(RobotModel("a465"))
+    seed, q_true = np.array([0.0, 0.4, 1.4]), np.array([0.6, 0.7, 0.9])
+    q, _ = solve_ik(model, model.robot.tip_position(q_true), seed)
+    steps = np.linalg.norm(np.diff(model.iterates, axis=0), axis=1)
+    np.testing.assert_allclose(steps[:4], 0.2, rtol=0, atol=1e-12)  # cut to the bound
+    assert 0.15 < steps[4] < 0.2 and np.all(steps[5:] < 0.02)  # then whole Newton steps
+    np.testing.assert_allclose(q, q_true, rtol=0, atol=1e-9)
+
+
 @pytest.mark.parametrize("name", PAPER.robot_names)
 def test_chord_step_at_the_control_period_meets_newtons_tolerance(name, monkeypatch):
     """At T = 1 ms over the circles (30-32 s), every q_d is within Newton's 1e-12 m of x_d, and

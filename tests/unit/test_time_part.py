@@ -100,19 +100,27 @@ def test_the_per_call_path_in_contact_with_no_tangential_force():
     assert got.constrained and got.f_t is None
 
 
+def _mid_motion_rows():
+    """400 consecutive grid times from 1 s on, 8 seeds: the first row moves. Consecutive, as
+    TimeParts asks: from seeds 50 rows apart on a coarser grid, the batch's unbounded Newton
+    steps can land on another 2 pi turn of a joint (q of 64.9 rad seen with every 50th time)."""
+    return slice(1000, 1400)
+
+
 def test_a_model_the_batch_refuses_is_tabulated_time_by_time(monkeypatch):
     """JointDesired.tabulate's fallback, for a model that is not a serial revolute chain: here
     BatchKinematics is made to refuse the A465 (a stand-in for such a model). The rows are then
     solve()'s, time by time, and equal the batch table to the tolerances above; solve()'s warm
-    start is put back, as after the batch."""
+    start is put back, as after the batch. The rows start mid-motion, so that the first row's
+    rates are not 0 (a batch that skipped it would leave np.empty's garbage there)."""
     import agents.desired as desired_mod
     from agents.batch_kinematics import NotASerialRevoluteChain
 
     c = ControllerObserver(SHORT, SHORT.robot_names[0])
-    tl, desired = c.timeline, c.desired
-    rows = slice(0, SHORT.n_steps + 1, 50)  # free motion and contact, every 50th step
+    tl, desired, rows = c.timeline, c.desired, _mid_motion_rows()
     t = (np.arange(tl.n_steps + 1) * tl.T)[rows]
     batch = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
+    assert np.abs(batch[1][0]).max() > 1e-3  # the first row moves
     before = desired._warm_state()
 
     def refuse(robot):
@@ -128,3 +136,43 @@ def test_a_model_the_batch_refuses_is_tabulated_time_by_time(monkeypatch):
         assert (a is None) == (b is None)
         if b is not None:
             np.testing.assert_array_equal(a, b)
+
+
+class _JitteryBatch:
+    """Stands in for a BatchKinematics whose Newton steps never meet IK_TOLERANCE_M: it reports
+    every fingertip position 1e-9 m off, the sign flipping at each call."""
+
+    def __init__(self, batch):
+        self.batch, self.sign = batch, 1.0
+
+    def tip_jacobian(self, q):
+        p, J = self.batch.tip_jacobian(q)
+        self.sign = -self.sign
+        return p + self.sign * 1e-9, J
+
+    def tip_velocity_product(self, q, qdot):
+        return self.batch.tip_velocity_product(q, qdot)
+
+
+def test_rows_the_batch_newton_leaves_open_are_finished_by_solve_ik(monkeypatch):
+    """A row still off by more than the tolerance after IK_MAX_ITERATIONS batched steps is
+    solved alone by solve_ik from where the batch left it, and the rates are then taken at the
+    final q: the table equals the one of a batch that converges."""
+    import agents.desired as desired_mod
+
+    c = ControllerObserver(SHORT, SHORT.robot_names[0])
+    tl, desired, rows = c.timeline, c.desired, _mid_motion_rows()
+    t = (np.arange(tl.n_steps + 1) * tl.T)[rows]
+    want = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
+    real_batch, real_solve_ik, calls = desired_mod.BatchKinematics, desired_mod.solve_ik, [0]
+
+    def counting_solve_ik(robot, target, q_start):
+        calls[0] += 1
+        return real_solve_ik(robot, target, q_start)
+
+    monkeypatch.setattr(desired_mod, "BatchKinematics", lambda robot: _JitteryBatch(real_batch(robot)))
+    monkeypatch.setattr(desired_mod, "solve_ik", counting_solve_ik)
+    got = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
+    assert calls[0] >= len(t)  # every row, the seeds' own solves aside
+    for name, g, w in zip(("q_d", "qdot_d", "qddot_d"), got, want, strict=True):
+        np.testing.assert_allclose(g, w, rtol=0, atol=TOL[name], err_msg=name)
