@@ -169,6 +169,11 @@ class JointDesired:
         IK_TOLERANCE_M, or :func:`solve_ik` alone if it does not within IK_MAX_ITERATIONS. The
         rates are then J^-1 xdot_d and J^-1 (xddot_d - dJ/dt qdot_d), at q_d. A model that is not
         a serial revolute chain is solved time by time.
+
+        t is the control grid, consecutive periods, as TimeParts gives it: the Taylor guesses,
+        SEED_EVERY periods at most from their seed, are then well within Newton's reach. The
+        batched steps are not bounded as solve_ik's are, and from seeds seconds apart they can
+        end on another 2 pi turn of a joint.
         """
         warm = self._warm_state()  # put back at the end: the table leaves solve() as it was
         try:
