@@ -74,18 +74,28 @@ def role_args(run: str, port: int, role: str, *extra: str) -> list[str]:
     return [role, "--run", run, "--scenario", "short", *flag, "--startup-timeout", "20", *extra]
 
 
-def wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
-    """Block until the plant published state k of a465 (the run is under way)."""
+def _wait_for_seq(endpoint: str, key: str, seq_of, seq: int, zenoh_config, timeout: float, failure: str):
+    """Block until a sample on ``key`` whose ``seq_of(payload)`` is ``seq`` or later arrives."""
     seen = threading.Event()
-    with open_session(make_config(connect=[local_endpoint(port)])) as s:
+    with open_session(make_config(zenoh_config, connect=[endpoint])) as session:
 
-        def on_state(sample):
-            if StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465")).seq >= k:
+        def on_sample(sample) -> None:
+            if seq_of(sample.payload.to_bytes()) >= seq:
                 seen.set()
 
-        sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
-        assert seen.wait(timeout), "the run did not start"
+        sub = session.declare_subscriber(key, on_sample)
+        assert seen.wait(timeout), failure
         del sub
+
+
+def wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
+    """Block until the plant published state k of a465 (the run is under way)."""
+    key = keys.state(run, "a465")
+
+    def seq_of(payload: bytes) -> int:
+        return StateMsg.decode(payload, key=key).seq
+
+    _wait_for_seq(local_endpoint(port), key, seq_of, k, None, timeout, "the run did not start")
 
 
 def wait_for_truth(
@@ -94,16 +104,13 @@ def wait_for_truth(
     """Block until the plant on ``endpoint`` published the truth of step ``seq`` or later: the
     way to know that a launched run is under way (a fixed sleep was not, on a loaded host).
     ``zenoh_config``: a role's credentials, for a run under --access-control."""
-    seen = threading.Event()
-    with open_session(make_config(zenoh_config, connect=[endpoint])) as session:
+    key = keys.truth(run)
 
-        def on_truth(sample) -> None:
-            if TruthMsg.decode(sample.payload.to_bytes(), key=keys.truth(run), robots=ROBOTS).seq >= seq:
-                seen.set()
+    def seq_of(payload: bytes) -> int:
+        return TruthMsg.decode(payload, key=key, robots=ROBOTS).seq
 
-        sub = session.declare_subscriber(keys.truth(run), on_truth)
-        assert seen.wait(timeout), f"no truth of step {seq} within {timeout:g} s"
-        del sub
+    failure = f"no truth of step {seq} within {timeout:g} s"
+    _wait_for_seq(endpoint, key, seq_of, seq, zenoh_config, timeout, failure)
 
 
 def children_of(pid: int) -> list[int]:
