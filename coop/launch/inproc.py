@@ -26,7 +26,7 @@ from agents.node import AgentNode, initial_poses
 from bus_schema import keys
 from coop.errors import SimulationError
 from coop.results.faults import fault_record
-from coop.results.summary import finish, stop_steps, summarize
+from coop.results.summary import cpu_us_per_step, finish, stop_steps, summarize
 from plant.loop import PlantLoop
 
 if TYPE_CHECKING:
@@ -40,6 +40,8 @@ class InprocExchange:
         self.run = run
         self.velocity = velocity or scenario.velocity
         self.agents = {r.name: AgentNode(scenario, r.name, self.velocity) for r in scenario.robots}
+        # CPU [s] spent in each agent's step: the agents' share of this one process
+        self.cpu_s = dict.fromkeys(self.agents, 0.0)
 
     def __call__(self, states: dict, truths: dict) -> dict:
         replies = {}
@@ -47,7 +49,9 @@ class InprocExchange:
             agent = self.agents[name]
             state.q.flags.writeable = False  # the plant records this array: the agent only reads it
             qdot_true = truths[name].qdot if self.velocity == "oracle" else None
+            cpu = time.thread_time()
             torque, diag = agent.on_state(state, qdot_true, diag=False)  # no dashboard in process
+            self.cpu_s[name] += time.thread_time() - cpu
             if not np.isfinite(torque.tau).all():
                 # The bus would reject it (and a lockstep Zenoh run time out); in process the
                 # diverged closed loop ends the run as an unstable simulation, recorded so far.
@@ -68,6 +72,7 @@ def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: f
     loop = PlantLoop(scenario, initial_poses(scenario))
     exchange = InprocExchange(scenario)
     faults: list = []
+    cpu_start = time.process_time()
     try:
         loop.run(exchange, progress=progress, steps=steps)
     except SimulationError as error:
@@ -83,6 +88,7 @@ def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: f
         )
         raise
     finally:
+        loop_cpu_s = time.process_time() - cpu_start
         truth = loop.recorder.truth()
         wall_s = time.perf_counter() - start
         pid = os.getpid()
@@ -100,5 +106,10 @@ def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: f
             torque_counters=loop.plant.counters,
             extra={"loop_wall_s": loop.wall_s},
         )
+        # One process: the plant's entry is what the agents' steps left of its CPU.
+        rows = int(truth["t"].shape[0])
+        cpu = {keys.PLANT_ROLE: cpu_us_per_step(loop_cpu_s - sum(exchange.cpu_s.values()), rows)}
+        cpu.update({r: cpu_us_per_step(c, rows) for r, c in exchange.cpu_s.items()})
+        metrics["cpu_us_per_step"] = cpu
         finish(out_dir, scenario, truth, metrics)
     return metrics

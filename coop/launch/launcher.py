@@ -34,6 +34,7 @@ from coop.launch.progress import Progress, print_summary
 from coop.options import RunOptions
 from coop.results import rundir
 from coop.results.faults import describe_fault
+from coop.results.summary import cpu_us_per_step
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 
 if TYPE_CHECKING:
@@ -203,6 +204,8 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     if "dashboard" in procs:
         metrics["dashboard_pid"] = procs["dashboard"].pid
         metrics.update(_dashboard_counters(out))
+        cpu = metrics.setdefault("cpu_us_per_step", {})
+        cpu["dashboard"] = cpu_us_per_step(metrics.get("dashboard_loop_cpu_s"), metrics["steps"])
     metrics["launcher_pid"] = os.getpid()
     rundir.write_metrics(out, metrics)
     print_summary(metrics, out)

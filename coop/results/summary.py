@@ -16,6 +16,18 @@ from coop.results import rundir
 from coop.results.metrics import loss_metrics, object_metrics, robot_metrics
 
 
+def cpu_us_per_step(cpu_s: float | None, steps: int) -> float | None:
+    """A role's CPU over the loop [s] per control period [µs]; None if it was not measured.
+
+    Every role divides by the plant's control periods, not by the states it answered
+    itself (a real-time agent skips stale ones), so that the roles' entries add up to what
+    one period costs the machine.
+    """
+    if cpu_s is None or steps <= 0:
+        return None
+    return 1e6 * cpu_s / steps
+
+
 def summarize(
     scenario,
     truth: dict,

@@ -5,8 +5,9 @@ declarations in order on one link), so once the plant sees the token it can ask:
 
 - ``keys.pid(run, robot)`` -> :class:`bus_schema.PidReply`, for metrics.json's "pid";
 - ``keys.rejects(run, robot)`` -> :class:`bus_schema.RejectsReply`, the payloads the agent
-  rejected per kind, asked once after the loop and before the EndMsg, for
-  ``metrics.json["robots"][R]["agent_bus_rejects"]``.
+  rejected per kind and the CPU of its loop, asked once after the loop and before the
+  EndMsg, for ``metrics.json["robots"][R]["agent_bus_rejects"]`` and
+  ``metrics.json["cpu_us_per_step"][R]``.
 
 Like every payload from the bus a reply is untrusted: a bad or missing one gives pid -1 or
 counts None (e.g. for an agent that was killed), never a crash.
@@ -29,12 +30,17 @@ def serve_pid(session, run: str, robot: str, pid: int):
     return session.declare_queryable(key, lambda query: query.reply(key, payload))
 
 
-def serve_rejects(session, run: str, robot: str, counter):
-    """Declare the queryable answering ``counter.as_dict()``; keep the returned object alive."""
+def serve_rejects(session, run: str, robot: str, counter, loop_cpu=None):
+    """Declare the queryable answering ``counter.as_dict()`` and ``loop_cpu()`` (a callable
+    giving (CPU seconds, steps) of the agent's loop so far, or (None, None)); keep the
+    returned object alive."""
     key = keys.rejects(run, robot)
-    return session.declare_queryable(
-        key, lambda query: query.reply(key, RejectsReply(counter.as_dict()).encode())
-    )
+
+    def reply(query) -> None:
+        cpu_s, steps = loop_cpu() if loop_cpu is not None else (None, None)
+        query.reply(key, RejectsReply(counter.as_dict(), cpu_s, steps).encode())
+
+    return session.declare_queryable(key, reply)
 
 
 def _ask(session, key: str, reply_type, timeout_s: float):
@@ -54,7 +60,6 @@ def query_pid(session, run: str, robot: str) -> int:
     return -1 if reply is None else reply.pid
 
 
-def query_rejects(session, run: str, robot: str) -> dict[str, int] | None:
-    """Ask the agent of ``robot`` for its rejection counts; None if it does not answer."""
-    reply = _ask(session, keys.rejects(run, robot), RejectsReply, REJECTS_QUERY_TIMEOUT_S)
-    return None if reply is None else reply.counts
+def query_rejects(session, run: str, robot: str) -> RejectsReply | None:
+    """Ask the agent of ``robot`` for its end-of-run counts; None if it does not answer."""
+    return _ask(session, keys.rejects(run, robot), RejectsReply, REJECTS_QUERY_TIMEOUT_S)
