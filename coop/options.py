@@ -71,6 +71,9 @@ class Timing:
         duration: stop after this much sim time [s]; None: the whole scenario.
         rt_priority: SCHED_FIFO priority; None: the default of ``mode``.
         cpu_dma_latency: CPU wake-up latency bound [µs]; None: left to the OS.
+        plant_slip: realtime: "pause" (a plant that wakes more than a period late pauses
+            the simulated world, :mod:`plant.period_clock`) or "catch-up" (strict wall clock:
+            the missed periods run back to back on held torques).
     """
 
     mode: str = "lockstep"
@@ -80,6 +83,7 @@ class Timing:
     duration: float | None = None
     rt_priority: int | None = None
     cpu_dma_latency: int | None = DEFAULT_US
+    plant_slip: str = "pause"
 
     @property
     def priority(self) -> int:

@@ -8,6 +8,14 @@ torques found after an empty poll (they arrived within the last poll interval). 
 at the first look may have waited for an unknown time, so it only lowers the estimate: learning
 from it made the estimate ratchet up to the deadline.
 
+A plant that wakes up more than a period late (its host stalled it, or it was stopped) has
+not lived through that time. With ``pause`` (the default of ``coop run``) its simulated world
+pauses: the clock is re-anchored so that the late period starts now, and the slip is counted
+(:attr:`PeriodClock.slips`, :attr:`PeriodClock.slip_s`). Without it (``--plant-slip
+catch-up``, a strict wall clock) the missed periods run back to back on held torques, as if
+the robots had lived through the stall with frozen controllers; the slips are counted all the
+same.
+
 Times are ``time.perf_counter`` seconds; the clock and the sleep are the caller's, so that
 the tests can script them.
 """
@@ -33,11 +41,17 @@ class PeriodClock:
         deadline_s: time after the start of step k by which torque k must be in [s].
         clock: the time now [s].
         sleep: sleeps for a duration [s].
+        pause: a period that starts more than T late re-anchors the clock (the simulated
+            world pauses) instead of being caught up.
 
     Attributes:
-        start: clock at step 0's start [s], None before it.
+        start: clock at step 0's start [s], None before it; moved later by every pause.
         start_late_s: for each step so far, how late its start was, after start + k T [s].
         expected_s: typical wait for a torque after the states went out [s].
+        slips: stalls: periods that started more than T late (with catch-up, the late
+            periods that follow one are the same stall).
+        slip_s: how late those periods started, in all [s] (with ``pause``: the wall time
+            the simulated world stood still).
     """
 
     def __init__(
@@ -46,12 +60,15 @@ class PeriodClock:
         deadline_s: float,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
+        pause: bool = True,
     ):
-        self.T, self.deadline_s = T, deadline_s
+        self.T, self.deadline_s, self.pause = T, deadline_s, pause
         self._clock, self._sleep = clock, sleep
         self.start: float | None = None
         self.start_late_s: list[float] = []
         self.expected_s = 0.0
+        self.slips = 0
+        self.slip_s = 0.0
         self._since = 0.0  # clock when the current wait began [s]
         self._sleeps = 0  # sleeps so far in the current wait
 
@@ -60,6 +77,8 @@ class PeriodClock:
 
         The lateness it records comes from the sleep's wake-up, or from the previous period's
         overrun: the plant's own work after a late torque's deadline can spill into this period.
+        A start more than T late is a slip; with ``pause`` the clock moves on by it, so this
+        period starts now, on time, and the next ones follow from here.
         """
         now = self._clock()
         if self.start is None:
@@ -68,7 +87,14 @@ class PeriodClock:
         if due > now:
             self._sleep(due - now)
             now = self._clock()
-        self.start_late_s.append(now - due)
+        late = now - due
+        # Caught up, the periods after a stall start late too: one stall is one slip.
+        if late > self.T and not (self.start_late_s and self.start_late_s[-1] > self.T):
+            self.slips += 1
+            self.slip_s += late
+            if self.pause:
+                self.start += late
+        self.start_late_s.append(late)  # as it happened, paused or not
         return now
 
     def deadline(self, k: int) -> float:

@@ -94,6 +94,14 @@ def add_timing_arguments(p: argparse.ArgumentParser) -> None:
         metavar="STEPS",
         help="publish the truth for the dashboard every STEPS steps (default 10, 0: never)",
     )
+    p.add_argument(
+        "--plant-slip",
+        choices=("pause", "catch-up"),
+        default="pause",
+        help="realtime: a plant that wakes more than a period late pauses the simulated world "
+        "(pause, default) or runs the missed periods back to back on held torques (catch-up: "
+        "a strict wall clock)",
+    )
 
 
 def add_realtime_arguments(p: argparse.ArgumentParser) -> None:

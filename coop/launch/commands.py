@@ -53,6 +53,7 @@ def role_commands(
         timing += ["--duration", str(options.duration)]
     if options.deadline is not None:
         timing += ["--deadline", str(options.deadline)]
+    timing += ["--plant-slip", options.plant_slip]
     prio = ["--rt-priority", str(options.rt_priority)] if options.rt_priority is not None else []
     dma = options.cpu_dma_latency
     prio += ["--cpu-dma-latency", "none" if dma is None else str(dma)]

@@ -22,9 +22,9 @@ class FakeTime:
         self.now += s
 
 
-def make(T=1e-3, deadline=0.9e-3):
+def make(T=1e-3, deadline=0.9e-3, pause=True):
     t = FakeTime()
-    return t, PeriodClock(T, deadline, clock=t.clock, sleep=t.sleep)
+    return t, PeriodClock(T, deadline, clock=t.clock, sleep=t.sleep, pause=pause)
 
 
 def test_periods_start_at_start_plus_kT_and_record_their_lateness():
@@ -37,6 +37,46 @@ def test_periods_start_at_start_plus_kT_and_record_their_lateness():
     assert c.period_start(2) == pytest.approx(100.0023, abs=1e-12) and len(t.slept) == 1
     assert c.start_late_s == [0.0, pytest.approx(0.0, abs=1e-12), pytest.approx(0.3e-3, abs=1e-12)]
     assert c.deadline(2) == pytest.approx(100.0 + 2e-3 + 0.9e-3, abs=1e-12)
+
+
+def test_a_start_more_than_a_period_late_pauses_the_world_and_is_counted():
+    t, c = make()
+    c.period_start(0)
+    t.now += 0.999e-3  # 1 us early for step 1: sleeps, no slip
+    c.period_start(1)
+    assert c.slips == 0
+    t.now += 101e-3  # the plant was stopped for about 100 ms during step 1
+    assert c.period_start(2) == pytest.approx(100.102, abs=1e-12)
+    assert c.slips == 1 and c.slip_s == pytest.approx(100e-3, abs=1e-12)
+    assert c.start == pytest.approx(100.1, abs=1e-12)  # re-anchored: step 2 starts now
+    assert c.start_late_s[-1] == pytest.approx(100e-3, abs=1e-12)  # recorded as it happened
+    assert c.deadline(2) == pytest.approx(100.102 + 0.9e-3, abs=1e-12)
+    t.now += 0.3e-3
+    assert c.period_start(3) == pytest.approx(100.103, abs=1e-12)  # the next ones follow on
+    assert c.slips == 1
+
+
+def test_a_start_late_by_up_to_a_period_is_no_slip():
+    t, c = make()
+    c.period_start(0)
+    t.now += 2e-3  # step 1 exactly T late: caught up, not paused
+    c.period_start(1)
+    assert c.slips == 0 and c.start == 100.0
+
+
+def test_catch_up_keeps_the_strict_wall_clock_and_counts_the_slip():
+    t, c = make(pause=False)
+    c.period_start(0)
+    t.now += 101e-3
+    assert c.period_start(1) == pytest.approx(100.101, abs=1e-12)
+    assert c.start == 100.0 and c.slips == 1 and c.slip_s == pytest.approx(100e-3, abs=1e-12)
+    assert c.period_start(2) == pytest.approx(100.101, abs=1e-12)  # back to back, no sleep
+    assert c.slips == 1  # 99 ms late still, but the same stall
+    t.now += 0.5e-3
+    c.period_start(200)  # caught up: on time again
+    t.now += 50e-3
+    c.period_start(201)
+    assert c.slips == 2 and c.slip_s == pytest.approx(100e-3 + 49e-3, abs=1e-9)  # 100.25 - 100.201
 
 
 def test_the_first_sleep_goes_to_just_before_the_typical_wait_then_short_polls():

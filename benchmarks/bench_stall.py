@@ -1,0 +1,109 @@
+"""One real-time `coop run` whose plant or agent the host stalls: SIGSTOP, then SIGCONT.
+
+    .venv/bin/python benchmarks/bench_stall.py --role plant --stop-ms 100 --every-s 5
+    .venv/bin/python benchmarks/bench_stall.py --role a255 --stop-ms 100 --every-s 5 -- --plant-slip catch-up
+
+Runs ``coop run --mode realtime --deadline 0.0009 --viewer none`` (plus any arguments after
+``--``) and, from the role's first truth on, stops that role's process for ``--stop-ms`` every
+``--every-s`` seconds of wall time: what a shared host does to a process it deschedules. Prints
+the figures of metrics.json that a stall moves (held, force and tracking RMS and max, misses,
+slips, real-time factor) as one JSON line, for a table or a test to read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+
+def role_pid(role: str, parent: int, timeout_s: float = 60.0) -> int:
+    """The pid of the launcher's child that runs ``role`` ("plant", or an agent's robot name)."""
+    pattern = re.compile(r"coop\.cli plant " if role == "plant" else rf"coop\.cli agent .*--robot {role}\b")
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for pid in filter(str.isdigit, os.listdir("/proc")):
+            try:
+                stat = Path(f"/proc/{pid}/stat").read_text()
+                ppid = int(stat[stat.rindex(")") + 2 :].split()[1])
+                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except (OSError, ValueError):
+                continue
+            if ppid == parent and pattern.search(cmd):
+                return int(pid)
+        time.sleep(0.05)
+    raise SystemExit(f"bench_stall: no {role} process under the launcher after {timeout_s:g} s")
+
+
+def stall(pid: int, stop_s: float, every_s: float, first_s: float, done: threading.Event, log: list):
+    """Stop ``pid`` for ``stop_s`` every ``every_s`` [s], the first time ``first_s`` from now."""
+    next_at = time.monotonic() + first_s
+    while not done.wait(max(0.0, next_at - time.monotonic())):
+        try:
+            os.kill(pid, signal.SIGSTOP)
+            start = time.monotonic()
+            time.sleep(stop_s)
+            os.kill(pid, signal.SIGCONT)
+        except ProcessLookupError:
+            return
+        log.append(time.monotonic() - start)
+        next_at += every_s
+
+
+def summary(m: dict, stalls: list) -> dict:
+    robots = m["robots"]
+    return {
+        "held": m["object_held"],
+        "stalls": len(stalls),
+        "stall_ms_mean": 1e3 * sum(stalls) / len(stalls) if stalls else None,
+        "force_rms_N": {r: round(v["force_rms_err_N"], 4) for r, v in robots.items()},
+        "force_max_N": {r: round(v["force_max_err_N"], 3) for r, v in robots.items()},
+        "track_rms_mm": {r: round(v["track_rms_mm"], 4) for r, v in robots.items()},
+        "track_max_mm": {r: round(v["track_max_mm"], 3) for r, v in robots.items()},
+        "miss_ratio": m.get("deadline_miss", {}).get("ratio"),
+        "plant_slip": m.get("plant_slip"),
+        "real_time_factor": round(m["real_time_factor"], 4),
+        "cpu_us_per_step": m.get("cpu_us_per_step"),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--role", default="plant", help="plant, or the robot whose agent to stall")
+    parser.add_argument("--scenario", default="paper")
+    parser.add_argument("--stop-ms", type=float, default=100.0)
+    parser.add_argument("--every-s", type=float, default=5.0)
+    parser.add_argument("--first-s", type=float, default=4.0, help="first stall, after the role's start-up")
+    parser.add_argument("--out", help="keep the run directory here")
+    parser.add_argument("extra", nargs="*", help="more `coop run` arguments, after --")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(args.out) if args.out else Path(tmp)
+        cmd = [sys.executable, "-m", "coop.cli", "run", "--scenario", args.scenario, "--mode", "realtime"]
+        cmd += ["--deadline", "0.0009", "--viewer", "none", "--no-progress", "--out", str(out), *args.extra]
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        done, log = threading.Event(), []
+        pid = role_pid(args.role, proc.pid)
+        worker = threading.Thread(
+            target=stall, args=(pid, args.stop_ms / 1e3, args.every_s, args.first_s, done, log), daemon=True
+        )
+        worker.start()
+        _, err = proc.communicate()
+        done.set()
+        worker.join()
+        if proc.returncode != 0:
+            raise SystemExit(f"bench_stall: coop run failed ({proc.returncode}): {err[-2000:]}")
+        m = json.loads((out / "metrics.json").read_text())
+    print(json.dumps(summary(m, log)))
+
+
+if __name__ == "__main__":
+    main()
