@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from agents.controller import ControllerObserver, initial_joint_positions
+from agents.feedforward import Horizon, feedforward_table
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
 
 if TYPE_CHECKING:
@@ -22,11 +23,16 @@ if TYPE_CHECKING:
 class AgentNode:
     """Robot ``robot_name``'s controller-observer behind the bus messages."""
 
-    def __init__(self, scenario: Scenario, robot_name: str, velocity: str | None = None):
+    def __init__(
+        self, scenario: Scenario, robot_name: str, velocity: str | None = None, horizon: bool = False
+    ):
+        """``horizon``: send with each torque the feedforward's change over the next periods
+        (:mod:`agents.feedforward`), for a plant that runs on the wall clock."""
         self.name = robot_name
         self.controller = ControllerObserver(scenario, robot_name, velocity)
         self.n = self.controller.model.n
         self.last_seq: int | None = None
+        self.horizon = Horizon(feedforward_table(self.controller)) if horizon else None
 
     def on_state(
         self, msg: StateMsg, qdot_true: np.ndarray | None = None, diag: bool = True, defer: bool = False
@@ -43,7 +49,9 @@ class AgentNode:
         out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods, defer_update=defer)
         compute_s = time.perf_counter() - start
         # Our own arrays, fresh from the step: no need for __post_init__'s normalisation.
-        torque = TorqueMsg._trusted(msg.seq, out.tau, compute_s, out.qdot_hat, out.q_d)
+        ahead = None if self.horizon is None else self.horizon.ahead(msg.seq)
+        stride = 0 if self.horizon is None else self.horizon.stride
+        torque = TorqueMsg._trusted(msg.seq, out.tau, compute_s, out.qdot_hat, out.q_d, ahead, stride)
         if not diag:
             return torque, None
         return torque, DiagMsg(

@@ -35,6 +35,7 @@ import gc
 import os
 import sys
 import threading
+import time
 from typing import TYPE_CHECKING
 
 import zenoh
@@ -103,7 +104,8 @@ class AgentProcess(RunMember):
     ):
         super().__init__(run)
         self.robot = robot
-        self.node = AgentNode(own_part(scenario, robot), robot)
+        # Real time: the plant may have to go on without us for a while (agents.feedforward).
+        self.node = AgentNode(own_part(scenario, robot), robot, horizon=latest_only)
         self.n = self.node.n
         self.keys = agent_keys(run, robot)
         self.rejects = RejectCounter()
@@ -116,9 +118,10 @@ class AgentProcess(RunMember):
         self.guard = SequenceGuard(self.state_key, max_gap=1000 if latest_only else 1)
         self.steps = 0
         self.skipped = 0
+        self.cpu_at_first_state: float | None = None  # time.process_time() [s]
         block = zenoh.CongestionControl.BLOCK
         self._pid = serve_pid(session, run, robot, os.getpid())
-        self._rejects_q = serve_rejects(session, run, robot, self.rejects)
+        self._rejects_q = serve_rejects(session, run, robot, self.rejects, self.loop_cpu)
         self.tau_pub = session.declare_publisher(
             bus.publishes[keys.TORQUE][robot], congestion_control=block, express=True
         )
@@ -134,6 +137,13 @@ class AgentProcess(RunMember):
             session.liveliness().declare_subscriber(plant_key, self.on_plant, history=True),
         ]
         self.token = session.liveliness().declare_token(bus.holds[keys.ALIVE][robot])
+
+    def loop_cpu(self) -> tuple[float | None, int | None]:
+        """This process's CPU [s] (every thread, Zenoh's included) since its first state,
+        and the states answered since, for metrics.json's "cpu_us_per_step"."""
+        if self.cpu_at_first_state is None:
+            return None, None
+        return max(0.0, time.process_time() - self.cpu_at_first_state), self.steps
 
     def finish(self, status: int, message: str) -> None:
         first = not self.done.is_set()
@@ -162,6 +172,8 @@ class AgentProcess(RunMember):
         return self.status
 
     def _on_state(self, sample) -> None:
+        if self.cpu_at_first_state is None:
+            self.cpu_at_first_state = time.process_time()
         try:
             if str(sample.key_expr) != self.state_key:
                 raise BusSchemaError(str(sample.key_expr), "wrong_key", f"expected {self.state_key!r}")

@@ -26,6 +26,7 @@ import numpy as np
 
 from .base import SCHEMA_VERSION, Message
 from .codec import WIRE_ARRAYS, ArrayFormat, pack_map, read_float, read_seq, read_str, unpack_map
+from .errors import BusSchemaError
 from .monitoring import DiagMsg, RobotTruth, TruthMsg
 
 __all__ = [
@@ -33,6 +34,9 @@ __all__ = [
     "DiagMsg", "EndMsg", "RobotTruth", "StateMsg", "TorqueMsg", "TruthMsg",
 ]  # fmt: skip
 
+#: Most samples of a TorqueMsg's horizon, and the longest stride between two [periods].
+MAX_AHEAD_SAMPLES = 64
+MAX_AHEAD_STRIDE = 100
 #: Allowed values of :attr:`EndMsg.reason`.
 END_REASONS = ("complete", "fault", "stopped")
 
@@ -107,9 +111,15 @@ class TorqueMsg(Message):
     step. They ride in the torque so that one message per robot and step is all the plant
     waits for; the full DiagMsg goes to the dashboard at its own, lower rate (issue 10).
 
+    ``ahead`` is the real-time agent's horizon (:mod:`agents.feedforward`): row i is the change
+    of its feedforward torque from step seq to step seq + (i + 1) ahead_stride [N·m]. The plant
+    applies it if the agent falls silent (:mod:`plant.zero_order_hold`); lockstep agents omit it.
+
     Wire map: ``{"v": 1, "k": seq, "tau": bin<f8[n]>, "c": compute_s}``, plus
     ``"qh": bin<f8[n]>`` and ``"qd": bin<f8[n]>`` when given (optional entries: older
-    senders omit them, and the receiver then records NaN).
+    senders omit them, and the receiver then records NaN), and ``"ah": bin<f8[H n]>`` (rows
+    one after the other, 1 <= H <= MAX_AHEAD_SAMPLES) with ``"as": ahead_stride`` (an int
+    1 .. MAX_AHEAD_STRIDE) when there is a horizon.
     """
 
     seq: int
@@ -117,6 +127,8 @@ class TorqueMsg(Message):
     compute_s: float
     qdot_hat: np.ndarray | None = None
     q_d: np.ndarray | None = None
+    ahead: np.ndarray | None = None
+    ahead_stride: int = 0
 
     def __post_init__(self) -> None:
         self._seq()
@@ -125,6 +137,13 @@ class TorqueMsg(Message):
         for name in ("qdot_hat", "q_d"):
             if getattr(self, name) is not None:
                 self._vec(name, n)
+        if self.ahead is not None:
+            a = np.asarray(self.ahead, dtype=np.float64)
+            if a.ndim != 2 or a.shape[1] != n or not 1 <= a.shape[0] <= MAX_AHEAD_SAMPLES:
+                raise ValueError(f"TorqueMsg.ahead must have shape (H, {n}), 1 <= H <= {MAX_AHEAD_SAMPLES}")
+            if type(self.ahead_stride) is not int or not 1 <= self.ahead_stride <= MAX_AHEAD_STRIDE:
+                raise ValueError(f"TorqueMsg.ahead_stride must be an int 1 .. {MAX_AHEAD_STRIDE}")
+            object.__setattr__(self, "ahead", a)
 
     def encode(self) -> bytes:
         """Payload bytes of this message."""
@@ -134,6 +153,9 @@ class TorqueMsg(Message):
             m["qh"] = pack(self.qdot_hat)
         if self.q_d is not None:
             m["qd"] = pack(self.q_d)
+        if self.ahead is not None:
+            m["ah"] = pack(self.ahead)
+            m["as"] = self.ahead_stride
         return pack_map(m)
 
     @classmethod
@@ -143,13 +165,33 @@ class TorqueMsg(Message):
         read = WIRE_ARRAYS.read
         tau = read(m, key, "tau", "tau", n)
         n = len(tau)  # the optional arrays must match tau
+        ahead, stride = _read_ahead(m, key, n) if "ah" in m else (None, 0)
         return cls._trusted(
             read_seq(m, key),
             tau,
             read_float(m, key, "c", "compute_s"),
             read(m, key, "qh", "qdot_hat", n) if "qh" in m else None,
             read(m, key, "qd", "q_d", n) if "qd" in m else None,
+            ahead,
+            stride,
         )
+
+
+def _read_ahead(m: dict, key: str, n: int) -> tuple[np.ndarray, int]:
+    """TorqueMsg's horizon: (H, n) rows and their stride, checked as every array is."""
+    flat = WIRE_ARRAYS.read(m, key, "ah", "ahead", None)
+    if len(flat) % n or not 1 <= len(flat) // n <= MAX_AHEAD_SAMPLES:
+        raise BusSchemaError(
+            key,
+            "shape",
+            f"'ah' (ahead) has {len(flat)} entries, expected H x {n}, 1 <= H <= {MAX_AHEAD_SAMPLES}",
+        )
+    stride = m.get("as")
+    if type(stride) is not int or not 1 <= stride <= MAX_AHEAD_STRIDE:
+        raise BusSchemaError(
+            key, "bad_type", f"'as' (ahead_stride) is {stride!r}, expected an int 1 .. {MAX_AHEAD_STRIDE}"
+        )
+    return flat.reshape(-1, n), stride
 
 
 @dataclass(frozen=True, eq=False, slots=True)

@@ -40,7 +40,7 @@ from coop.errors import CoopError, SimulationError
 from coop.options import PlantOptions
 from coop.results.faults import fault_record
 from coop.results.rundir import default_out_dir
-from coop.results.summary import finish, stop_steps, summarize
+from coop.results.summary import cpu_us_per_step, finish, stop_steps, summarize
 from coop.runtime import cpu_latency, rt_priority
 from coop.runtime.liveliness import Liveliness, sigterm_as_interrupt
 from coop.runtime.queries import query_pid, query_rejects
@@ -106,6 +106,7 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
             truth_every=options.truth_every,
             object_pose=loop.plant.object_pose,
             net=net,
+            plant_slip=options.plant_slip,
         )
         running = [False]
 
@@ -138,6 +139,7 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
         # Everything built so far lives to the end of the run: out of the collector's sight,
         # so that its full collections stay short (they walk only what the loop allocates).
         gc.freeze()
+        cpu_start = time.process_time()  # every thread of this process, Zenoh's included
         try:
             loop.run(exchange, steps=steps)
         except ExchangeFault as error:
@@ -172,10 +174,11 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
         except KeyboardInterrupt:
             reason, status = "stopped", 130
         wall_s = time.perf_counter() - start
+        loop_cpu_s = time.process_time() - cpu_start
         running[0] = False
         exchange.close()
         k_last = max(exchange.k, 0)
-        agent_rejects = {r: query_rejects(session, run, r) for r in scenario.robot_names}
+        agent_replies = {r: query_rejects(session, run, r) for r in scenario.robot_names}
         end = EndMsg(
             seq=k_last, sim_time_s=k_last * T, reason=reason, detail=faults[0]["detail"] if faults else ""
         )
@@ -203,8 +206,13 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
                 **exchange.timing_metrics(),
             },
         )
+        periods = k_last + 1
+        cpu = {keys.PLANT_ROLE: cpu_us_per_step(loop_cpu_s, periods)}
         for r in scenario.robot_names:
-            metrics["robots"][r]["agent_bus_rejects"] = agent_rejects[r]
+            reply = agent_replies[r]
+            metrics["robots"][r]["agent_bus_rejects"] = reply.counts if reply is not None else None
+            cpu[r] = cpu_us_per_step(reply.loop_cpu_s if reply is not None else None, periods)
+        metrics["cpu_us_per_step"] = cpu
         finish(out, scenario, truth, metrics)
         # Keep the router up until the others got the end (they drop their tokens).
         live.wait_for(lambda roles, seen: roles <= {keys.PLANT_ROLE}, LINGER_S)

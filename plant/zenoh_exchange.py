@@ -92,6 +92,8 @@ class ZenohExchange:
         truth_every: publish a TruthMsg every this many steps (0: never) [steps].
         object_pose: callable returning the object's (pos [m], quat wxyz), for the TruthMsg.
         net: :class:`coop.runtime.netfault.NetFaults` to inject on the state and truth puts, or None.
+        plant_slip: realtime: ``"pause"`` (a plant that wakes more than a period late pauses
+            the simulated world) or ``"catch-up"`` (strict wall clock), :mod:`plant.period_clock`.
     """
 
     def __init__(
@@ -108,6 +110,7 @@ class ZenohExchange:
         object_pose=None,
         silence_s: float = SILENCE_S,
         net=None,
+        plant_slip: str = "pause",
     ):
         self._object_pose = object_pose
         self.run, self.scenario, self.n, self.mode = run, scenario, n, mode
@@ -140,7 +143,9 @@ class ZenohExchange:
             self.subs[r] = session.declare_subscriber(key)  # FIFO channel, drained in _collect
             self._wakes[r] = session.declare_publisher(key, allowed_destination=local)
         self._waiting_since: float | None = None  # perf_counter when the wait began
-        self.clock = PeriodClock(self.T, self.deadline_s, time.perf_counter, time.sleep)  # real time
+        self.plant_slip = plant_slip
+        pause = plant_slip == "pause"
+        self.clock = PeriodClock(self.T, self.deadline_s, time.perf_counter, time.sleep, pause)  # real time
         self._closed = threading.Event()
         if mode == "lockstep":
             threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
@@ -178,7 +183,14 @@ class ZenohExchange:
         TruthMsg while the agents compute, then collect the torques."""
         k = next(iter(states.values())).seq
         self.k = k
-        now = self.clock.period_start(k) if self.realtime else time.perf_counter()
+        if self.realtime:
+            slip_s = self.clock.slip_s
+            now = self.clock.period_start(k)
+            if self.clock.pause and self.clock.slip_s > slip_s:
+                # The world paused: the agents' silence during the plant's own stall is none.
+                self.hold.paused(self.clock.slip_s - slip_s)
+        else:
+            now = time.perf_counter()
         self.sent_at[k] = now
         self.sent_at.pop(k - 1000, None)  # keep a second of history for late replies
         for r in self.names:
@@ -318,6 +330,11 @@ class ZenohExchange:
                 "deadline_s": self.deadline_s,
             }
             out["period_start_late_us"] = _percentiles_us(self.clock.start_late_s)
+            out["plant_slip"] = {  # type: ignore[assignment]
+                "count": self.clock.slips,
+                "total_s": self.clock.slip_s,
+                "mode": self.plant_slip,
+            }
         out["bus_rejects"] = self.rejects.as_dict()  # type: ignore[assignment]
         out["plant_wait_s"] = self.wait_s  # type: ignore[assignment]
         return out

@@ -1,7 +1,12 @@
-"""Real time's zero-order hold: the torque each robot gets at a deadline its agent missed.
+"""Real time's hold: the torque each robot gets at a deadline its agent missed.
 
 At the deadline of step k, a robot whose torque k is not in keeps its newest valid torque
-(zero before the first one: no torque rather than a guess), and the miss is counted. A torque
+(zero before the first one: no torque rather than a guess), and the miss is counted. If that
+torque came with a horizon (a real-time agent's, :mod:`agents.feedforward`), the plant adds
+the feedforward's change since the torque's step: the agent's feedback part is held, its
+feedforward follows the desired path, which is what the agent itself would have sent had it
+tracked perfectly. It is still only what the agent sent; past the horizon the last sample
+holds, and past ``silence_s`` the plant brakes (below). A torque
 of an earlier step that arrives late is counted as late and held from then on if it is the
 newest. An agent from which no valid torque at all (late ones included) arrived for
 ``silence_s`` (``first_reply_s`` before its first) is frozen: :class:`ExchangeFault` of kind
@@ -18,6 +23,18 @@ import numpy as np
 
 from bus_schema import TorqueMsg
 from plant.exchange import ExchangeFault
+
+
+def ahead_change(ahead: np.ndarray, stride: int, j: int) -> np.ndarray:
+    """The feedforward's change j periods after the held torque's step [N m], linear between
+    the horizon's samples (row i at (i + 1) stride periods, and 0 at 0); past the horizon, its
+    last row."""
+    x = j / stride
+    i = int(x)
+    if i >= len(ahead):
+        return ahead[-1]
+    before = ahead[i - 1] if i > 0 else 0.0
+    return before + (x - i) * (ahead[i] - before)
 
 
 class ZeroOrderHold:
@@ -43,6 +60,12 @@ class ZeroOrderHold:
     def heard_from(self, robot: str, arrived_s: float) -> None:
         """A valid torque of ``robot``, of any step, arrived at ``arrived_s``."""
         self.heard[robot] = arrived_s
+
+    def paused(self, seconds: float) -> None:
+        """The plant's world stood still for ``seconds`` (its own stall, :mod:`plant.period_clock`):
+        that wall time is no agent's silence."""
+        for robot in self.heard:
+            self.heard[robot] += seconds
 
     def in_time(self, robot: str, torque: TorqueMsg) -> TorqueMsg:
         """Torque k came by its deadline: it is applied and held."""
@@ -71,6 +94,9 @@ class ZeroOrderHold:
             )
         held = self.held.get(robot)
         if held is not None:
-            return held
+            if held.ahead is None:
+                return held
+            tau = held.tau + ahead_change(held.ahead, held.ahead_stride, k - held.seq)
+            return TorqueMsg._trusted(held.seq, tau, 0.0, held.qdot_hat, held.q_d, None, 0)
         # Not held: a late first reply (seq 0 too) replaces it when it comes.
         return TorqueMsg(seq=k, tau=np.zeros(self.n[robot]), compute_s=0.0)

@@ -170,7 +170,7 @@ def test_zero_torque_before_the_first_valid_reply(clock):
 
     def script(robot, k):
         if k == 1:
-            return [(ON_TIME, TorqueMsg._trusted(1, np.full(N, np.nan), 0.0, None, None))]
+            return [(ON_TIME, TorqueMsg._trusted(1, np.full(N, np.nan), 0.0, None, None, None, 0))]
         return [(ON_TIME, tau_of(k))] if k >= 2 else []
 
     ex = make_exchange(clock, script)

@@ -1,0 +1,80 @@
+"""The law (11) along the desired path: the torque a perfectly tracking finger would need.
+
+On the desired path, q = q_d and the estimates are exact, so qdot_o = qdot_r = qdot_d and
+qddot_r_hat = qddot_d (the errors in (5), (7) and (8) vanish), and the law (11) reduces to its
+feedforward
+
+    tau_ff(t) = H(q_d) qddot_d + C(q_d, qdot_d) qdot_d + D qdot_d + g(q_d)
+                - J_phi^T(q_d) lambda_d + J^T(q_d) f_td                          [N m]
+
+(the K_R term is zero; J_phi and the f_td term only in contact, as in :mod:`agents.law`). It is
+a pure function of time, like everything in :mod:`agents.time_part`, so it is tabulated once on
+the timeline's grid t_k = k T.
+
+What it is for: the horizon that a real-time agent sends with each torque. With torque k
+it sends tau_ff(t_{k + i s}) - tau_ff(t_k) for i = 1 .. H (stride s periods): the change of
+the feedforward over the next H s periods. If the agent then falls silent (its host stalls
+it), the plant applies the last torque plus that change (:mod:`plant.zero_order_hold`):
+the feedback part of torque k held, the feedforward moving on with the path. The plant
+still only applies what the agent sent.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from agents.batch_kinematics import BatchKinematics, NotASerialRevoluteChain
+
+if TYPE_CHECKING:
+    from agents.controller import ControllerObserver
+
+#: Periods between two samples of the horizon [periods].
+AHEAD_STRIDE = 10
+#: Samples of the horizon: with the stride, 260 ms ahead, beyond the plant's 250 ms silence
+#: bound (plant.zenoh_exchange.SILENCE_S), after which it brakes.
+AHEAD_SAMPLES = 26
+
+
+def feedforward_table(controller: ControllerObserver) -> np.ndarray:
+    """tau_ff(t_k) for k = 0 .. n_steps, (n_steps + 1, n) [N m], from the controller's own
+    tables (its model, with its model error: what the agent believes)."""
+    parts, model, face = controller.time_parts, controller.model, controller.face
+    q_d, qdot_d, qddot_d = parts.q_d, parts.qdot_d, parts.qddot_d
+    tau = np.array([model.inverse_dynamics(q_d[k], qdot_d[k], qddot_d[k]) for k in range(len(q_d))])
+    contact = np.flatnonzero(parts.timeline.constrained)
+    if contact.size:
+        try:
+            _, J = BatchKinematics(model).tip_jacobian(q_d[contact])
+        except NotASerialRevoluteChain:
+            J = np.array([model.tip_jacobian(q_d[k])[1] for k in contact])
+        # -J_phi^T lambda_d = J^T n lambda_d (agents.law), plus J^T f_td where asked for
+        f = face.normal[None, :] * parts.lambda_d[contact]
+        f_t = controller._f_t
+        if f_t is not None:
+            f = f + f_t[contact]
+        tau[contact] += np.einsum("kij,ki->kj", J, f)
+    return tau
+
+
+class Horizon:
+    """The feedforward's change over the next periods, from step k: what goes with torque k.
+
+    Args:
+        table: tau_ff on the grid, (N + 1, n) [N m] (:func:`feedforward_table`).
+        stride: periods between two samples.
+        samples: samples H.
+    """
+
+    def __init__(self, table: np.ndarray, stride: int = AHEAD_STRIDE, samples: int = AHEAD_SAMPLES):
+        self.table, self.stride, self.samples = table, int(stride), int(samples)
+        self._offsets = self.stride * np.arange(1, self.samples + 1)
+        self._last = len(table) - 1
+
+    def ahead(self, k: int) -> np.ndarray:
+        """tau_ff(t_{k + i s}) - tau_ff(t_k), i = 1 .. H, (H, n) [N m]; past the end of the
+        run the last row holds (the finger stays where the path ends)."""
+        k = min(max(k, 0), self._last)
+        rows = np.minimum(k + self._offsets, self._last)
+        return self.table[rows] - self.table[k]
