@@ -121,7 +121,7 @@ def make_ca(common_name: str = "coop run CA"):
     from cryptography.hazmat.primitives.asymmetric import ec
 
     key = ec.generate_private_key(ec.SECP256R1())
-    now = datetime.datetime.now(datetime.timezone.utc)
+    now = datetime.datetime.now(datetime.UTC)
     name = _name(common_name)
     cert = (
         x509.CertificateBuilder()
@@ -161,7 +161,7 @@ def make_server_cert(ca_cert, ca_key, hosts, common_name: str = "coop plant rout
 
     hosts = check_hosts(hosts)
     key = ec.generate_private_key(ec.SECP256R1())
-    now = datetime.datetime.now(datetime.timezone.utc)
+    now = datetime.datetime.now(datetime.UTC)
     cert = (
         x509.CertificateBuilder()
         .subject_name(_name(common_name))

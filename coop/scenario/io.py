@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import math
 import re
+import tomllib
 from dataclasses import fields, is_dataclass
 from pathlib import Path
 from typing import Any, get_type_hints
 
 import numpy as np
-import tomllib
 
 from coop.errors import ConfigError
 from coop.scenario import checks, object_geometry

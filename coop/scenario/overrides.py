@@ -7,9 +7,8 @@ so a value changed on the command line is checked exactly like the file's.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import tomllib
+from dataclasses import dataclass
 
 from coop.errors import ConfigError
 from coop.scenario.io import load_scenario, with_overrides

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import tomllib
 
 import numpy as np
 import pytest
-import tomllib
 
 from agents.controller import ControllerObserver
 from agents.law import control_torque, tangential_feedforward

@@ -3,11 +3,11 @@
 import copy
 import dataclasses
 import math
+import tomllib
 
 import numpy as np
 import pytest
 import tomli_w
-import tomllib
 from hypothesis import given
 from hypothesis import strategies as st
 

@@ -1,9 +1,10 @@
 """coop/scenario.py: the optional fields of the delay and mismatch studies, their defaults and
 their one-sentence errors (torque_delay_periods; robots[i].model_error)."""
 
+import tomllib
+
 import pytest
 import tomli_w
-import tomllib
 
 from coop.errors import ConfigError
 from coop.scenario import ModelError, load_scenario, scenario_from_dict, scenario_to_dict, with_overrides
