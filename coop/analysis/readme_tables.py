@@ -3,15 +3,18 @@
 A table of the README sits between ``<!-- table:NAME -->`` and ``<!-- /table:NAME -->``; its
 rows and columns are chosen from ``studies/STUDY/table.csv`` (written by ``coop study STUDY``)
 by :data:`README_TABLES`. ``coop study STUDY`` rewrites the README's tables of that study
-(the README next to STUDIES.md); by hand, after editing a table.csv or this module:
+(the README next to STUDIES.md). The timing table (``<!-- table:timings -->``) is made from
+``benchmarks/timings.json``: measured wall times, each with its date, commit and BENCHMARKS.md
+section (:func:`render_timings`). By hand, after editing a table.csv, timings.json or this module:
 
-    python -m coop.analysis.readme_tables            # rewrite README.md from studies/
+    python -m coop.analysis.readme_tables            # rewrite README.md from studies/ and timings.json
     python -m coop.analysis.readme_tables --check    # exit 1 if README.md differs (tests do this)
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import re
 import sys
 from dataclasses import dataclass
@@ -67,8 +70,50 @@ def render(name: str, studies_dir: Path) -> str:
     return "\n".join(lines) + "\n"
 
 
-def updated(text: str, studies_dir: Path, study: str | None = None) -> str:
-    """``text`` (a README) with its marked tables rewritten (only those of ``study`` if given)."""
+#: The marker name of the timing table, and its file in the checkout.
+TIMINGS = "timings"
+TIMINGS_FILE = Path("benchmarks") / "timings.json"
+_TIMING_KEYS = ("command", "what", "wall_s", "note", "date", "commit")
+
+
+def _seconds(wall: float | list[float]) -> str:
+    """``97.0`` -> ``97.0 s``; ``[14.1, 16.1]`` -> ``14.1-16.1 s``; from 10 min on also in
+    minutes: ``755`` -> ``755 s = 12.6 min``."""
+    values = wall if isinstance(wall, list) else [wall]
+    text = "-".join(str(v) for v in values) + " s"
+    if min(values) >= 600:
+        text += " = " + "-".join(f"{v / 60:.1f}" for v in values) + " min"
+    return text
+
+
+def render_timings(path: Path) -> str:
+    """The README's timing table from ``path`` (benchmarks/timings.json): one row per command,
+    its wall time on the 2-core machine, the date and the commit it was measured at."""
+    path = Path(path)
+    rows = json.loads(path.read_text())["rows"]
+    lines = ["| command | what it runs | wall time, 2 cores | date | commit |", "|---|---|---|---|---|"]
+    for i, row in enumerate(rows):
+        missing = [k for k in _TIMING_KEYS if k not in row]
+        if missing:
+            raise ConfigError(f"{path} row {i}", row.get("command", "?"), f"give {', '.join(missing)}")
+        if not re.fullmatch(r"\d{4}-\d{2}-\d{2}", row["date"]):
+            raise ConfigError(f"{path} row {i} date", row["date"], "give YYYY-MM-DD")
+        wall = f"{_seconds(row['wall_s'])} ({row['note']})" if row["note"] else _seconds(row["wall_s"])
+        lines.append(f"| `{row['command']}` | {row['what']} | {wall} | {row['date']} | {row['commit']} |")
+    return "\n".join(lines) + "\n"
+
+
+def _replace(text: str, name: str, table: str) -> str:
+    start, end = f"<!-- table:{name} -->", f"<!-- /table:{name} -->"
+    pattern = re.compile(re.escape(start) + r"\n.*?" + re.escape(end), re.S)
+    return pattern.sub(lambda _: f"{start}\n{table}{end}", text)
+
+
+def updated(text: str, studies_dir: Path, study: str | None = None, timings: Path | None = None) -> str:
+    """``text`` (a README) with its marked tables rewritten (only those of ``study`` if given),
+    and its timing table from ``timings`` if given."""
+    if timings is not None and f"<!-- table:{TIMINGS} -->" in text:
+        text = _replace(text, TIMINGS, render_timings(timings))
     for name, spec in README_TABLES.items():
         if study is not None and spec.study != study:
             continue
@@ -81,13 +126,15 @@ def updated(text: str, studies_dir: Path, study: str | None = None) -> str:
     return text
 
 
-def update_readme(readme: Path, studies_dir: Path, study: str | None = None) -> bool:
+def update_readme(
+    readme: Path, studies_dir: Path, study: str | None = None, timings: Path | None = None
+) -> bool:
     """Rewrite the marked tables of ``readme``; True if it changed."""
     readme = Path(readme)
     if not readme.is_file():
         return False
     old = readme.read_text()
-    new = updated(old, studies_dir, study)
+    new = updated(old, studies_dir, study, timings)
     if new != old:
         readme.write_text(new)
     return new != old
@@ -96,16 +143,18 @@ def update_readme(readme: Path, studies_dir: Path, study: str | None = None) -> 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     root = Path(__file__).resolve().parents[2]  # coop/analysis/ -> the checkout
-    readme, studies = root / "README.md", root / "studies"
+    readme, studies, timings = root / "README.md", root / "studies", root / TIMINGS_FILE
     if "--check" in argv:
-        if updated(readme.read_text(), studies) != readme.read_text():
+        if updated(readme.read_text(), studies, timings=timings) != readme.read_text():
             print(
-                f"{readme}: its tables differ from {studies}; run python -m coop.analysis.readme_tables",
+                f"{readme}: its tables differ from {studies} or {timings};"
+                " run python -m coop.analysis.readme_tables",
                 file=sys.stderr,
             )
             return 1
         return 0
-    print(f"{readme}: {'rewritten' if update_readme(readme, studies) else 'already up to date'}")
+    changed = update_readme(readme, studies, timings=timings)
+    print(f"{readme}: {'rewritten' if changed else 'already up to date'}")
     return 0
 
 

@@ -1,15 +1,27 @@
 """The README's tables of figures are the studies' outputs (coop/analysis/readme_tables.py), not copies
-made by hand: the committed README matches studies/*/table.csv, and the rewrite replaces
-exactly the marked section."""
+made by hand: the committed README matches studies/*/table.csv and its timing table
+benchmarks/timings.json, and the rewrite replaces exactly the marked section."""
 
 from __future__ import annotations
 
+import json
+import re
 import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
 
-from coop.analysis.readme_tables import README_TABLES, main, render, update_readme, updated
+from coop.analysis.readme_tables import (
+    README_TABLES,
+    TIMINGS,
+    TIMINGS_FILE,
+    main,
+    render,
+    render_timings,
+    update_readme,
+    updated,
+)
 from coop.errors import ConfigError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -57,3 +69,51 @@ def test_the_rewrite_replaces_only_the_marked_section(tmp_path):
     )
     with pytest.raises(ConfigError, match="oracle / ideal"):
         update_readme(readme, studies)
+
+
+def test_the_readme_timing_table_matches_the_timings_file():
+    text = (REPO / "README.md").read_text()
+    timings = REPO / TIMINGS_FILE
+    assert text.count(f"<!-- table:{TIMINGS} -->") == 1
+    assert f"<!-- table:{TIMINGS} -->\n{render_timings(timings)}<!-- /table:{TIMINGS} -->" in text
+    assert updated(text, REPO / "studies", timings=timings) == text
+
+
+def test_every_timing_is_dated_and_recorded_in_benchmarks_md():
+    rows = json.loads((REPO / TIMINGS_FILE).read_text())["rows"]
+    headings = {line.lstrip("#").strip() for line in (REPO / "BENCHMARKS.md").read_text().splitlines()}
+    commits = subprocess.run(
+        ["git", "-C", str(REPO), "log", "--format=%h %ad", "--date=short"], capture_output=True, text=True
+    )
+    for row in rows:
+        assert re.fullmatch(r"\d{4}-\d{2}-\d{2}", row["date"]), row
+        assert row["section"] in headings, f"{row['section']!r} is not a heading of BENCHMARKS.md"
+        if commits.returncode == 0 and commits.stdout:  # a checkout with its history
+            dated = dict(line.split() for line in commits.stdout.splitlines())
+            full = [h for h in dated if h.startswith(row["commit"])]
+            assert full, f"{row['commit']} is not a commit of this history"
+            assert dated[full[0]] <= row["date"], row  # measured at or after the commit
+
+
+def test_the_timing_rewrite_replaces_only_its_section(tmp_path):
+    timings = tmp_path / "timings.json"
+    row = {
+        "command": "coop run",
+        "what": "x",
+        "wall_s": 97.0,
+        "note": "",
+        "date": "2026-12-17",
+        "commit": "abc",
+    }
+    timings.write_text(json.dumps({"rows": [row, {**row, "wall_s": [700, 760], "note": "n"}]}))
+    readme = tmp_path / "README.md"
+    readme.write_text("a\n<!-- table:timings -->\nstale\n<!-- /table:timings -->\nb\n")
+    assert update_readme(readme, tmp_path / "studies", timings=timings) is True
+    text = readme.read_text()
+    assert "| `coop run` | x | 97.0 s | 2026-12-17 | abc |" in text
+    assert "| 700-760 s = 11.7-12.7 min (n) |" in text
+    assert text.startswith("a\n<!-- table:timings -->\n| command |") and text.endswith("-->\nb\n")
+    assert "stale" not in text and update_readme(readme, tmp_path / "studies", timings=timings) is False
+    timings.write_text(json.dumps({"rows": [{**row, "date": "yesterday"}]}))
+    with pytest.raises(ConfigError, match="YYYY-MM-DD"):
+        update_readme(readme, tmp_path / "studies", timings=timings)
