@@ -16,7 +16,7 @@ Variants (all but the handler settings are the project's own, from :mod:`coop.ru
 - ``--client callback|recv``: the clients answer from a Python callback or from ``recv()``.
 - ``--tuned``: what the roles of ``coop run`` use: express publishers, fewer runtime threads
   (:data:`coop.runtime.session.LATENCY_RUNTIME`), the CPUs kept out of deep idle states
-  (:mod:`coop.runtime.cpu_latency`) and, since session 7, SCHED_FIFO at the roles' default
+  (:mod:`coop.runtime.cpu_latency`) and, since a031867 (2026-12-17), SCHED_FIFO at the roles' default
   priority (:mod:`coop.runtime.rt_priority`; normal scheduling where it is refused);
   ``--low-latency`` adds Zenoh's low-latency transport, which the roles leave off (see
   :func:`coop.runtime.session.make_config`).

@@ -6,7 +6,7 @@ A recording stream saved to a temporary .rrd, 10 rows a call (one 0.1 s flush of
 truth samples), 2000 calls each after 200 warm-up calls, wall time per call [µs]. The
 dashboard makes 33 such calls a flush for two robots (dashboards/series.py and scene3d.py):
 9 Scalars and 2 Arrows3D per robot, and 11 Transform3D geom poses (as quaternions since
-session 7, the arms' bases no longer among them: the matrix row is there to compare).
+f302807 and 9645458, 2026-12-17, the arms' bases no longer among them: the matrix row is there to compare).
 "Scalars, 3 series" is one entity holding three series: a call costs the same whatever its
 width.
 """

@@ -3,10 +3,10 @@
 The messages are handed over as they are, the very StateMsg and TorqueMsg objects the bus
 would encode: the codec is lossless (float64 arrays as their bytes, floats as msgpack
 doubles), so the bytes would decode to the same values, and tests/system/test_determinism.py
-checks that truth.npz is bit-identical to a Zenoh run's. Skipping the encode-decode round trip
-took about 10 % off the in-process step (BENCHMARKS.md, session 6); the schema's checks are the
-bus's business, and tests/unit/test_bus_schema_messages.py covers them. The measurement an
-agent gets is read-only, as a decoded one is. Only the oracle velocity variant needs something
+checks that truth.npz is bit-identical to a Zenoh run's. Skipping the encode-decode round trip took about 10 %
+off the in-process step (BENCHMARKS.md, "2026-12-15 and 2026-12-16: in process without the codec; ..."); the
+schema's checks are the bus's business, and tests/unit/test_bus_schema_messages.py covers them. The
+measurement an agent gets is read-only, as a decoded one is. Only the oracle velocity variant needs something
 the bus never carries (the true joint velocity), and it exists only here.
 
 A non-finite torque from an agent (a diverged closed loop) raises

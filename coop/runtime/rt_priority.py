@@ -11,8 +11,8 @@ some CPU if a loop ever spins.
 
 In ``--mode realtime`` it keeps the deadlines. In lockstep it changes no number (the truth is
 bit-identical whatever the scheduling) but every wake-up of the step's chain comes at once: the
-short scenario's loop took 0.76 of the time with it, 5 pairs (BENCHMARKS.md, session 7), so it is
-the default there too.
+short scenario's loop took 0.76 of the time with it, 5 pairs (BENCHMARKS.md, "2026-12-17: the
+live view from t = 0, and SCHED_FIFO in lockstep"), so it is the default there too.
 
 Without the right (root, or CAP_SYS_NICE, or an rtprio limit), the role runs with normal
 scheduling. In real time, or when ``--rt-priority`` was given, it says so in one line: lateness is

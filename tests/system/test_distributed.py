@@ -173,7 +173,7 @@ def test_the_plant_awaits_a_late_dashboard(tmp_path):
 def test_agent_exits_within_a_second_when_the_plant_dies(tmp_path):
     run, port = keys.new_run_id(), free_port()
     # The paper's first 30 s (about 15 s over the bus): still under way when the plant dies
-    # (the short scenario's 6 s may be over by then: about 3 s over the bus, session 5).
+    # (the short scenario's 6 s may be over by then: 3-5 s over the bus, BENCHMARKS.md, "Current figures").
     longer = ("--scenario", "paper", "--duration", "30")
     plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *longer))
     agents = [coop(*role_args(run, port, "agent", "--robot", r, *longer)) for r in ROBOTS]
@@ -237,15 +237,15 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     assert miss["ratio"] == pytest.approx(miss["count"] / (m["steps"] * len(ROBOTS)))
     # Every late reply was a miss first (counted when it came in, after its deadline).
     assert all(0 <= miss["late"][r] <= miss["per_robot"][r] for r in ROBOTS), miss
-    # Measured 0.2 % and 2.3 % (two runs, 6 and 68 of 3000 replies), and 18.3 % in session 7's
-    # CI on a host at load 5: a wall-clock figure on shared cores, so the bound is loose; it
-    # guards against a systematic loss, e.g. agents that answer every state too late (about
-    # 100 %), or a hold that never takes the newest reply.
+    # Measured 0.2 % and 2.3 % (two runs, 6 and 68 of 3000 replies), and 18.3 % in the CI run of e8b8718
+    # (2026-12-17) on a host at load 5: a wall-clock figure on shared cores, so the bound is loose; it guards
+    # against a systematic loss, e.g. agents that answer every state too late (about 100 %), or a hold that
+    # never takes the newest reply.
     assert miss["ratio"] < 0.5, miss
-    # Measured p50 826 us, p99 4149 us, max 6666 us (session 7, the suite running on a loaded
-    # host): the tail is the host's, so only the median is bounded, by the deadline (2000 us)
-    # plus the plant's poll: most torques come in by it. A round trip with an agent's step
-    # cannot take under 100 us (lockstep: about 400 us, BENCHMARKS.md).
+    # Measured p50 826 us, p99 4149 us, max 6666 us (2026-12-17, e8b8718, the suite running on a loaded host):
+    # the tail is the host's, so only the median is bounded, by the deadline (2000 us) plus the plant's poll:
+    # most torques come in by it. A round trip with an agent's step cannot take under 100 us (lockstep: about
+    # 400 us, BENCHMARKS.md).
     lat = m["latency_us"]
     assert 100 < lat["p50"] < 2000 + 300, lat
     assert lat["p50"] <= lat["p99"] <= lat["max"], lat

@@ -88,7 +88,8 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
 def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_path):
     out = tmp_path / "run"
     # The paper's first 30 s (about 15 s over the bus): still under way when the agent is
-    # killed, where the short scenario may already be over (about 3 s over the bus, session 5).
+    # killed, where the short scenario may already be over (3-5 s over the bus, BENCHMARKS.md,
+    # "Current figures").
     launcher = coop(
         "run", "--scenario", "paper", "--duration", "30", "--out", str(out), "--no-progress", "--no-dashboard"
     )

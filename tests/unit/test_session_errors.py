@@ -39,7 +39,7 @@ def test_tls_advice_wins_over_the_timeout_advice():
 
 
 def test_a_signal_during_the_wait_to_connect_is_not_taken_for_a_zenoh_error():
-    """Session 8's CI run: SIGTERM reached the launcher while its session waited for a plant
+    """The CI run of 8dc93b1 (2026-12-17): SIGTERM reached the launcher while its session waited for a plant
     slow to listen. The handler ran at the first bytecode after ``zenoh.open`` returned, inside the
     ``try``, and open_session reported "zenoh = '_Terminated' is invalid" (exit 2) instead of
     the launcher stopping its children (exit 143). Here a router listens 0.6 s late and the

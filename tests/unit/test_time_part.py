@@ -68,10 +68,10 @@ def test_tabulating_leaves_the_per_call_warm_start_as_it_was():
 
 def test_a_tilted_face_gives_the_same_nonzero_path_rates_both_ways():
     """In the bundled scenarios the finger moves along its face in contact, so pdot_d and
-    pddot_d are exactly 0 there and their sign went unseen (session 8's mutation run: ``+``
-    for ``-`` in the per-call path survived). On a face tilted by 0.3 rad about the base z
-    axis the path crosses the face: pdot_d = -n . xdot_d is nonzero, and the table and the
-    per-call path must agree on it to 1e-12."""
+    pddot_d are exactly 0 there and their sign went unseen (docs/mutation.md, "The time-only part of a step":
+    ``+`` for ``-`` in the per-call path survived). On a face tilted by 0.3 rad about the base z axis the path
+    crosses the face: pdot_d = -n . xdot_d is nonzero, and the table and the per-call path must agree on it to
+    1e-12."""
     from agents.constraint import FaceConstraint
     from agents.time_part import TimeParts
 

@@ -3,7 +3,8 @@ diagnostics undelayed, the truths and the ``during`` hook passed through, attrib
 
 The stand-in (:class:`RecordingExchange`) takes the place of plant.loop's exchange (in
 process or over Zenoh): it returns a torque tagged with the step and records what it was
-handed. Session 8's mutation run found these paths unseen by the in-process runs.
+handed. The mutation run of plant/torque_delay.py (docs/mutation.md, "The torque delay") found
+these paths unseen by the in-process runs.
 """
 
 from __future__ import annotations

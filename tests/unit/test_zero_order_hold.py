@@ -1,7 +1,7 @@
 """plant.zero_order_hold.ZeroOrderHold on its own, with times passed in [s]: what a missed
-deadline applies, which late reply is held, and when silence is a fault (the mutation run of
-session 8 found these paths seen only through ZenohExchange, where the sequence guard hides
-the hold's own checks)."""
+deadline applies, which late reply is held, and when silence is a fault (its mutation run,
+docs/mutation.md "Real time's hold", found these paths seen only through ZenohExchange,
+where the sequence guard hides the hold's own checks)."""
 
 from __future__ import annotations
 
