@@ -61,6 +61,7 @@ def sample_messages() -> list:
         EndMsg(100, 1.0, "complete"),
         EndMsg(3, 0.003, "fault", "simulation failed at t = 0.0030 s: é ☃"),
         EndMsg(4, 0.004, "stopped", ""),
+        TorqueMsg(18, f64(1, 2), 1e-5, f64(3, 4), f64(5, 6), np.arange(6.0).reshape(3, 2), 10),  # a horizon
     ]
 
 
@@ -202,6 +203,31 @@ CRAFTED = [
     ("shape", TruthMsg, truth_payload(), {"robots": {"left"}}),
     ("dtype", StateMsg, state_payload(q=b"\x00" * 23), {}),
     ("dtype", TorqueMsg, msgpack.packb({"v": 1, "k": 0, "tau": b"\x00" * 9, "c": 0.0}), {}),
+    (
+        "shape",
+        TorqueMsg,
+        msgpack.packb({"v": 1, "k": 0, "tau": le(1, 2), "c": 0.0, "ah": le(1, 2, 3), "as": 1}),
+        {},
+    ),
+    (
+        "shape",
+        TorqueMsg,
+        msgpack.packb({"v": 1, "k": 0, "tau": le(1), "c": 0.0, "ah": le(*range(65)), "as": 1}),
+        {},
+    ),
+    (
+        "bad_type",
+        TorqueMsg,
+        msgpack.packb({"v": 1, "k": 0, "tau": le(1), "c": 0.0, "ah": le(1), "as": 0}),
+        {},
+    ),
+    ("bad_type", TorqueMsg, msgpack.packb({"v": 1, "k": 0, "tau": le(1), "c": 0.0, "ah": le(1)}), {}),
+    (
+        "non_finite",
+        TorqueMsg,
+        msgpack.packb({"v": 1, "k": 0, "tau": le(1), "c": 0.0, "ah": le(math.nan), "as": 1}),
+        {},
+    ),
     ("non_finite", StateMsg, state_payload(q=le(0.1, math.nan, 0.3)), {}),
     ("non_finite", StateMsg, state_payload(q=le(-math.inf)), {}),
     ("non_finite", StateMsg, state_payload(t=math.inf), {}),

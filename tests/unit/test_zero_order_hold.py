@@ -65,3 +65,41 @@ def test_silence_is_a_fault_only_beyond_its_bound_and_says_how_long():
     first.at_deadline("a465", 0, start_s=1.0, now_s=3.0)  # exactly first_reply_s
     with pytest.raises(ExchangeFault):
         first.at_deadline("a465", 1, start_s=1.0, now_s=3.0625)
+
+
+def with_horizon(seq: int, stride: int = 10, samples: int = 3) -> TorqueMsg:
+    """Torque seq = 1 N m on every joint, whose feedforward rises by (i + 1) N m per sample."""
+    ahead = np.outer(np.arange(1, samples + 1), np.ones(N))
+    return TorqueMsg(seq=seq, tau=np.ones(N), compute_s=1e-4, ahead=ahead, ahead_stride=stride)
+
+
+@pytest.mark.parametrize(
+    ("j", "change"),
+    [(0, 0.0), (5, 0.5), (10, 1.0), (15, 1.5), (29, 2.9), (30, 3.0), (31, 3.0), (200, 3.0)],
+)
+def test_a_torque_with_a_horizon_applies_the_feedforward_change_since_its_step(j, change):
+    """j periods after the held torque's step: tau + the horizon, linear between its samples
+    (0 at j = 0, row i at (i + 1) stride), its last row past its end (closed form, exact)."""
+    h = make()
+    h.heard_from("a465", 10.0)
+    h.in_time("a465", with_horizon(100))
+    got = h.at_deadline("a465", 100 + j, start_s=0.0, now_s=10.001)
+    assert got.seq == 100 and got.compute_s == 0.0
+    np.testing.assert_allclose(got.tau, np.full(N, 1.0 + change), rtol=0, atol=1e-15)
+
+
+def test_a_horizon_does_not_outlive_the_silence_bound():
+    """Past silence_s the plant brakes, horizon or not."""
+    h = make()
+    h.heard_from("a465", 10.0)
+    h.in_time("a465", with_horizon(100))
+    with pytest.raises(ExchangeFault):
+        h.at_deadline("a465", 400, start_s=0.0, now_s=10.26)
+
+
+def test_a_pause_of_the_plant_is_no_silence_of_the_agent():
+    h = make()
+    h.heard_from("a465", 10.0)
+    h.in_time("a465", tau(4))
+    h.paused(0.5)  # the plant itself stood still for 0.5 s
+    assert h.at_deadline("a465", 5, start_s=0.0, now_s=10.6).seq == 4
