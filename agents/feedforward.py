@@ -11,12 +11,14 @@ feedforward
 a pure function of time, like everything in :mod:`agents.time_part`, so it is tabulated once on
 the timeline's grid t_k = k T.
 
-What it is for: the horizon that a real-time agent sends with each torque. With torque k
-it sends tau_ff(t_{k + i s}) - tau_ff(t_k) for i = 1 .. H (stride s periods): the change of
-the feedforward over the next H s periods. If the agent then falls silent (its host stalls
-it), the plant applies the last torque plus that change (:mod:`plant.zero_order_hold`):
-the feedback part of torque k held, the feedforward moving on with the path. The plant
-still only applies what the agent sent.
+What it is for: the horizon that a real-time agent sends with a torque once every stride.
+With torque b it sends tau_ff(t_{b + i s}) - tau_ff(t_b) for i = 1 .. H (stride s periods):
+the change of the feedforward over the next H s periods. If the agent then falls silent (its
+host stalls it) after torque k >= b, the plant applies torque k plus the feedforward's change
+from k on, read off that horizon (:mod:`plant.zero_order_hold`): the feedback part of torque k
+held, the feedforward moving on with the path. The plant still only applies what the agent
+sent. H s - (s - 1) periods, the least it covers after the newest torque, must exceed the
+plant's silence bound, after which it brakes.
 """
 
 from __future__ import annotations
@@ -32,8 +34,9 @@ if TYPE_CHECKING:
 
 #: Periods between two samples of the horizon [periods].
 AHEAD_STRIDE = 10
-#: Samples of the horizon: with the stride, 260 ms ahead, beyond the plant's 250 ms silence
-#: bound (plant.zenoh_exchange.SILENCE_S), after which it brakes.
+#: Samples of the horizon: with the stride, 260 ms ahead of the torque that carries it, and at
+#: least 251 ms ahead of the newest torque, beyond the plant's 250 ms silence bound
+#: (plant.zenoh_exchange.SILENCE_S), after which it brakes.
 AHEAD_SAMPLES = 26
 
 

@@ -33,6 +33,7 @@ class AgentNode:
         self.n = self.controller.model.n
         self.last_seq: int | None = None
         self.horizon = Horizon(feedforward_table(self.controller)) if horizon else None
+        self._horizon_seq: int | None = None  # seq of the last torque that carried one
 
     def on_state(
         self, msg: StateMsg, qdot_true: np.ndarray | None = None, diag: bool = True, defer: bool = False
@@ -49,8 +50,12 @@ class AgentNode:
         out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods, defer_update=defer)
         compute_s = time.perf_counter() - start
         # Our own arrays, fresh from the step: no need for __post_init__'s normalisation.
-        ahead = None if self.horizon is None else self.horizon.ahead(msg.seq)
-        stride = 0 if self.horizon is None else self.horizon.stride
+        ahead, stride = None, 0
+        h = self.horizon
+        if h is not None and (self._horizon_seq is None or msg.seq - self._horizon_seq >= h.stride):
+            # Once a stride: the plant keeps the newest horizon, and the one of 9 steps ago
+            # still reaches past its silence bound (agents.feedforward).
+            ahead, stride, self._horizon_seq = h.ahead(msg.seq), h.stride, msg.seq
         torque = TorqueMsg._trusted(msg.seq, out.tau, compute_s, out.qdot_hat, out.q_d, ahead, stride)
         if not diag:
             return torque, None

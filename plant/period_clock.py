@@ -88,12 +88,15 @@ class PeriodClock:
             self._sleep(due - now)
             now = self._clock()
         late = now - due
-        # Caught up, the periods after a stall start late too: one stall is one slip.
-        if late > self.T and not (self.start_late_s and self.start_late_s[-1] > self.T):
-            self.slips += 1
-            self.slip_s += late
+        if late > self.T:
             if self.pause:
+                self.slips += 1
+                self.slip_s += late
                 self.start += late
+            elif not (self.start_late_s and self.start_late_s[-1] > self.T):
+                # Caught up, the periods after a stall start late too: one stall, one slip.
+                self.slips += 1
+                self.slip_s += late
         self.start_late_s.append(late)  # as it happened, paused or not
         return now
 

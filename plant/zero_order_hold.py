@@ -1,9 +1,9 @@
 """Real time's hold: the torque each robot gets at a deadline its agent missed.
 
 At the deadline of step k, a robot whose torque k is not in keeps its newest valid torque
-(zero before the first one: no torque rather than a guess), and the miss is counted. If that
-torque came with a horizon (a real-time agent's, :mod:`agents.feedforward`), the plant adds
-the feedforward's change since the torque's step: the agent's feedback part is held, its
+(zero before the first one: no torque rather than a guess), and the miss is counted. If the
+agent sends horizons (a real-time agent's, :mod:`agents.feedforward`), the plant adds the
+feedforward's change since the held torque's step, read off the newest horizon: the agent's feedback part is held, its
 feedforward follows the desired path, which is what the agent itself would have sent had it
 tracked perfectly. It is still only what the agent sent; past the horizon the last sample
 holds, and past ``silence_s`` the plant brakes (below). A torque
@@ -53,6 +53,7 @@ class ZeroOrderHold:
     def __init__(self, n: dict[str, int], silence_s: float, first_reply_s: float):
         self.n, self.silence_s, self.first_reply_s = n, silence_s, first_reply_s
         self.held: dict[str, TorqueMsg] = {}
+        self.horizon: dict[str, TorqueMsg] = {}  # robot -> its newest torque with a horizon
         self.heard: dict[str, float] = {}  # robot -> clock of its newest valid torque [s]
         self.miss = dict.fromkeys(n, 0)
         self.late = dict.fromkeys(n, 0)
@@ -67,14 +68,22 @@ class ZeroOrderHold:
         for robot in self.heard:
             self.heard[robot] += seconds
 
+    def _newest_horizon(self, robot: str, torque: TorqueMsg) -> None:
+        if torque.ahead is not None:
+            h = self.horizon.get(robot)
+            if h is None or torque.seq > h.seq:
+                self.horizon[robot] = torque
+
     def in_time(self, robot: str, torque: TorqueMsg) -> TorqueMsg:
         """Torque k came by its deadline: it is applied and held."""
         self.held[robot] = torque
+        self._newest_horizon(robot, torque)
         return torque
 
     def late_reply(self, robot: str, torque: TorqueMsg) -> None:
         """A torque of an earlier step came after its deadline: still the newest valid one?"""
         self.late[robot] += 1
+        self._newest_horizon(robot, torque)
         held = self.held.get(robot)
         if held is None or torque.seq > held.seq:
             self.held[robot] = torque
@@ -94,9 +103,12 @@ class ZeroOrderHold:
             )
         held = self.held.get(robot)
         if held is not None:
-            if held.ahead is None:
+            horizon = self.horizon.get(robot)
+            if horizon is None or horizon.seq > held.seq:
                 return held
-            tau = held.tau + ahead_change(held.ahead, held.ahead_stride, k - held.seq)
-            return TorqueMsg._trusted(held.seq, tau, 0.0, held.qdot_hat, held.q_d, None, 0)
+            # The feedforward's change from the held torque's step to k, on the newest horizon.
+            b, ahead, stride = horizon.seq, horizon.ahead, horizon.ahead_stride
+            change = ahead_change(ahead, stride, k - b) - ahead_change(ahead, stride, held.seq - b)
+            return TorqueMsg._trusted(held.seq, held.tau + change, 0.0, held.qdot_hat, held.q_d, None, 0)
         # Not held: a late first reply (seq 0 too) replaces it when it comes.
         return TorqueMsg(seq=k, tau=np.zeros(self.n[robot]), compute_s=0.0)

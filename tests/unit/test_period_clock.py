@@ -124,3 +124,15 @@ def test_a_new_clock_expects_nothing_so_its_first_wait_polls_at_once():
     c.begin_wait(t.now)
     c.poll(t.now, c.deadline(0))
     assert c.expected_s == 0.0 and t.slept == [pytest.approx(POLL_S, abs=1e-12)]
+
+
+def test_a_pause_right_after_a_pause_pauses_again():
+    """Two stalls in a row: each re-anchors the clock (no catch-up from the first)."""
+    t, c = make()
+    c.period_start(0)
+    t.now += 5e-3
+    c.period_start(1)
+    t.now += 3e-3
+    assert c.period_start(2) == pytest.approx(100.008, abs=1e-12)
+    assert c.slips == 2 and c.slip_s == pytest.approx(4e-3 + 2e-3, abs=1e-12)
+    assert c.deadline(2) == pytest.approx(100.008 + 0.9e-3, abs=1e-12)

@@ -103,3 +103,23 @@ def test_a_pause_of_the_plant_is_no_silence_of_the_agent():
     h.in_time("a465", tau(4))
     h.paused(0.5)  # the plant itself stood still for 0.5 s
     assert h.at_deadline("a465", 5, start_s=0.0, now_s=10.6).seq == 4
+
+
+def test_a_later_torque_without_a_horizon_reads_the_change_off_the_newest_horizon():
+    """Horizon at step 100 (feedforward +0.1 N m per period); torque 104 holds: 10 periods on
+    (step 114), the change is A(14) - A(4) = 1.4 - 0.4 = 1.0 N m."""
+    h = make()
+    h.heard_from("a465", 10.0)
+    h.in_time("a465", with_horizon(100))
+    h.in_time("a465", TorqueMsg(seq=104, tau=np.full(N, 2.0), compute_s=1e-4))
+    got = h.at_deadline("a465", 114, start_s=0.0, now_s=10.001)
+    assert got.seq == 104
+    np.testing.assert_allclose(got.tau, np.full(N, 3.0), rtol=0, atol=1e-15)
+
+
+def test_a_late_reply_with_an_older_horizon_does_not_replace_the_newest():
+    h = make()
+    h.heard_from("a465", 10.0)
+    h.in_time("a465", with_horizon(100))
+    h.late_reply("a465", with_horizon(90))
+    assert h.horizon["a465"].seq == 100
