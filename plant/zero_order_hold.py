@@ -3,10 +3,10 @@
 At the deadline of step k, a robot whose torque k is not in keeps its newest valid torque
 (zero before the first one: no torque rather than a guess), and the miss is counted. If the
 agent sends horizons (a real-time agent's, :mod:`agents.feedforward`), the plant adds the
-feedforward's change since the held torque's step, read off the newest horizon: the agent's feedback part is held, its
-feedforward follows the desired path, which is what the agent itself would have sent had it
-tracked perfectly. It is still only what the agent sent; past the horizon the last sample
-holds, and past ``silence_s`` the plant brakes (below). A torque
+feedforward's change since the held torque's step, read off the newest horizon: the agent's
+feedback part is held, its feedforward follows the desired path, which is what the agent
+itself would have sent had it tracked perfectly. It is still only what the agent sent; past
+the horizon its last sample holds, and past ``silence_s`` the plant brakes (below). A torque
 of an earlier step that arrives late is counted as late and held from then on if it is the
 newest. An agent from which no valid torque at all (late ones included) arrived for
 ``silence_s`` (``first_reply_s`` before its first) is frozen: :class:`ExchangeFault` of kind
