@@ -70,7 +70,7 @@ class PlantLoop:
         start = time.perf_counter()
         for k in range(N):
             t = k * T
-            truths = {name: plant.robot_truth(name) for name in names}
+            truths = plant.robot_truths()
             states = {}
             q_meas = {}
             for name in names:

@@ -89,6 +89,24 @@ class Plant:
         self._qpos = {n: _as_slice(self.idx.robot_qpos[n]) for n in self.robot_names}
         self._dof = {n: _as_slice(self.idx.robot_dof[n]) for n in self.robot_names}
         self._ctrl = {n: _as_slice(self.idx.robot_ctrl[n]) for n in self.robot_names}
+        # MjData's arrays are fixed buffers: each attribute read builds a new numpy wrapper
+        # (about 0.3 µs), so the views the loop reads every step are taken once, here.
+        d = self.data
+        self._warning_number = d.warning.number
+        self._views = {}
+        for n in self.robot_names:
+            if not isinstance(self._qpos[n], slice) or not isinstance(self._dof[n], slice):
+                raise ValueError(f"robot {n!r}: its joints are not consecutive in the scene")
+            adr = self.idx.ft_force_adr[n]
+            self._views[n] = (
+                d.qpos[self._qpos[n]],
+                d.qvel[self._dof[n]],
+                d.sensordata[adr : adr + 3],
+                d.site_xpos[self.idx.tip_site[n]],
+            )
+        a = self.idx.object_qpos
+        self._object_views = (d.qpos[a : a + 3], d.qpos[a + 3 : a + 7])
+        self._tip_of = {int(self.idx.fingertip_geom[n]): n for n in self.robot_names}
 
     # -- configuration -------------------------------------------------------------------
 
@@ -137,14 +155,15 @@ class Plant:
     def step(self) -> None:
         """Advance one control period: ``physics_substeps`` MuJoCo steps, warnings as errors."""
         m, d = self.model, self.data
-        warnings = d.warning
+        counts = self._warning_number
         for _ in range(self.substeps):
             t_before = float(d.time)
             mujoco.mj_step(m, d)
             # Checked after every substep: on a bad state MuJoCo resets the data (time back to
             # 0), so a later check would report the wrong time and simulate from the reset.
-            # One array read of every warning's count; the names only on the rare bad path.
-            if warnings.number.any():
+            # One read of every warning's count (a list: cheaper than ndarray.any for a few
+            # ints); the names only on the rare bad path.
+            if any(counts.tolist()):
                 for w in _WARNINGS:
                     if d.warning[w].number > 0:
                         raise SimulationError(
@@ -177,20 +196,41 @@ class Plant:
             total += f_world if tip_first else -f_world
         return total
 
+    def fingertip_forces_world(self) -> dict[str, np.ndarray]:
+        """:meth:`fingertip_force_world` of every robot, in one pass over the contacts [N],
+        world (the same sums, in the same order, as one robot at a time)."""
+        totals = {name: np.zeros(3) for name in self.robot_names}
+        d = self.data
+        if d.ncon == 0:
+            return totals
+        obj, tips = self.idx.object_geom, self._tip_of
+        contact = d.contact
+        for i, (g1, g2) in enumerate(contact.geom.tolist()):
+            if g2 == obj and g1 in tips:
+                name, sign = tips[g1], 1.0
+            elif g1 == obj and g2 in tips:
+                name, sign = tips[g2], -1.0
+            else:
+                continue
+            mujoco.mj_contactForce(self.model, d, i, self._contact_force)
+            f_world = contact.frame[i].reshape(3, 3).T @ self._contact_force[:3]
+            totals[name] += f_world if sign > 0 else -f_world
+        return totals
+
     def robot_truth(self, name: str) -> RobotTruth:
         """Everything the plant knows of robot ``name`` now (see :class:`RobotTruth`)."""
-        d = self.data
-        adr = self.idx.ft_force_adr[name]
-        return RobotTruth(
-            q=d.qpos[self._qpos[name]].copy(),
-            qdot=d.qvel[self._dof[name]].copy(),
-            tau=self._tau[name].copy(),
-            force_world=self.fingertip_force_world(name),
-            ft_force_sensor=d.sensordata[adr : adr + 3].copy(),
-            tip_pos=d.site_xpos[self.idx.tip_site[name]].copy(),
-        )
+        return self._truth(name, self.fingertip_force_world(name))
+
+    def robot_truths(self) -> dict[str, RobotTruth]:
+        """:meth:`robot_truth` of every robot, the contacts read once."""
+        forces = self.fingertip_forces_world()
+        return {name: self._truth(name, forces[name]) for name in self.robot_names}
+
+    def _truth(self, name: str, force_world: np.ndarray) -> RobotTruth:
+        q, qdot, ft, tip = self._views[name]
+        return RobotTruth(q.copy(), qdot.copy(), self._tau[name].copy(), force_world, ft.copy(), tip.copy())
 
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Object position [m] and orientation quaternion (w, x, y, z), world frame."""
-        a = self.idx.object_qpos
-        return self.data.qpos[a : a + 3].copy(), self.data.qpos[a + 3 : a + 7].copy()
+        pos, quat = self._object_views
+        return pos.copy(), quat.copy()

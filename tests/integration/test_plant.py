@@ -151,6 +151,20 @@ def test_fingertip_force_is_the_sum_over_its_object_contacts_only(plant):
     np.testing.assert_allclose(plant.fingertip_force_world(pressing), expected, rtol=1e-12, atol=1e-12)
     assert d.ncon > 0 and not np.isin(plant.idx.fingertip_geom[free], np.r_[g1, g2])
     np.testing.assert_array_equal(plant.fingertip_force_world(free), np.zeros(3))
+    # The one-pass reading of every robot (what the loop calls) is the same, bit for bit,
+    # and so is every other field of the truth.
+    forces, truths = plant.fingertip_forces_world(), plant.robot_truths()
+    for name in plant.robot_names:
+        np.testing.assert_array_equal(forces[name], plant.fingertip_force_world(name))
+        one = plant.robot_truth(name)
+        for field in ("q", "qdot", "tau", "force_world", "ft_force_sensor", "tip_pos"):
+            np.testing.assert_array_equal(getattr(truths[name], field), getattr(one, field), err_msg=field)
+    d.qpos[plant.idx.object_qpos + 2] += 0.002  # the views follow MjData: nothing cached stale
+    mujoco.mj_forward(m, d)
+    assert plant.object_pose()[0][2] == d.qpos[plant.idx.object_qpos + 2]
+    np.testing.assert_array_equal(
+        plant.robot_truths()[pressing].tip_pos, d.site_xpos[plant.idx.tip_site[pressing]]
+    )
 
 
 def test_no_force_without_contact(plant):
