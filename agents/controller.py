@@ -169,7 +169,8 @@ class ControllerObserver:
         """One control period at time t [s] from the measured joint positions q [rad].
 
         ``periods``: control periods since the previous measurement processed (1 unless
-        measurements were skipped).
+        measurements were skipped: the observer is then carried over the gap along the
+        desired path, :mod:`agents.observer`).
         ``defer_update``: leave the observer's update, which the torque does not need, to
         :meth:`complete` (an agent on the bus calls it once the torque is sent).
         """
@@ -184,9 +185,13 @@ class ControllerObserver:
                 self.period_s,
                 self.scenario.difference.filter_cutoff_hz,
             )
-        e = self.velocity.estimate(q, qdot_true, periods)
         w = self._time_part(t)
         d = w.desired
+        if periods > 1:  # measurements were skipped: carry the estimate over the gap
+            k_from = round(t / self.period_s) - (periods - 1)  # the grid time the state is at
+            before = self._time_part(k_from * self.period_s).desired
+            self.velocity.skip(d.q_d - before.q_d, d.qdot_d - before.qdot_d)
+        e = self.velocity.estimate(q, qdot_true, periods)
         J = None
         o: Projection
         if w.constrained:
@@ -204,7 +209,7 @@ class ControllerObserver:
         tau = control_torque(
             self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, w.lambda_d, J, w.f_t
         )
-        self._pending = (qddot_r, periods)
+        self._pending = (qddot_r, 1)  # to the next period; a gap is carried by skip()
         if not defer_update:
             self.complete()
         z_prev, self._z_prev = self._z_prev, e.z

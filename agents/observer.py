@@ -11,6 +11,15 @@ Discretization: forward (explicit) Euler at the control period T. Why: the estim
 must use q_k and nothing later (the torque of step k depends on it), and the observer's own
 poles, at -Lambda and -k_d (21 and 12 rad/s for the paper's gains), satisfy |pole| T <= 0.02 at
 T = 1 ms, far inside Euler's stability region (|1 + pole T| < 1 for |pole| T < 2).
+
+Missed measurements (a real-time agent that skips to the newest state, e.g. after its host
+stalled it): the update after each step is one period, and before the next measurement, p
+periods later, the state is carried over the p - 1 periods without one along the desired
+path's change over them (:meth:`Observer.skip`). One Euler step over the whole gap instead
+would leave |pole| p T > 2 for gaps over about 95 ms, outside the stability region, and a
+state p - 1 periods stale turns the motion over the gap into z, and z into a velocity error
+of (Lambda + k_d) z. The desired path is what the arm followed meanwhile: the plant applies
+the agent's horizon, the feedforward along it (:mod:`agents.feedforward`).
 """
 
 from __future__ import annotations
@@ -50,3 +59,9 @@ class Observer:
         # New arrays, never in place: an Estimate handed out before holds the old q_hat.
         self.q_hat = self.q_hat + T * qdot_hat
         self.qdot_o_hat = self.qdot_o_hat + T * (qddot_r_hat + self._kd_L * z)
+
+    def skip(self, dq_d: np.ndarray, dqdot_d: np.ndarray) -> None:
+        """Periods without a measurement: q_hat and qdot_o_hat move by the desired path's
+        change over them, dq_d [rad] and dqdot_d [rad/s] (module docstring)."""
+        self.q_hat = self.q_hat + dq_d
+        self.qdot_o_hat = self.qdot_o_hat + dqdot_d

@@ -43,6 +43,8 @@ class VelocitySource(Protocol):
 
     def update(self, qddot_r_hat: np.ndarray, periods: int = 1) -> None: ...
 
+    def skip(self, dq_d: np.ndarray, dqdot_d: np.ndarray) -> None: ...
+
 
 class ObserverVelocity:
     """The paper's observer: (13)-(14), with (8) for qdot_o."""
@@ -62,6 +64,11 @@ class ObserverVelocity:
         e = self._last
         assert e is not None, "estimate() comes before update() at every step"
         self.observer.update(e.z, e.qdot_hat, qddot_r_hat, periods)
+
+    def skip(self, dq_d: np.ndarray, dqdot_d: np.ndarray) -> None:
+        """No measurement came for some periods: carry the observer's state along the desired
+        path's change over them, dq_d [rad] and dqdot_d [rad/s] (:meth:`Observer.skip`)."""
+        self.observer.skip(dq_d, dqdot_d)
 
 
 class DifferenceVelocity:
@@ -83,6 +90,9 @@ class DifferenceVelocity:
     def update(self, qddot_r_hat, periods: int = 1) -> None:
         pass
 
+    def skip(self, dq_d, dqdot_d) -> None:
+        pass  # a difference over the gap needs no prediction: estimate() divides by it
+
 
 class OracleVelocity:
     """The simulator's true joint velocity (in-process evaluation only)."""
@@ -99,6 +109,9 @@ class OracleVelocity:
         return Estimate(np.array(q, dtype=float), v, v.copy(), np.zeros_like(v))
 
     def update(self, qddot_r_hat, periods: int = 1) -> None:
+        pass
+
+    def skip(self, dq_d, dqdot_d) -> None:
         pass
 
 

@@ -4,8 +4,9 @@
     .venv/bin/python benchmarks/bench_stall.py --role a255 --stop-ms 100 --every-s 5 -- --plant-slip catch-up
 
 Runs ``coop run --mode realtime --deadline 0.0009 --viewer none`` (plus any arguments after
-``--``) and, from the role's first truth on, stops that role's process for ``--stop-ms`` every
-``--every-s`` seconds of wall time: what a shared host does to a process it deschedules. Prints
+``--``) and, from ``--first-s`` after the plant's first truth on, stops that role's process
+for ``--stop-ms`` every ``--every-s`` seconds of wall time: what a shared host does to a
+process it deschedules. Prints
 the figures of metrics.json that a stall moves (held, force and tracking RMS and max, misses,
 slips, real-time factor) as one JSON line, for a table or a test to read.
 """
@@ -24,6 +25,9 @@ import threading
 import time
 from pathlib import Path
 
+from bus_schema import keys
+from coop.runtime.session import make_config, open_session
+
 
 def role_pid(role: str, parent: int, timeout_s: float = 60.0) -> int:
     """The pid of the launcher's child that runs ``role`` ("plant", or an agent's robot name)."""
@@ -41,6 +45,19 @@ def role_pid(role: str, parent: int, timeout_s: float = 60.0) -> int:
                 return int(pid)
         time.sleep(0.05)
     raise SystemExit(f"bench_stall: no {role} process under the launcher after {timeout_s:g} s")
+
+
+def wait_for_first_truth(plant_pid: int, timeout_s: float = 60.0) -> None:
+    """Block until the plant of ``plant_pid`` publishes its first truth: its loop is running
+    (its --run and --listen are read off its command line)."""
+    argv = Path(f"/proc/{plant_pid}/cmdline").read_bytes().decode().split("\0")
+    run, endpoint = argv[argv.index("--run") + 1], argv[argv.index("--listen") + 1]
+    seen = threading.Event()
+    with open_session(make_config(None, connect=[endpoint], connect_timeout_s=timeout_s)) as session:
+        sub = session.declare_subscriber(keys.truth(run), lambda sample: seen.set())
+        if not seen.wait(timeout_s):
+            raise SystemExit(f"bench_stall: the plant published no truth within {timeout_s:g} s")
+        del sub
 
 
 def stall(pid: int, stop_s: float, every_s: float, first_s: float, done: threading.Event, log: list):
@@ -81,7 +98,7 @@ def main() -> None:
     parser.add_argument("--scenario", default="paper")
     parser.add_argument("--stop-ms", type=float, default=100.0)
     parser.add_argument("--every-s", type=float, default=5.0)
-    parser.add_argument("--first-s", type=float, default=4.0, help="first stall, after the role's start-up")
+    parser.add_argument("--first-s", type=float, default=1.0, help="first stall, after the first truth [s]")
     parser.add_argument("--out", help="keep the run directory here")
     parser.add_argument("extra", nargs="*", help="more `coop run` arguments, after --")
     args = parser.parse_args()
@@ -92,6 +109,7 @@ def main() -> None:
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         done, log = threading.Event(), []
         pid = role_pid(args.role, proc.pid)
+        wait_for_first_truth(role_pid("plant", proc.pid))
         worker = threading.Thread(
             target=stall, args=(pid, args.stop_ms / 1e3, args.every_s, args.first_s, done, log), daemon=True
         )

@@ -69,6 +69,7 @@ class PeriodClock:
         self.expected_s = 0.0
         self.slips = 0
         self.slip_s = 0.0
+        self.polls = 0  # sleeps while waiting for torques, in all (each one a wake-up)
         self._since = 0.0  # clock when the current wait began [s]
         self._sleeps = 0  # sleeps so far in the current wait
 
@@ -114,6 +115,7 @@ class PeriodClock:
         first = self.expected_s - (now - self._since) - POLL_S
         self._sleep(min(max(first, POLL_S), until - now))
         self._sleeps += 1
+        self.polls += 1
 
     def found(self, arrived: float) -> None:
         """A torque of the step waited for was found at ``arrived`` [s]: learn the typical wait."""

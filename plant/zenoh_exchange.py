@@ -330,6 +330,7 @@ class ZenohExchange:
                 "deadline_s": self.deadline_s,
             }
             out["period_start_late_us"] = _percentiles_us(self.clock.start_late_s)
+            out["plant_polls_per_step"] = self.clock.polls / steps if steps > 0 else 0.0  # type: ignore[assignment]
             out["plant_slip"] = {  # type: ignore[assignment]
                 "count": self.clock.slips,
                 "total_s": self.clock.slip_s,

@@ -228,3 +228,34 @@ def test_observer_state_is_float_and_its_own_copy():
     assert obs.q_hat.dtype == np.float64 and obs.qdot_o_hat.dtype == np.float64
     q0[0] = 5
     assert obs.q_hat[0] == 0.0
+
+
+def test_a_gap_in_the_measurements_is_carried_along_the_desired_path():
+    """A real-time agent whose host stalled it gets its next state 100 periods later. The arm
+    tracked the desired path meanwhile (here exactly: q = q_d at every step). Carried over the
+    gap along the desired path (agents/observer.py), the estimate's error after the gap is what
+    it was before it (measured 1.39e-5 rad both); without the carry it is the path's motion
+    over the gap (measured 0.0112 rad), and (Lambda + k_d) times that in velocity."""
+    from agents.controller import ControllerObserver
+    from coop.scenario import load_scenario
+    from coop.scenarios import bundled
+
+    sc = load_scenario(bundled("short"))
+    T = sc.control_period_s
+
+    def run(carry: bool) -> float:
+        c = ControllerObserver(sc, "a465")
+        parts = c.time_parts
+        for k in range(3200):  # from rest into contact and the circles: a moving path
+            c.step(k * T, parts(k * T).desired.q_d)
+        z_before = np.abs(c.velocity.observer.q_hat - parts(3200 * T).desired.q_d).max()
+        if not carry:
+            c.velocity.skip = lambda dq, dqd: None  # the state stays where the gap began
+        k = 3299  # 100 periods after 3199
+        out = c.step(k * T, parts(k * T).desired.q_d, periods=100)
+        return float(np.abs(out.z).max()), float(z_before)
+
+    z_carried, z_before = run(carry=True)
+    z_stale, _ = run(carry=False)
+    assert z_carried <= 2 * z_before + 1e-9, (z_carried, z_before)
+    assert z_stale > 100 * max(z_carried, 1e-7), (z_stale, z_carried)
