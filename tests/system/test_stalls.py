@@ -8,7 +8,8 @@ the 6 s), and reads the figures of the run's metrics.json:
 - the plant stalled: its world pauses (--plant-slip pause, the default), each stall counts as
   a slip, and the errors are the unstalled run's;
 - an agent stalled: the plant applies its horizon (agents/feedforward.py, the held torque plus
-  the feedforward's change since its step), and the errors stay within a few tenths of a mm;
+  the feedforward's change since its step), the agent carries its observer over the gap
+  (agents/observer.py), and the errors are the unstalled run's;
 - in both, metrics.json's "cpu_us_per_step" has a positive entry for every role.
 
 Real time on shared cores is not deterministic: the bounds are about 1.25 times the worst of
@@ -49,9 +50,9 @@ def test_a_stalled_plant_pauses_its_world_and_the_object_does_not_feel_it():
     assert slip["mode"] == "pause" and slip["count"] >= m["stalls"], slip  # each stall a slip
     assert slip["total_s"] >= 0.09 * m["stalls"], slip  # ~100 ms each
     for r in ROBOTS:
-        # measured 0.399 N (the lockstep's 0.3994 N) and 0.10-0.15 mm, max 0.11-0.15 mm
+        # measured 0.3993 N (the lockstep's 0.3994 N) and max 0.148 / 0.114 mm (a465 / a255)
         assert m["force_rms_N"][r] <= 0.50, m
-        assert m["track_max_mm"][r] <= 0.40, m
+        assert m["track_max_mm"][r] <= 0.19, m
     check_cpu(m)
 
 
@@ -60,7 +61,8 @@ def test_a_stalled_agent_costs_the_object_little_the_plant_follows_its_horizon()
     assert m["held"], m
     assert m["stalls"] >= 3
     for r in ROBOTS:
-        # measured: see the module docstring's note; bounds about 1.25x the worst run
-        assert m["force_rms_N"][r] <= 0.60, m
-        assert m["track_max_mm"][r] <= 1.5, m
+        # measured 0.3994 N and max 0.148 / 0.113 mm, the lockstep's figures: the horizon kept
+        # the stalled arm on its path, and its observer was carried over the gap
+        assert m["force_rms_N"][r] <= 0.50, m
+        assert m["track_max_mm"][r] <= 0.19, m
     check_cpu(m)
