@@ -368,11 +368,12 @@ def run_agent(scenario, robot, batches_of_seqs, monkeypatch):
 
 
 @pytest.mark.bus  # a real Zenoh session in this process
-def test_the_agent_skips_to_the_newest_state_and_the_observer_integrates_over_the_gap(monkeypatch):
-    """States 1-4 queue up while the agent computes state 0: it answers 0 and 4 only, and
-    the observer's update of step 4 spans 4 periods. Its torque is bit-identical to a node
-    that was given states 0 and 4 alone, and differs from one that processed every state
-    and from one that integrated state 4 over a single period."""
+def test_the_agent_skips_to_the_newest_state_and_the_observer_is_carried_over_the_gap(monkeypatch):
+    """States 1-4 queue up while the agent computes state 0: it answers 0 and 4 only. Each
+    observer update is one period, and before it measures state 4 the observer is carried
+    over the 3 periods without a measurement along the desired path (agents/observer.py):
+    by q_d(4 T) - q_d(T). Its torque is bit-identical to a node that was given states 0 and 4
+    alone, and differs from one that processed every state and from one that saw no gap."""
     from agents.node import AgentNode
     from agents.observer import Observer
     from agents.process import own_part
@@ -385,9 +386,17 @@ def test_the_agent_skips_to_the_newest_state_and_the_observer_integrates_over_th
         "update",
         lambda self, z, qh, qdd, periods=1: (calls.append(periods), update(self, z, qh, qdd, periods))[1],
     )
+    skips = []
+    skip = Observer.skip
+    monkeypatch.setattr(
+        Observer, "skip", lambda self, dq, dqd: (skips.append(dq.copy()), skip(self, dq, dqd))[1]
+    )
     agent, msgs, torques, _ = run_agent(SHORT, robot, [[0], [1, 2, 3, 4], [5]], monkeypatch)
     assert [t.seq for t in torques] == [0, 4, 5] and agent.skipped == 3 and agent.steps == 3
-    assert calls == [1, 4, 1], calls
+    assert calls == [1, 1, 1], calls
+    parts = agent.node.controller.time_parts
+    assert len(skips) == 1
+    np.testing.assert_array_equal(skips[0], parts(4 * T).desired.q_d - parts(1 * T).desired.q_d)
 
     def node_tau(seqs, periods_one=False):
         node = AgentNode(own_part(SHORT, robot), robot)
@@ -399,11 +408,14 @@ def test_the_agent_skips_to_the_newest_state_and_the_observer_integrates_over_th
             node.prepare(k + 1)
         return out.tau
 
-    # The torque of step 5 is the first that depends on the update of step 4 (over 4 T).
+    # The torque of step 5 depends on the carry before step 4 (and step 4's own update).
     tau5 = torques[-1].tau
     assert np.array_equal(tau5, node_tau([0, 4, 5]))
     assert not np.allclose(tau5, node_tau([0, 1, 2, 3, 4, 5]), rtol=0, atol=1e-6)
-    assert not np.allclose(tau5, node_tau([0, 4, 5], periods_one=True), rtol=0, atol=1e-6)
+    # At rest near t = 0 the desired path hardly moves over the gap, so a node that saw no gap
+    # (the one-period updates alone) computes nearly this torque: the carry is the path's motion.
+    assert np.abs(skips[0]).max() < 1e-9
+    np.testing.assert_allclose(tau5, node_tau([0, 4, 5], periods_one=True), rtol=0, atol=1e-6)
 
 
 @pytest.mark.bus  # a real Zenoh session in this process

@@ -228,9 +228,11 @@ def test_an_agent_whose_plant_never_appears_exits_1_with_one_sentence():
 def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tmp_path):
     """End to end of the real-time hold (the units are in tests/integration/test_realtime_hold.py): agent
     a465 is stopped (SIGSTOP) for 100 ms, less than SILENCE_S (250 ms), during the lift. The
-    plant holds its latest torque (about 25 periods of 4 ms, one run of identical torque rows
-    in truth.npz), no fault; once resumed, the agent finds the states of the pause queued and
-    skips to the newest one; the run completes."""
+    plant holds its latest torque (about 25 periods of 4 ms: one run of identical rows of what
+    that torque carried, the agent's qdot_hat, in truth.npz), plus its horizon's change of the
+    feedforward (agents/feedforward.py: the applied torque moves on through the hold), no
+    fault; once resumed, the agent finds the states of the pause queued and skips to the
+    newest one; the run completes."""
     run, port, plant, agents, _ = _start(tmp_path, mode="realtime")
     wait_for_steps(port, run, round(2.5 / REALTIME_PERIOD_S))
     agents["a465"].send_signal(signal.SIGSTOP)
@@ -245,9 +247,15 @@ def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tm
     skipped = int(re.search(r"\((\d+) stale states skipped\)", results["a465"][1]).group(1))
     # From 0.5 s before the pause: the first 50 rows of a run are equal too, the arm at rest
     # at its start (the same in lockstep).
-    tau = rundir.read_truth(tmp_path)["a465.tau"][round(2.0 / REALTIME_PERIOD_S) :]
-    same = np.all(tau[1:] == tau[:-1], axis=1)  # a row equal to the one before: a held torque
-    longest = max(len(run_) for run_ in "".join("1" if s else "0" for s in same).split("0"))
+    truth = rundir.read_truth(tmp_path)
+    start = round(2.0 / REALTIME_PERIOD_S)
+    est, tau = truth["a465.qdot_est"][start:], truth["a465.tau"][start:]
+    same = np.all(est[1:] == est[:-1], axis=1)  # a row equal to the one before: a held torque
+    runs = "".join("1" if s else "0" for s in same)
+    longest = max(len(run_) for run_ in runs.split("0"))
+    first = runs.index("1" * longest) + 1  # the held rows: est[first : first + longest + 1]
+    held_tau = tau[first : first + longest + 1]
+    assert np.abs(held_tau - held_tau[0]).max() > 1e-6  # the horizon moved the held torque on
     miss = m["deadline_miss"]["per_robot"]
     print(
         f"\nrealtime SIGSTOP 100 ms: a465 skipped {skipped} states, longest hold {longest} rows, "
