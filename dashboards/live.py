@@ -75,6 +75,9 @@ class LiveDashboard:
         self.busy_s = 0.0  # worker time spent decoding and logging [s]
         self.lags_s: list[float] = []  # per sample sent: wall time from its truth's arrival [s]
         self.flush_s: list[float] = []  # per batch sent: wall time of its flush [s]
+        # This process's CPU (time.process_time(), every thread) at the first TruthMsg [s]:
+        # where "loop_cpu_s" starts, after the start-up (imports, scene, viewer).
+        self.first_truth_cpu_s: float | None = None
         self._stop = threading.Event()
         self.thread = threading.Thread(target=self._work, name="dashboard-worker", daemon=True)
         self.thread.start()
@@ -87,6 +90,8 @@ class LiveDashboard:
             self.queue.append(item)
 
     def on_truth(self, sample) -> None:
+        if self.first_truth_cpu_s is None:
+            self.first_truth_cpu_s = time.process_time()
         self._push((None, sample.payload.to_bytes()))
 
     def diag_callback(self, robot: str):

@@ -77,6 +77,8 @@ class DashboardProcess(RunMember):
             self.subs.append(session.declare_subscriber(key, live.diag_callback(str(r))))
         self._session, self._token_key = session, bus.holds[keys.ALIVE][None]
         self.token = None
+        # This process's CPU at the first valid EndMsg [s]: where "loop_cpu_s" ends.
+        self.end_cpu_s: float | None = None
 
     def ready(self) -> None:
         """Declare the dashboard's token: it records now. A plant started with
@@ -94,6 +96,8 @@ class DashboardProcess(RunMember):
         except BusSchemaError as error:
             self.rejects.add(error)
             return
+        if self.end_cpu_s is None:
+            self.end_cpu_s = time.process_time()
         self.finish(0, f"run ended ({end.reason}) at t = {end.sim_time_s:.3f} s")
 
 
@@ -112,6 +116,16 @@ def start_recording(scenario: Scenario, run: str, out: Path, viewer: str, web_po
     return logger, rec, url
 
 
+def cpu_stats(first_truth_cpu_s: float | None, end_cpu_s: float) -> dict:
+    """dashboard.json's CPU fields [s], each of every thread of this process (time.process_time()):
+    "cpu_s" in all, "loop_cpu_s" from the first TruthMsg to the EndMsg (the run's loop, the
+    start-up and the end excluded; None if no TruthMsg came; without an EndMsg it ends when
+    the dashboard stopped waiting), "finish_cpu_s" after it (draining, the recording, flushes)."""
+    now = time.process_time()
+    loop = None if first_truth_cpu_s is None else round(end_cpu_s - first_truth_cpu_s, 3)
+    return {"cpu_s": round(now, 3), "loop_cpu_s": loop, "finish_cpu_s": round(now - end_cpu_s, 3)}
+
+
 def main(options: DashboardOptions) -> int:
     """Entry point of the dashboard process (``coop dashboard``); returns the exit status."""
     sigterm_as_interrupt()
@@ -122,7 +136,7 @@ def main(options: DashboardOptions) -> int:
     out = Path(options.out) if options.out else default_out_dir(scenario.name)
     out.mkdir(parents=True, exist_ok=True)
     live = LiveDashboard(scenario, run)  # queues from the first sample on, logs once attached
-    rec = None
+    rec = dash = None
     status = 130
     try:
         with open_session(options.endpoints.config(connect_timeout_s=options.startup_timeout)) as session:
@@ -138,15 +152,15 @@ def main(options: DashboardOptions) -> int:
                 print("coop dashboard: interrupted", file=sys.stderr)
             time.sleep(0.2)  # the last truth may trail the end message
     finally:
+        end_cpu_s = dash.end_cpu_s if dash is not None and dash.end_cpu_s is not None else time.process_time()
         live.close()
-        # cpu_s: every thread's CPU [s]; nice: the value this process ran at
-        stats = {**live.stats(), "cpu_s": round(time.process_time(), 3), "nice": os.nice(0)}
-        (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
         try:
             if rec is not None:
                 rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
         except RuntimeError as error:  # a viewer that went away; the file sink is flushed first
             print(f"coop dashboard: warning: the viewer did not take all the data ({error})", file=sys.stderr)
+        stats = {**live.stats(), **cpu_stats(live.first_truth_cpu_s, end_cpu_s), "nice": os.nice(0)}
+        (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
     if rec is None:
         return status
     if url and status == 0 and options.linger > 0:

@@ -96,18 +96,25 @@ class _TruthWatcher:
 
 
 def _dashboard_counters(out: Path) -> dict:
-    """ "dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired" and
-    "dashboard_lag_s" (p50/p99/max [s] from a truth's arrival to its send to Rerun) from
-    ``out/dashboard.json``; None if the dashboard wrote no such file."""
+    """ "dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired",
+    "dashboard_lag_s" (p50/p99/max [s] from a truth's arrival to its send to Rerun) and
+    "dashboard_loop_cpu_s" (the dashboard's CPU of every thread from its first TruthMsg to the
+    EndMsg [s]) from ``out/dashboard.json``; None if the dashboard wrote no such file."""
     try:
         stats = json.loads((out / "dashboard.json").read_text())
         return {
             "dashboard_dropped": int(stats["dropped"]),
             "dashboard_unpaired": int(stats["unpaired"]),
             "dashboard_lag_s": stats.get("lag_s"),
+            "dashboard_loop_cpu_s": stats.get("loop_cpu_s"),
         }
     except (OSError, ValueError, KeyError, TypeError):
-        return {"dashboard_dropped": None, "dashboard_unpaired": None, "dashboard_lag_s": None}
+        return {
+            "dashboard_dropped": None,
+            "dashboard_unpaired": None,
+            "dashboard_lag_s": None,
+            "dashboard_loop_cpu_s": None,
+        }
 
 
 class _Terminated(BaseException):
