@@ -59,6 +59,15 @@ def check_viewer(viewer: str | None) -> str:
     return viewer
 
 
+#: TruthMsg stride of ``coop plant`` run by hand [steps] (100 Hz at 1 kHz).
+TRUTH_EVERY = 10
+#: ... and of the plant ``coop run`` starts [steps]: 20 Hz at 1 kHz, the live view's rate
+#: (dashboards.live.LIVE_HZ); the recording gets every step from truth.npz at the end. Five
+#: times fewer TruthMsgs and DiagMsgs cut the dashboard's CPU in the loop from 68 to 24 µs a
+#: step (short scenario, real time, --viewer none, 2026-12-21, BENCHMARKS.md).
+RUN_TRUTH_EVERY = 50
+
+
 @dataclass(frozen=True, kw_only=True)
 class Timing:
     """The plant's exchange settings and the real-time ones, shared by run and plant.
@@ -76,7 +85,7 @@ class Timing:
     mode: str = "lockstep"
     timeout: float = 1.0
     deadline: float | None = None
-    truth_every: int = 10
+    truth_every: int = TRUTH_EVERY
     duration: float | None = None
     rt_priority: int | None = None
     cpu_dma_latency: int | None = DEFAULT_US
@@ -90,6 +99,8 @@ class Timing:
 @dataclass(frozen=True, kw_only=True)
 class RunOptions(Timing):
     """``coop run``: one experiment, in process or as processes over Zenoh."""
+
+    truth_every: int = RUN_TRUTH_EVERY
 
     scenario: ScenarioOptions = field(default_factory=ScenarioOptions)
     transport: str = "zenoh"

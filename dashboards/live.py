@@ -1,17 +1,22 @@
 """The live side of the dashboard: cheap bus callbacks, and a worker thread that logs to Rerun.
 
-The Zenoh callbacks only append ``(kind, robot, payload bytes)`` to a bounded queue, so they
-never hold Zenoh's threads, and so never the control loop. A worker thread decodes (every
-payload is untrusted: a BusSchemaError is counted and the payload dropped), pairs each
-TruthMsg with the DiagMsg of the same seq from every robot (for the observation error), and
-sends the samples to Rerun in columns every FLUSH_S of wall time.
+The Zenoh callbacks only append ``(robot or None, payload bytes, arrival time)`` to a
+bounded queue, so they never hold Zenoh's threads, and so never the control loop. A worker
+thread wakes every FLUSH_S, decodes what came (every payload is untrusted: a BusSchemaError
+is counted and the payload dropped), pairs each TruthMsg with the DiagMsg of the same seq
+from every robot (for the observation error), keeps every sample (:attr:`LiveDashboard.kept`:
+the recording's fallback when no truth.npz comes, :mod:`dashboards.truth_file`) and, if
+there is a live viewer, sends it a thinned view:
+the first sample of every 1 / LIVE_HZ of sim time, in columns every FLUSH_S of wall time.
+With ``--viewer none`` no Rerun call is made during the run at all.
 
 If the worker falls behind and the queue is full, new payloads are dropped and counted
 (``dropped``); a truth sample whose DiagMsg never arrives is logged with a NaN observation
 error and counted (``unpaired``). :meth:`LiveDashboard.stats` is what goes into
 ``DIR/dashboard.json``.
 
-Decimation: agents publish a DiagMsg every step, the plant a TruthMsg every few steps. The
+Decimation: agents may publish a DiagMsg more often than the plant a TruthMsg (``coop run``
+gives both the same stride, coop.options.RUN_TRUTH_EVERY). The
 worker reads only the seq of a DiagMsg (a msgpack unpack, itself checked) and fully decodes
 and validates it only if a TruthMsg of that seq is waiting, or may still come (same stride as
 the last two truths); the others are counted in ``received`` and ``skipped``.
@@ -34,7 +39,11 @@ from dashboards.series import Sample
 QUEUE_MAX = 100_000
 #: Wall time between two batches sent to Rerun [s]: the view is at most about this much
 #: behind the plant (issue 10 asks for 0.25 s; the lag is measured, "lag_s" in stats()).
+#: Every flush costs about 35 Rerun calls (one per entity) however few samples it holds.
 FLUSH_S = 0.1
+#: Samples sent to the live viewer per second of sim time [1/s]: a person sees at most about
+#: 60 frames a second, and the recording gets every step from truth.npz anyway.
+LIVE_HZ = 20.0
 #: Before the first TruthMsg, DiagMsgs of seq up to this are kept for pairing [steps].
 DIAG_BEFORE_TRUTH = 1000
 #: A truth sample waits at most this long [s] for its DiagMsgs before being sent without them.
@@ -47,13 +56,20 @@ class LiveDashboard:
     Args:
         scenario: the run's scenario (robot names).
         run: the run id (key names in error messages).
-        logger: a :class:`dashboards.series.SeriesLogger` (its ``send`` takes a batch), or
-            None until :meth:`attach`: the subscriptions can start before the recording
-            (a viewer may take seconds to start), the samples wait in ``pending``.
+        logger: the live viewer's :class:`dashboards.series.SeriesLogger` (its ``send``
+            takes a batch), or None until :meth:`attach`: the subscriptions can start before
+            the recording (a viewer may take seconds to start), the samples wait in
+            ``pending``. ``attach(None)``: no live viewer, the samples are only kept.
+        live_hz: samples per second of sim time sent to ``logger`` [1/s]; None: every one.
     """
 
-    def __init__(self, scenario, run: str, logger=None):
+    def __init__(self, scenario, run: str, logger=None, live_hz: float | None = LIVE_HZ):
         self.run, self.logger = run, logger
+        self.attached = logger is not None
+        self.live_hz = live_hz
+        self.last_live_slot = -1  # the 1 / live_hz slot of sim time of the last sample sent live
+        self.kept: list[Sample] = []  # every sample, in seq order
+        self.sent_live = 0
         self.robots = tuple(scenario.robot_names)
         self.truth_key = keys.truth(run)
         self.diag_keys = {r: keys.diag(run, r) for r in self.robots}
@@ -92,16 +108,16 @@ class LiveDashboard:
     def on_truth(self, sample) -> None:
         if self.first_truth_cpu_s is None:
             self.first_truth_cpu_s = time.process_time()
-        self._push((None, sample.payload.to_bytes()))
+        self._push((None, sample.payload.to_bytes(), time.monotonic()))
 
     def diag_callback(self, robot: str):
         def on_diag(sample) -> None:
-            self._push((robot, sample.payload.to_bytes()))
+            self._push((robot, sample.payload.to_bytes(), time.monotonic()))
 
         return on_diag
 
     # --- worker ------------------------------------------------------------------------------
-    def _decode(self, robot, payload: bytes) -> None:
+    def _decode(self, robot, payload: bytes, arrived: float) -> None:
         try:
             if robot is None:
                 msg = TruthMsg.decode(payload, key=self.truth_key, robots=self.robots)
@@ -142,7 +158,7 @@ class LiveDashboard:
             object_quat=msg.object_quat,
             qdot_hat={},
         )
-        self.pending[msg.seq] = (time.monotonic(), s)
+        self.pending[msg.seq] = (arrived, s)
 
     def _wanted(self, seq: int) -> bool:
         """Whether the DiagMsg of step ``seq`` can pair with a TruthMsg (waiting or to come)."""
@@ -181,38 +197,53 @@ class LiveDashboard:
         return out
 
     def attach(self, logger) -> None:
-        """Start sending to ``logger`` (what arrived before is sent at the next flush)."""
+        """Start flushing, to the live viewer's ``logger`` or, if None, to :attr:`kept` only
+        (what arrived before goes out at the next flush)."""
         self.logger = logger
+        self.attached = True
+
+    def _thin(self, batch: list[Sample]) -> list[Sample]:
+        """The samples of ``batch`` the live viewer gets: the first of each 1 / live_hz of sim time."""
+        if self.live_hz is None:
+            return batch
+        out = []
+        for s in batch:
+            slot = int(s.t * self.live_hz + 1e-9)
+            if slot > self.last_live_slot:
+                self.last_live_slot = slot
+                out.append(s)
+        return out
 
     def _flush(self, final: bool = False) -> None:
-        if self.logger is None:
+        if not self.attached:
             return
         start = time.monotonic()
         batch = self._ready(final)
         if batch:
-            self.logger.send(batch)
+            self.kept.extend(batch)
             self.logged += len(batch)
+            live = self._thin(batch) if self.logger is not None else []
+            if live:
+                self.logger.send(live)
+                self.sent_live += len(live)
             self.flush_s.append(time.monotonic() - start)
 
     def _work(self) -> None:
-        next_flush = time.monotonic() + FLUSH_S
         while True:
             stopping = self._stop.is_set()
             start = time.perf_counter()
-            n = len(self.queue)
-            for _ in range(n):
+            for _ in range(len(self.queue)):
                 self._decode(*self.queue.popleft())
-            if time.monotonic() >= next_flush or stopping:
-                self._flush(final=stopping)
-                # FLUSH_S after this flush ended, not on a fixed beat: every flush costs the
-                # same 33 Rerun calls however few samples it holds, and on a fixed beat a
-                # starved dashboard flushed back to back, with 35 % more CPU (BENCHMARKS.md).
-                next_flush = time.monotonic() + FLUSH_S
+            self._flush(final=stopping)
             self.busy_s += time.perf_counter() - start
             if stopping and not self.queue:
                 return
-            if not n:
-                time.sleep(0.01)
+            # Decoding waits for the flush too: the thread wakes once every FLUSH_S, not every
+            # 10 ms to poll (the lag is counted from each payload's arrival, in the callback).
+            # FLUSH_S after this flush ended, not on a fixed beat: every flush costs the same
+            # 35 Rerun calls however few samples it holds, and on a fixed beat a starved
+            # dashboard flushed back to back, with 35 % more CPU (BENCHMARKS.md).
+            self._stop.wait(FLUSH_S)
 
     def close(self, timeout_s: float = 30.0) -> None:
         """Drain the queue, send what is left, and stop the worker."""
@@ -225,6 +256,8 @@ class LiveDashboard:
             "dropped": self.dropped,
             "unpaired": self.unpaired,
             "logged_samples": self.logged,
+            "live_samples": self.sent_live,
+            "live_hz": self.live_hz if self.logger is not None else None,
             "skipped_diag": self.skipped,
             "rejected": self.rejects.total,
             "received": dict(self.counts),

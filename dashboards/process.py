@@ -38,7 +38,8 @@ from coop.scenario.overrides import load_with_overrides
 from dashboards.blueprint import build_blueprint
 from dashboards.live import LiveDashboard
 from dashboards.series import SeriesLogger
-from dashboards.viewer import open_recording
+from dashboards.truth_file import load_columns, wait_for_truth
+from dashboards.viewer import open_file, open_viewer
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
@@ -79,6 +80,20 @@ class DashboardProcess(RunMember):
         self.token = None
         # This process's CPU at the first valid EndMsg [s]: where "loop_cpu_s" ends.
         self.end_cpu_s: float | None = None
+        self.plant_gone = False  # its token went away (after the end: truth.npz is written)
+
+    def on_plant(self, sample) -> None:
+        import zenoh  # on use, as RunMember does
+
+        if sample.kind == zenoh.SampleKind.DELETE and self.plant_seen:
+            self.plant_gone = True
+        super().on_plant(sample)
+
+    def leave(self) -> None:
+        """Drop the token: the plant lingers until the other roles left (LINGER_S)."""
+        if self.token is not None:
+            self.token.undeclare()
+            self.token = None
 
     def ready(self) -> None:
         """Declare the dashboard's token: it records now. A plant started with
@@ -101,19 +116,64 @@ class DashboardProcess(RunMember):
         self.finish(0, f"run ended ({end.reason}) at t = {end.sim_time_s:.3f} s")
 
 
-def start_recording(scenario: Scenario, run: str, out: Path, viewer: str, web_port=None):
-    """The Rerun side: recording (file + viewer), static scene, styles; returns (logger, rec, url)."""
-    # Imported here, after the subscriptions are declared: MuJoCo (the scene's geometry) takes
-    # a while to load, and the dashboard must be on the bus before the plant's first truth.
-    from dashboards.scene3d import SceneGeometry
+class Recording:
+    """The Rerun side: the file's stream and the live viewer's (dashboards.viewer), each with
+    the static scene and styles; ``live`` is the viewer's SeriesLogger, or None (--viewer none)."""
 
-    rec, url = open_recording(run, out, viewer, build_blueprint(scenario.robot_names), web_port=web_port)
-    geometry = SceneGeometry(scenario)
-    geometry.log_static(rec)
-    logger = SeriesLogger(rec, scenario, geometry)
-    logger.log_styles({r: len(a) for r, a in geometry.robot_qpos.items()})
-    logger.log_arrow_styles()
-    return logger, rec, url
+    def __init__(self, scenario: Scenario, run: str, out: Path, viewer: str, web_port=None):
+        # Imported here, after the subscriptions are declared: MuJoCo (the scene's geometry)
+        # takes a while to load, and the dashboard must be on the bus before the first truth.
+        from dashboards.scene3d import SceneGeometry
+
+        self.scenario, self.out = scenario, out
+        blueprint = build_blueprint(scenario.robot_names)
+        self.geometry = SceneGeometry(scenario)
+        self.n_joints = {r: len(a) for r, a in self.geometry.robot_qpos.items()}
+        self.file = open_file(run, out, blueprint)
+        self.live_rec, self.url = open_viewer(run, viewer, blueprint, web_port=web_port)
+        self.live = None
+        for rec in (self.file, self.live_rec):
+            if rec is None:
+                continue
+            self.geometry.log_static(rec)
+            logger = SeriesLogger(rec, scenario, self.geometry)
+            logger.log_styles(self.n_joints)
+            logger.log_arrow_styles()
+            if rec is self.live_rec:
+                self.live = logger
+            # Encoded and written now, by Rerun's threads, not during the run's loop.
+            rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        self.file_logger = SeriesLogger(self.file, scenario, self.geometry)
+
+    def write(self, truth_path: Path | None, kept: list) -> str:
+        """Every step into the file: from ``truth_path`` if readable, else the ``kept`` live
+        samples; returns where from, "truth" or "live" (dashboard.json's "recording_from")."""
+        if truth_path is not None:
+            try:
+                columns = load_columns(truth_path, self.scenario, self.n_joints)
+            except (OSError, ValueError) as error:  # a foreign or damaged file: not this run's
+                print(
+                    f"coop dashboard: warning: {truth_path} unusable ({error}); recording what came live",
+                    file=sys.stderr,
+                )
+            else:
+                self.file_logger.send_columns(columns)
+                return "truth"
+        self.file_logger.send(kept)
+        return "live"
+
+    def close(self) -> None:
+        """Flush both streams (the viewer's at most FLUSH_TIMEOUT_S: it may have gone away)."""
+        for rec in (self.file, self.live_rec):
+            if rec is None:
+                continue
+            try:
+                rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+            except RuntimeError as error:
+                print(
+                    f"coop dashboard: warning: the viewer did not take all the data ({error})",
+                    file=sys.stderr,
+                )
 
 
 def cpu_stats(first_truth_cpu_s: float | None, end_cpu_s: float) -> dict:
@@ -129,6 +189,7 @@ def cpu_stats(first_truth_cpu_s: float | None, end_cpu_s: float) -> dict:
 def main(options: DashboardOptions) -> int:
     """Entry point of the dashboard process (``coop dashboard``); returns the exit status."""
     sigterm_as_interrupt()
+    started_s = time.time()  # a truth.npz older than this is a previous run's
     scenario = load_with_overrides(options.scenario)
     viewer = options.validate(scenario)
     os.nice(NICE)
@@ -136,45 +197,56 @@ def main(options: DashboardOptions) -> int:
     out = Path(options.out) if options.out else default_out_dir(scenario.name)
     out.mkdir(parents=True, exist_ok=True)
     live = LiveDashboard(scenario, run)  # queues from the first sample on, logs once attached
-    rec = dash = None
+    recording = dash = truth = end_cpu_s = None
     status = 130
     try:
         with open_session(options.endpoints.config(connect_timeout_s=options.startup_timeout)) as session:
             dash = DashboardProcess(session, run, scenario, live)  # subscribe first: miss nothing
             try:
-                logger, rec, url = start_recording(scenario, run, out, viewer, options.web_port)
-                live.attach(logger)
-                if url:
-                    print(f"coop dashboard: web viewer at {url}", flush=True)
+                recording = Recording(scenario, run, out, viewer, options.web_port)
+                live.attach(recording.live)
+                if recording.url:
+                    print(f"coop dashboard: web viewer at {recording.url}", flush=True)
                 dash.ready()  # after the URL: a browser opened at once misses less of the run
                 status = dash.wait(options.startup_timeout)
+                time.sleep(0.2)  # the last truth may trail the end message
+                end_cpu_s = dash.end_cpu_s if dash.end_cpu_s is not None else time.process_time()
+                dash.leave()  # the plant need not linger for it
+                live.close()
+                if status == 0:  # the plant's truth.npz: here only if this is the plant's --out too
+                    truth = wait_for_truth(out, started_s, lambda: dash.plant_gone)
             except KeyboardInterrupt:
                 print("coop dashboard: interrupted", file=sys.stderr)
-            time.sleep(0.2)  # the last truth may trail the end message
+                status = 130
     finally:
-        end_cpu_s = dash.end_cpu_s if dash is not None and dash.end_cpu_s is not None else time.process_time()
+        if end_cpu_s is None:
+            end_cpu_s = (
+                dash.end_cpu_s if dash is not None and dash.end_cpu_s is not None else time.process_time()
+            )
         live.close()
-        try:
-            if rec is not None:
-                rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
-        except RuntimeError as error:  # a viewer that went away; the file sink is flushed first
-            print(f"coop dashboard: warning: the viewer did not take all the data ({error})", file=sys.stderr)
-        stats = {**live.stats(), **cpu_stats(live.first_truth_cpu_s, end_cpu_s), "nice": os.nice(0)}
+        stats: dict = {"recording_from": None}
+        if recording is not None:
+            stats["recording_from"] = recording.write(truth, live.kept)
+            recording.close()
+        stats.update(live.stats(), **cpu_stats(live.first_truth_cpu_s, end_cpu_s), nice=os.nice(0))
         (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
-    if rec is None:
+    if recording is None or dash is None:
         return status
-    if url and status == 0 and options.linger > 0:
+    if recording.url and status == 0 and options.linger > 0:
         try:
             time.sleep(options.linger)
         except KeyboardInterrupt:
             pass
-    rec.disconnect()
+    for rec in (recording.file, recording.live_rec):
+        if rec is not None:
+            rec.disconnect()
     if status == 130:
         return 130
     counts = ", ".join(f"{v} {k}" for k, v in stats["received"].items())
     print(
         f"coop dashboard: {dash.message}; received {counts}; {stats['rejected']} payloads rejected, "
-        f"{stats['dropped']} dropped; {stats['logged_samples']} samples in {out / 'recording.rrd'}",
+        f"{stats['dropped']} dropped; {stats['logged_samples']} samples came live; "
+        f"{out / 'recording.rrd'} from the {stats['recording_from']}",
         file=sys.stderr if status else sys.stdout,
     )
     return status

@@ -36,6 +36,32 @@ def _rgba(rgba) -> list[int]:
     return [int(round(255 * float(c))) for c in rgba]
 
 
+def quaternions_xyzw(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions (x, y, z, w) of rotation matrices ``R`` (..., 3, 3), w >= 0.
+
+    Shepperd's method, vectorised: from the largest of w, x, y, z (so never dividing by a
+    small number), the others from the off-diagonal sums and differences."""
+    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
+    tr = np.stack([m00 + m11 + m22, m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11], axis=-1)
+    big = np.argmax(tr, axis=-1)  # 0: w, 1: x, 2: y, 3: z is the largest component
+    s = np.sqrt(np.maximum(1.0 + np.take_along_axis(tr, big[..., None], -1)[..., 0], 1e-300))
+    d21, d02, d10 = R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]
+    s21, s02, s10 = R[..., 2, 1] + R[..., 1, 2], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 0] + R[..., 0, 1]
+    # rows: (x, y, z, w) times 2 s, for each choice of the largest component
+    cand = np.stack(
+        [
+            np.stack([d21, d02, d10, s * s], -1),
+            np.stack([s * s, s10, s02, d21], -1),
+            np.stack([s10, s * s, s21, d02], -1),
+            np.stack([s02, s21, s * s, d10], -1),
+        ],
+        -2,
+    )
+    q = np.take_along_axis(cand, big[..., None, None], -2)[..., 0, :] / (2 * s[..., None])
+    q *= np.where(q[..., 3:4] < 0, -1.0, 1.0)  # one sign for all: w >= 0
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
 class SceneGeometry:
     """The compiled MuJoCo world of ``scenario`` and forward kinematics of its geoms.
 
@@ -137,19 +163,20 @@ class SceneGeometry:
         N = len(object_pos)
         G = len(self.geoms)
         ids = [g for g, _ in self.geoms]
-        pos, quat = np.empty((G, N, 3)), np.empty((G, N, 4))
+        pos, mat = np.empty((G, N, 3)), np.empty((G, N, 9))
         m, d, a = self.model, self.data, self.object_qpos
-        wxyz = np.empty(4)
-        for k in range(N):
-            for r, adr in self.robot_qpos.items():
-                d.qpos[adr] = q[r][k]
+        qpos = [(adr, q[r]) for r, adr in self.robot_qpos.items()]
+        for k in range(N):  # MuJoCo's kinematics, one configuration at a time
+            for adr, qr in qpos:
+                d.qpos[adr] = qr[k]
             d.qpos[a : a + 3] = object_pos[k]
             d.qpos[a + 3 : a + 7] = object_quat[k]
             mujoco.mj_kinematics(m, d)
             pos[:, k] = d.geom_xpos[ids]
-            for i, g in enumerate(ids):
-                mujoco.mju_mat2Quat(wxyz, d.geom_xmat[g])
-                quat[i, k, :3], quat[i, k, 3] = wxyz[1:], wxyz[0]
+            mat[:, k] = d.geom_xmat[ids]
+        # the quaternions of all of them at once: a recording of every step of the paper has
+        # 90 000 x 11 of them, and mju_mat2Quat one call at a time took most of its 7 s
+        quat = quaternions_xyzw(mat.reshape(G, N, 3, 3))
         return pos, quat
 
     def send_poses(

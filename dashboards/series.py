@@ -1,15 +1,18 @@
 """Time series and force arrows of a run, sent to Rerun in columns (one call per entity per batch).
 
-A batch is a list of :class:`Sample` (one per TruthMsg the dashboard kept). Entities, on the
+A batch is a :class:`Columns` of N control steps: made from a list of :class:`Sample` (one per
+TruthMsg the dashboard kept, the live view) with :meth:`Columns.from_samples`, or from the
+plant's truth.npz, every step (:mod:`dashboards.truth_file`, the recording). Entities, on the
 ``sim_time`` timeline (duration, seconds of scenario time):
 
     forces/<R>/f{x,y,z}/measured   contact force the fingertip applies on the object, world frame [N]
     forces/<R>/f{x,y,z}/desired    lambda_d(t) n_R, n_R = the robot's push direction, world frame [N]
-                                   (every DESIRED_EVERY-th sample: drawn as dots)
+                                   (the first sample of every DESIRED_DT_S of sim time: drawn as dots)
     errors/<R>/tracking_mm         || tip_pos - tip_pos_desired ||, fingertip centre [mm]
     errors/<R>/velocity            observation error qdot_hat - qdot, one series per joint [rad/s]
                                    (NaN where the DiagMsg of that seq never arrived)
-    torques/<R>                    applied joint torques, one series per joint [N m]; the
+    torques/<R>                    applied joint torques, one series per joint [N m], at the start
+                                   of the period they act over: truth.npz's row k at t_k; the
                                    TruthMsg of step k is published before torque k exists, so it
                                    carries torque k-1, logged at t_k - T (not for k = 0)
     world/forces/<R>/{measured,desired}  the same forces as arrows at the fingertip centre,
@@ -34,8 +37,9 @@ if TYPE_CHECKING:
 
 #: Length of the force arrows in the 3D view per newton [m/N].
 ARROW_M_PER_N = 0.004
-#: The desired force is logged every this many samples, so that it draws as a dotted line.
-DESIRED_EVERY = 4
+#: The desired force is logged once per this much sim time [s], so that it draws as a dotted
+#: line whatever the sample rate: every 4th live sample at 100 Hz, every 40th step at 1 kHz.
+DESIRED_DT_S = 0.04
 MEASURED_COLOR = [
     [220, 60, 50],
     [40, 110, 220],
@@ -75,6 +79,53 @@ class Sample:
     qdot_hat: dict
 
 
+@dataclass
+class Columns:
+    """N control steps as arrays, in increasing time (world frame, SI units); per robot R:
+    ``q``, ``qdot``, ``qdot_hat`` (NaN where unknown) (N, n) [rad, rad/s]; ``tau`` (M, n) [N m]
+    at sim times ``tau_t`` (M,) [s]; ``force_world``, ``tip_pos`` (N, 3) [N, m]. ``t`` (N,) [s],
+    ``phase`` N names, ``object_pos`` (N, 3) [m], ``object_quat`` (N, 4) (w, x, y, z)."""
+
+    t: np.ndarray
+    phase: list
+    q: dict
+    qdot: dict
+    qdot_hat: dict
+    tau: dict
+    tau_t: np.ndarray
+    force_world: dict
+    tip_pos: dict
+    object_pos: np.ndarray
+    object_quat: np.ndarray
+
+    @classmethod
+    def from_samples(cls, batch: list[Sample], robots, control_period_s: float) -> Columns:
+        """A batch of live samples; each carries the torque of the step before (see above)."""
+        t = np.array([s.t for s in batch])
+        has_tau = np.array([s.seq > 0 for s in batch])
+
+        def stack(attr: str, r: str, only_tau_rows: bool = False) -> np.ndarray:
+            return np.array([getattr(s, attr)[r] for s, k in zip(batch, has_tau) if k or not only_tau_rows])
+
+        qdot = {r: stack("qdot", r) for r in robots}
+        return cls(
+            t=t,
+            phase=[s.phase for s in batch],
+            q={r: stack("q", r) for r in robots},
+            qdot=qdot,
+            qdot_hat={
+                r: np.array([s.qdot_hat.get(r, np.full(qdot[r].shape[1], np.nan)) for s in batch])
+                for r in robots
+            },
+            tau={r: stack("tau", r, only_tau_rows=True) for r in robots},
+            tau_t=t[has_tau] - control_period_s,
+            force_world={r: stack("force_world", r) for r in robots},
+            tip_pos={r: stack("tip_pos", r) for r in robots},
+            object_pos=np.array([s.object_pos for s in batch]),
+            object_quat=np.array([s.object_quat for s in batch]),
+        )
+
+
 class SeriesLogger:
     """Sends batches of samples of ``scenario`` to the recording ``rec``."""
 
@@ -87,6 +138,7 @@ class SeriesLogger:
         }
         self.force_d = DesiredForce(scenario.force_segments)
         self.last_phase: str | None = None
+        self.last_desired = -1  # the DESIRED_DT_S slot of the last desired force sent
         self.rows = 0  # samples sent so far
 
     def log_styles(self, n_joints: dict[str, int]) -> None:
@@ -122,22 +174,35 @@ class SeriesLogger:
             rec.log(f"torques/{r}", rr.SeriesLines(names=[f"tau {j}" for j in joints]), static=True)
 
     def send(self, batch: list[Sample]) -> None:
-        """Send one batch (in increasing seq order)."""
-        if not batch:
+        """Send one batch of live samples (in increasing seq order)."""
+        if batch:
+            self.send_columns(Columns.from_samples(batch, self.robots, self.scenario.control_period_s))
+
+    def _desired_rows(self, t: np.ndarray) -> np.ndarray:
+        """Which rows carry a desired force: the first of each DESIRED_DT_S slot not sent yet."""
+        slot = np.floor(t / DESIRED_DT_S + 1e-9).astype(np.int64)
+        keep = np.empty(len(t), bool)
+        keep[0] = slot[0] > self.last_desired
+        keep[1:] = slot[1:] > slot[:-1]
+        if keep.any():
+            self.last_desired = int(slot[keep][-1])
+        return keep
+
+    def send_columns(self, c: Columns) -> None:
+        """Send N steps: one send_columns call per entity (about 35 for two robots)."""
+        if len(c.t) == 0:
             return
         rec = self.rec
-        t = np.array([s.t for s in batch])
+        t = c.t
         idx = [rr.TimeColumn("sim_time", duration=t)]
-        first = self.rows
-        keep_d = np.array([(first + i) % DESIRED_EVERY == 0 for i in range(len(batch))])
+        keep_d = self._desired_rows(t)
         idx_d = [rr.TimeColumn("sim_time", duration=t[keep_d])]
         lam = self.force_d.values(t)
-        keep_tau = np.array([s.seq > 0 for s in batch])
-        idx_tau = [rr.TimeColumn("sim_time", duration=t[keep_tau] - self.scenario.control_period_s)]
+        idx_tau = [rr.TimeColumn("sim_time", duration=c.tau_t)]
         for r in self.robots:
-            f = np.array([s.force_world[r] for s in batch])
+            f = c.force_world[r]
             fd = lam[:, None] * self.push[r]
-            tip = np.array([s.tip_pos[r] for s in batch])
+            tip = c.tip_pos[r]
             for j, a in enumerate(AXES):
                 rec.send_columns(
                     f"forces/{r}/f{a}/measured", indexes=idx, columns=rr.Scalars.columns(scalars=f[:, j])
@@ -152,16 +217,14 @@ class SeriesLogger:
             rec.send_columns(
                 f"errors/{r}/tracking_mm", indexes=idx, columns=rr.Scalars.columns(scalars=err_mm)
             )
-            qdot = np.array([s.qdot[r] for s in batch])
-            qdot_hat = np.array([s.qdot_hat.get(r, np.full(qdot.shape[1], np.nan)) for s in batch])
             rec.send_columns(
-                f"errors/{r}/velocity", indexes=idx, columns=rr.Scalars.columns(scalars=qdot_hat - qdot)
+                f"errors/{r}/velocity",
+                indexes=idx,
+                columns=rr.Scalars.columns(scalars=c.qdot_hat[r] - c.qdot[r]),
             )
-            if keep_tau.any():
+            if len(c.tau_t):
                 rec.send_columns(
-                    f"torques/{r}",
-                    indexes=idx_tau,
-                    columns=rr.Scalars.columns(scalars=np.array([s.tau[r] for s in batch])[keep_tau]),
+                    f"torques/{r}", indexes=idx_tau, columns=rr.Scalars.columns(scalars=c.tau[r])
                 )
             for kind, vec in (("measured", f), ("desired", fd)):
                 rec.send_columns(
@@ -170,19 +233,13 @@ class SeriesLogger:
                     columns=rr.Arrows3D.columns(vectors=ARROW_M_PER_N * vec, origins=tip),
                 )
         if self.geometry is not None:
-            self.geometry.send_poses(
-                rec,
-                t,
-                {r: np.array([s.q[r] for s in batch]) for r in self.robots},
-                np.array([s.object_pos for s in batch]),
-                np.array([s.object_quat for s in batch]),
-            )
-        for s in batch:
-            if s.phase != self.last_phase:
-                rec.set_time("sim_time", duration=s.t)
-                rec.log("phase", rr.TextLog(f"t = {s.t:.2f} s: phase {s.phase}", level="INFO"))
-                self.last_phase = s.phase
-        self.rows += len(batch)
+            self.geometry.send_poses(rec, t, c.q, c.object_pos, c.object_quat)
+        for k, phase in enumerate(c.phase):
+            if phase != self.last_phase:
+                rec.set_time("sim_time", duration=float(t[k]))
+                rec.log("phase", rr.TextLog(f"t = {t[k]:.2f} s: phase {phase}", level="INFO"))
+                self.last_phase = phase
+        self.rows += len(t)
 
     def log_arrow_styles(self) -> None:
         """Static colours of the force arrows (measured: robot colour, desired: dark)."""

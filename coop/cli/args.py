@@ -72,8 +72,9 @@ def add_scenario_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_timing_arguments(p: argparse.ArgumentParser) -> None:
-    """The plant's exchange settings, shared by `coop run` and `coop plant`."""
+def add_timing_arguments(p: argparse.ArgumentParser, truth_every: int) -> None:
+    """The plant's exchange settings, shared by `coop run` and `coop plant` (``truth_every``:
+    the default of --truth-every, coop.options.RUN_TRUTH_EVERY or TRUTH_EVERY)."""
     p.add_argument(
         "--timeout",
         type=float,
@@ -90,9 +91,9 @@ def add_timing_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--truth-every",
         type=int,
-        default=10,
+        default=truth_every,
         metavar="STEPS",
-        help="publish the truth for the dashboard every STEPS steps (default 10, 0: never)",
+        help=f"publish the truth for the dashboard every STEPS steps (default {truth_every}, 0: never)",
     )
 
 

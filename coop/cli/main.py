@@ -30,6 +30,7 @@ from coop.cli.access import add_security_parsers
 from coop.cli.versions import version_text
 from coop.errors import ConfigError, CoopError
 from coop.launch.progress import Progress, print_summary
+from coop.options import RUN_TRUTH_EVERY, TRUTH_EVERY
 from coop.results.rundir import default_out_dir
 from coop.scenario import load_scenario
 from coop.scenario.overrides import load_with_overrides
@@ -146,7 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--out", metavar="DIR", help="run directory (default: runs/<scenario>-<time>)")
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
-    flags.add_timing_arguments(run)
+    flags.add_timing_arguments(run, truth_every=RUN_TRUTH_EVERY)
     flags.add_realtime_arguments(run)
     run.add_argument(
         "--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)"
@@ -179,7 +180,7 @@ def add_role_parsers(sub) -> None:
         default="lockstep",
         help="lockstep: wait for every torque; realtime: wall clock, zero-order hold",
     )
-    flags.add_timing_arguments(plant)
+    flags.add_timing_arguments(plant, truth_every=TRUTH_EVERY)
     flags.add_realtime_arguments(plant)
     plant.add_argument(
         "--await-dashboard",

@@ -41,6 +41,9 @@ if TYPE_CHECKING:
 
 #: After the plant exits, how long the others may take to leave before being stopped [s].
 GRACE_S = 5.0
+#: ... and the dashboard on top of that [s]: after the end it writes every step of the plant's
+#: truth.npz into recording.rrd (the paper's 90 000 steps: 3.4 s of CPU, BENCHMARKS.md).
+DASHBOARD_FINISH_S = 30.0
 #: Polling period of the children and of the progress bar [s].
 POLL_S = 0.1
 
@@ -171,10 +174,12 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
             if procs["plant"].poll() is not None:
                 plant_done_at = plant_done_at or time.monotonic()
                 late = time.monotonic() - plant_done_at
-                if late > grace + GRACE_S:
-                    _signal_all(procs, signal.SIGKILL)  # it ignored the SIGTERM too
-                elif late > grace:
-                    _signal_all(procs, signal.SIGTERM)  # a role that missed the end
+                for name, p in procs.items():
+                    allowed = grace + (DASHBOARD_FINISH_S if name == "dashboard" else 0.0)
+                    if late > allowed + GRACE_S:
+                        _signal_all({name: p}, signal.SIGKILL)  # it ignored the SIGTERM too
+                    elif late > allowed:
+                        _signal_all({name: p}, signal.SIGTERM)  # a role that missed the end
             time.sleep(POLL_S)
     except (KeyboardInterrupt, _Terminated) as stop:
         _signal_all(procs, signal.SIGINT)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from pathlib import Path
 
@@ -39,7 +40,13 @@ def write_scenario(out_dir: Path, scenario) -> None:
 
 
 def write_truth(out_dir: Path, truth: dict[str, np.ndarray]) -> None:
-    np.savez_compressed(Path(out_dir) / TRUTH, **truth)  # type: ignore[arg-type]
+    """Write truth.npz atomically: a dashboard waits for it (dashboards.truth_file), and must
+    never read a half-written file, so it is written under another name and renamed."""
+    final = Path(out_dir) / TRUTH
+    tmp = final.with_name(f".{TRUTH}.{os.getpid()}.tmp")
+    with open(tmp, "wb") as f:  # a file object: np.savez would add ".npz" to a bare name
+        np.savez_compressed(f, **truth)  # type: ignore[arg-type]
+    os.replace(tmp, final)
 
 
 def write_metrics(out_dir: Path, metrics: dict) -> None:

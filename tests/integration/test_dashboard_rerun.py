@@ -1,8 +1,8 @@
 """The Rerun dashboard: the .rrd of a real short run over Zenoh, and the worker's bookkeeping.
 
 The .rrd is read back with ``rerun.chunk.RrdReader`` (Rerun 0.41): it must hold the
-expected entities, one sample per TruthMsg the dashboard kept, and the same values as the
-plant's truth.npz at those steps.
+expected entities, every control step (written from the plant's truth.npz at the end of the
+run, dashboards.truth_file), and the same values as truth.npz.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from dashboards.live import LiveDashboard
 from tests.processes import ENV, cli
 
 ROBOTS = ("a465", "a255")
-TRUTH_EVERY = 10
+TRUTH_EVERY = 50  # coop run's --truth-every (coop.options.RUN_TRUTH_EVERY)
 
 
 def read_rrd(path: Path) -> dict[str, dict]:
@@ -66,20 +66,21 @@ def test_the_dashboard_runs_niced(short_run):
     assert stats["nice"] == min(19, dashboard_process.NICE + os.nice(0))
 
 
-def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):
+def test_rrd_has_every_entity_and_every_step(short_run):
     out, rrd = short_run
     stats = json.loads((out / "dashboard.json").read_text())
-    n = stats["logged_samples"]
     steps = rundir.read_metrics(out)["steps"]
+    assert stats["recording_from"] == "truth"
     assert stats["dropped"] == 0 and stats["rejected"] == 0
-    assert n >= 0.95 * steps / TRUTH_EVERY, stats  # Zenoh is reliable on localhost: ~all of them
+    # what came live (the fallback, and the lag): Zenoh is reliable on localhost, ~all of them
+    assert stats["logged_samples"] >= 0.95 * steps / TRUTH_EVERY, stats
     for r in ROBOTS:
         for a in "xyz":
-            assert rrd[f"/forces/{r}/f{a}/measured"]["rows"] == n
+            assert rrd[f"/forces/{r}/f{a}/measured"]["rows"] == steps
             assert rrd[f"/forces/{r}/f{a}/measured"]["static"] == 1  # the series style
-            assert rrd[f"/forces/{r}/f{a}/desired"]["rows"] == -(-n // 4)  # every 4th: dotted
-        has_k0 = rrd[f"/forces/{r}/fx/measured"]["t"][0] == 0.0  # the dashboard may join late
-        assert rrd[f"/torques/{r}"]["rows"] == n - has_k0  # not at k = 0 (no torque yet)
+            # one dot per DESIRED_DT_S (0.04 s, 40 steps): dotted
+            assert rrd[f"/forces/{r}/f{a}/desired"]["rows"] == -(-steps // 40)
+        assert rrd[f"/torques/{r}"]["rows"] == steps  # truth.npz's row k, at t_k
         for e in (
             f"/errors/{r}/tracking_mm",
             f"/errors/{r}/velocity",
@@ -88,50 +89,66 @@ def test_rrd_has_every_entity_and_one_sample_per_truth(short_run):
             f"/world/geoms/{r}/forearm_geom",
             f"/world/geoms/{r}/fingertip",
         ):
-            assert rrd[e]["rows"] == n, e
+            assert rrd[e]["rows"] == steps, e
         assert rrd[f"/world/path/{r}"]["static"] == 1
         base = rrd[f"/world/geoms/{r}/base_geom"]  # welded to the world: placed once
         assert base["rows"] == 0 and base["static"] >= 2, base  # its shape and its pose
         assert len(rrd[f"/errors/{r}/velocity"]["values"][0]) == 3  # one series per joint
-    assert rrd["/world/geoms/object"]["rows"] == n
+    assert rrd["/world/geoms/object"]["rows"] == steps
     assert rrd["/world/geoms/stand"]["static"] >= 1 and rrd["/world/geoms/stand"]["rows"] == 0
     assert rrd["/phase"]["rows"] == 5  # approach, lift, circles, put_down, return
     metrics = rundir.read_metrics(out)
     assert metrics["dashboard_dropped"] == 0 and metrics["dashboard_unpaired"] == stats["unpaired"]
 
 
+def test_the_dashboards_cpu_in_the_loop_and_after(short_run):
+    """dashboard.json's "loop_cpu_s" (first TruthMsg to EndMsg, every thread) is what the run
+    costs the dashboard per step; "finish_cpu_s" the recording of every step after it.
+    Measured 2026-12-21 (short, lockstep, --viewer none, 2 shared cores): loop 20 µs a step
+    (0.121 s), finish 0.36 s; at commit 3b3380b (every truth logged live), 37 µs a step."""
+    out, _ = short_run
+    stats = json.loads((out / "dashboard.json").read_text())
+    steps = rundir.read_metrics(out)["steps"]
+    assert rundir.read_metrics(out)["dashboard_loop_cpu_s"] == stats["loop_cpu_s"]
+    assert 0 < stats["loop_cpu_s"] / steps < 40e-6, stats  # 2x the measured 20 µs: a shared host
+    assert 0 < stats["finish_cpu_s"] < 1.0, stats  # measured 0.36 s
+    assert stats["cpu_s"] >= stats["loop_cpu_s"] + stats["finish_cpu_s"]
+    assert stats["live_hz"] is None and stats["live_samples"] == 0  # no viewer: no Rerun call live
+
+
 def test_the_view_starts_with_the_run(short_run):
     """`coop run` starts its plant with --await-dashboard, and the dashboard holds its token
-    only once it can record: the plant waits for it, so the recording has the truth of every
-    step from k = 0 on (lockstep, on localhost Zenoh loses none), instead of catching up on
-    the seconds its start-up took (the lag of 1.2-2.1 s that a real-time run showed at its
-    start, BENCHMARKS.md)."""
+    only once it can record: the plant waits for it, so the live samples start at k = 0
+    (lockstep, on localhost Zenoh loses none), instead of catching up on the seconds its
+    start-up took (the lag of 1.2-2.1 s that a real-time run showed at its start,
+    BENCHMARKS.md). The file has every step from k = 0 anyway."""
     out, rrd = short_run
     steps = rundir.read_metrics(out)["steps"]
+    stats = json.loads((out / "dashboard.json").read_text())
+    assert stats["logged_samples"] == -(-steps // TRUTH_EVERY)  # k = 0, 50, ..., every truth published
+    assert stats["lag_s"]["p99"] < 0.25, stats["lag_s"]
     t = rrd["/forces/a465/fx/measured"]["t"]
-    assert t[0] == 0.0
-    assert len(t) == -(-steps // TRUTH_EVERY)  # k = 0, 10, ..., every truth published
+    assert t[0] == 0.0 and len(t) == steps
 
 
-def test_rrd_values_are_the_truth_at_those_steps(short_run):
+def test_rrd_values_are_the_truth_at_every_step(short_run):
     out, rrd = short_run
     truth = rundir.read_truth(out)
     e = rrd["/forces/a465/fx/measured"]
     t = np.array(e["t"])
     k = np.rint(t / 0.001).astype(int)
-    assert np.all(k % TRUTH_EVERY == 0) and np.all(np.diff(t) > 0)
+    np.testing.assert_array_equal(k, np.arange(len(truth["t"])))
     np.testing.assert_allclose(np.array(e["values"])[:, 0], truth["a465.force_world"][k, 0], atol=1e-9)
     assert np.max(np.abs(truth["a465.force_world"][k, 0])) > 5  # the run did push
-    # torques: the TruthMsg of step k carries torque k-1, logged at t_k - T (see dashboards.series)
+    # torques: truth.npz's row k (applied over [t_k, t_k + T)), logged at t_k
     tau, t_tau = np.array(rrd["/torques/a255"]["values"]), np.array(rrd["/torques/a255"]["t"])
-    k_tau = np.rint(t_tau / 0.001).astype(int)
-    np.testing.assert_array_equal(k_tau, k[k > 0] - 1)
-    np.testing.assert_allclose(tau, truth["a255.tau"][k_tau], atol=1e-9)
-    # observation error: qdot_hat (DiagMsg) - qdot (TruthMsg) of the same seq = truth.npz's
+    np.testing.assert_array_equal(np.rint(t_tau / 0.001).astype(int), k)
+    np.testing.assert_allclose(tau, truth["a255.tau"], atol=1e-9)
+    # observation error: qdot_hat - qdot of the same step, truth.npz's R.qdot_est - R.qdot
     v = np.array(rrd["/errors/a465/velocity"]["values"])
-    np.testing.assert_allclose(v, (truth["a465.qdot_est"] - truth["a465.qdot"])[k], atol=1e-9)
+    np.testing.assert_allclose(v, truth["a465.qdot_est"] - truth["a465.qdot"], atol=1e-9)
     track = np.array(rrd["/errors/a255/tracking_mm"]["values"])[:, 0]
-    ref = 1e3 * np.linalg.norm(truth["a255.tip_pos"] - truth["a255.tip_pos_desired"], axis=1)[k]
+    ref = 1e3 * np.linalg.norm(truth["a255.tip_pos"] - truth["a255.tip_pos_desired"], axis=1)
     np.testing.assert_allclose(track, ref, atol=1e-6)
 
 
@@ -182,10 +199,35 @@ def _diag(k: int, v: float) -> bytes:
     ).encode()
 
 
-def _live():
+def _live(live_hz=None):
     scenario = load_scenario(bundled("short"))
     logger = _Logger()
-    return LiveDashboard(scenario, "testrun", logger), logger
+    return LiveDashboard(scenario, "testrun", logger, live_hz=live_hz), logger
+
+
+def test_the_live_viewer_gets_live_hz_samples_and_kept_has_them_all():
+    """The live viewer is thinned to the first sample of every 1 / LIVE_HZ of sim time (20 Hz:
+    every 5th of the 100 Hz truths); every sample is kept for the recording's fallback."""
+    live, logger = _live(live_hz=live_mod.LIVE_HZ)
+    for k in range(0, 1000, 10):
+        live.on_truth(_Sample(_truth(k)))
+    live.close()
+    sent = [s.seq for b in logger.batches for s in b]
+    assert sent == list(range(0, 1000, 50))
+    assert [s.seq for s in live.kept] == list(range(0, 1000, 10))
+    stats = live.stats()
+    assert stats["live_samples"] == 20 and stats["logged_samples"] == 100 and stats["live_hz"] == 20.0
+
+
+def test_with_no_viewer_the_samples_are_only_kept():
+    live, _ = _live()
+    live.logger, live.attached = None, False
+    live.attach(None)
+    for k in range(0, 50, 10):
+        live.on_truth(_Sample(_truth(k)))
+    live.close()
+    assert [s.seq for s in live.kept] == [0, 10, 20, 30, 40] and live.sent_live == 0
+    assert live.stats()["live_hz"] is None
 
 
 def test_worker_pairs_diag_of_same_seq_and_counts_hostile_payloads():
@@ -248,7 +290,7 @@ def test_flush_s_is_each_sent_batchs_wall_time():
     included (what a slow flush adds to the lag); None before any batch."""
     scenario = load_scenario(bundled("short"))
     logger = _SlowLogger()
-    live = LiveDashboard(scenario, "testrun", logger)
+    live = LiveDashboard(scenario, "testrun", logger, live_hz=None)
     assert live.stats()["flush_s"] is None
     for k in (0, 10, 20):
         live.on_truth(_Sample(_truth(k)))
