@@ -2,12 +2,12 @@
 
 The Zenoh callbacks only append ``(robot or None, payload bytes, arrival time)`` to a
 bounded queue, so they never hold Zenoh's threads, and so never the control loop. A worker
-thread wakes every FLUSH_S, decodes what came (every payload is untrusted: a BusSchemaError
-is counted and the payload dropped), pairs each TruthMsg with the DiagMsg of the same seq
-from every robot (for the observation error), keeps every sample (:attr:`LiveDashboard.kept`:
-the recording's fallback when no truth.npz comes, :mod:`dashboards.truth_file`) and, if
-there is a live viewer, sends it a thinned view:
-the first sample of every 1 / LIVE_HZ of sim time, in columns every FLUSH_S of wall time.
+thread wakes every FLUSH_S (LIVE_FLUSH_S with a live viewer), decodes what came (every
+payload is untrusted: a BusSchemaError is counted and the payload dropped), pairs each
+TruthMsg with the DiagMsg of the same seq from every robot (for the observation error),
+keeps every sample (:attr:`LiveDashboard.kept`: the recording's fallback when no truth.npz
+comes, :mod:`dashboards.truth_file`) and, if there is a live viewer, sends it a thinned
+view: the first sample of every 1 / LIVE_HZ of sim time, in columns, at each flush.
 With ``--viewer none`` no Rerun call is made during the run at all.
 
 If the worker falls behind and the queue is full, new payloads are dropped and counted
@@ -37,10 +37,14 @@ from dashboards.series import Sample
 
 #: Most payloads waiting for the worker; beyond this they are dropped (and counted).
 QUEUE_MAX = 100_000
-#: Wall time between two batches sent to Rerun [s]: the view is at most about this much
-#: behind the plant (issue 10 asks for 0.25 s; the lag is measured, "lag_s" in stats()).
-#: Every flush costs about 35 Rerun calls (one per entity) however few samples it holds.
+#: Wall time between two flushes without a live viewer [s]: samples are only kept then, and
+#: "lag_s" (stats()) says how far behind the plant a view would have been.
 FLUSH_S = 0.1
+#: ... and with a live viewer [s]: the view is at most about this much behind the plant (issue
+#: 10 asks for 0.25 s; measured, "lag_s"). Each flush costs 33 Rerun chunks (one per entity),
+#: about 13 ms of CPU however few samples they hold (Rerun's encoding of each chunk included,
+#: 2026-12-21, BENCHMARKS.md): 0.2 s halves that against 0.1 s.
+LIVE_FLUSH_S = 0.2
 #: Samples sent to the live viewer per second of sim time [1/s]: a person sees at most about
 #: 60 frames a second, and the recording gets every step from truth.npz anyway.
 LIVE_HZ = 20.0
@@ -243,7 +247,7 @@ class LiveDashboard:
             # FLUSH_S after this flush ended, not on a fixed beat: every flush costs the same
             # 35 Rerun calls however few samples it holds, and on a fixed beat a starved
             # dashboard flushed back to back, with 35 % more CPU (BENCHMARKS.md).
-            self._stop.wait(FLUSH_S)
+            self._stop.wait(FLUSH_S if self.logger is None else LIVE_FLUSH_S)
 
     def close(self, timeout_s: float = 30.0) -> None:
         """Drain the queue, send what is left, and stop the worker."""

@@ -3,17 +3,21 @@
 :func:`main` is its entry point: it takes :class:`coop.options.DashboardOptions` and parses
 no flag (the ``coop`` command does, :mod:`coop.cli`).
 
-It subscribes to the plant's TruthMsg and every agent's DiagMsg, and logs them to
-``DIR/recording.rrd`` and to the chosen viewer (``--viewer spawn|web|none``, see
-:mod:`dashboards.viewer`) on the blueprint of :mod:`dashboards.blueprint`. The plant never
-depends on it: a dashboard may join late, leave early, or not run at all. It declares its
-liveliness token (``alive/dashboard``) once its recording is ready, and a plant started with
-``--await-dashboard S`` (as ``coop run`` starts it) holds its first step until then, at most
-S seconds, so that the view starts with the run. The Zenoh callbacks
-only queue the payloads; decoding and logging happen on a worker thread
-(:mod:`dashboards.live`), which drops and counts what it cannot keep up with. At exit it
-writes ``DIR/dashboard.json`` (counters: "dropped", "unpaired", "logged_samples",
-"rejected", "received"), which the launcher merges into metrics.json.
+It subscribes to the plant's TruthMsg and every agent's DiagMsg. During the run it sends a
+thinned view to the chosen viewer (``--viewer spawn|web|none``, see :mod:`dashboards.viewer`;
+none: no Rerun call at all) on the blueprint of :mod:`dashboards.blueprint`; when the run has
+ended it writes every control step into ``DIR/recording.rrd``, from the plant's truth.npz
+(:mod:`dashboards.truth_file`) or, where none comes, from the samples that came live. The
+plant never depends on it: a dashboard may join late, leave early, or not run at all. It
+declares its liveliness token (``alive/dashboard``) once its recording is ready, and a plant
+started with ``--await-dashboard S`` (as ``coop run`` starts it) holds its first step until
+then, at most S seconds, so that the view starts with the run; it drops the token at the end,
+so the plant need not linger for it. The Zenoh callbacks only queue the payloads; decoding
+and logging happen on a worker thread (:mod:`dashboards.live`), which drops and counts what
+it cannot keep up with. At exit it writes ``DIR/dashboard.json`` (counters: "dropped",
+"unpaired", "logged_samples", "rejected", "received", "lag_s"; "recording_from": "truth" or
+"live"; CPU [s] of every thread, :func:`cpu_stats`: "cpu_s", "loop_cpu_s", "finish_cpu_s"),
+which the launcher merges into metrics.json.
 
 Exit status: 0 after an EndMsg (whatever its reason: the dashboard itself did not fail);
 1 if no EndMsg arrives and the plant disappears, or no plant appears within

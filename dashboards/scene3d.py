@@ -23,6 +23,7 @@ import rerun as rr
 
 from coop import models
 from coop.scenario.task_path import TaskPath
+from dashboards import columns
 from plant.scene import build_spec, index
 
 if TYPE_CHECKING:
@@ -186,8 +187,6 @@ class SceneGeometry:
         if len(t) == 0:
             return
         pos, quat = self.poses(q, object_pos, object_quat)
-        index = [rr.TimeColumn("sim_time", duration=t)]
-        for i, (_, path) in enumerate(self.geoms):
-            rec.send_columns(
-                path, indexes=index, columns=rr.Transform3D.columns(translation=pos[i], quaternion=quat[i])
-            )
+        index = [columns.TimeIndex(t)]
+        for i, (_, path) in enumerate(self.geoms):  # as Arrow: dashboards.columns
+            rec.send_columns(path, indexes=index, columns=columns.transforms(pos[i], quat[i]))

@@ -31,6 +31,7 @@ import rerun as rr
 from coop import models
 from coop.scenario.desired_force import DesiredForce
 from coop.scenario.task_path import TaskPath
+from dashboards import columns
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
@@ -194,43 +195,38 @@ class SeriesLogger:
             return
         rec = self.rec
         t = c.t
-        idx = [rr.TimeColumn("sim_time", duration=t)]
+        # Arrow built here, not by rr.Scalars.columns & co.: half the CPU (dashboards.columns)
+        idx = [columns.TimeIndex(t)]
         keep_d = self._desired_rows(t)
-        idx_d = [rr.TimeColumn("sim_time", duration=t[keep_d])]
+        idx_d = [columns.TimeIndex(t[keep_d])]
         lam = self.force_d.values(t)
-        idx_tau = [rr.TimeColumn("sim_time", duration=c.tau_t)]
+        idx_tau = [columns.TimeIndex(c.tau_t)]
         for r in self.robots:
             f = c.force_world[r]
             fd = lam[:, None] * self.push[r]
             tip = c.tip_pos[r]
             for j, a in enumerate(AXES):
-                rec.send_columns(
-                    f"forces/{r}/f{a}/measured", indexes=idx, columns=rr.Scalars.columns(scalars=f[:, j])
-                )
+                rec.send_columns(f"forces/{r}/f{a}/measured", indexes=idx, columns=columns.scalars(f[:, j]))
                 if keep_d.any():
                     rec.send_columns(
                         f"forces/{r}/f{a}/desired",
                         indexes=idx_d,
-                        columns=rr.Scalars.columns(scalars=fd[keep_d, j]),
+                        columns=columns.scalars(fd[keep_d, j]),
                     )
             err_mm = 1e3 * np.linalg.norm(tip - self.paths[r].sample(t)[0], axis=1)
-            rec.send_columns(
-                f"errors/{r}/tracking_mm", indexes=idx, columns=rr.Scalars.columns(scalars=err_mm)
-            )
+            rec.send_columns(f"errors/{r}/tracking_mm", indexes=idx, columns=columns.scalars(err_mm))
             rec.send_columns(
                 f"errors/{r}/velocity",
                 indexes=idx,
-                columns=rr.Scalars.columns(scalars=c.qdot_hat[r] - c.qdot[r]),
+                columns=columns.scalars(c.qdot_hat[r] - c.qdot[r]),
             )
             if len(c.tau_t):
-                rec.send_columns(
-                    f"torques/{r}", indexes=idx_tau, columns=rr.Scalars.columns(scalars=c.tau[r])
-                )
+                rec.send_columns(f"torques/{r}", indexes=idx_tau, columns=columns.scalars(c.tau[r]))
             for kind, vec in (("measured", f), ("desired", fd)):
                 rec.send_columns(
                     f"world/forces/{r}/{kind}",
                     indexes=idx,
-                    columns=rr.Arrows3D.columns(vectors=ARROW_M_PER_N * vec, origins=tip),
+                    columns=columns.arrows(ARROW_M_PER_N * vec, tip),
                 )
         if self.geometry is not None:
             self.geometry.send_poses(rec, t, c.q, c.object_pos, c.object_quat)

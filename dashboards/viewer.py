@@ -65,7 +65,7 @@ def open_viewer(run: str, viewer: str, blueprint, web_port: int | None = None, g
     if viewer not in ("spawn", "web"):
         return None, None
     # The batcher's tick: a network sink's default is 8 ms, but the dashboard sends a batch only
-    # every FLUSH_S (0.1 s), so the shorter tick only wakes Rerun's thread for nothing.
+    # every LIVE_FLUSH_S (0.2 s), so the shorter tick only wakes Rerun's thread for nothing.
     batcher = rr.ChunkBatcherConfig(flush_tick=timedelta(seconds=BATCHER_TICK_S))
     rec = rr.RecordingStream("coop", recording_id=run, batcher_config=batcher)
     url = None

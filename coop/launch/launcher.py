@@ -42,7 +42,7 @@ if TYPE_CHECKING:
 #: After the plant exits, how long the others may take to leave before being stopped [s].
 GRACE_S = 5.0
 #: ... and the dashboard on top of that [s]: after the end it writes every step of the plant's
-#: truth.npz into recording.rrd (the paper's 90 000 steps: 3.4 s of CPU, BENCHMARKS.md).
+#: truth.npz into recording.rrd (the paper's 90 000 steps: 4.7 s of CPU, BENCHMARKS.md).
 DASHBOARD_FINISH_S = 30.0
 #: Polling period of the children and of the progress bar [s].
 POLL_S = 0.1
