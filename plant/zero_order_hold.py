@@ -108,6 +108,7 @@ class ZeroOrderHold:
                 return held
             # The feedforward's change from the held torque's step to k, on the newest horizon.
             b, ahead, stride = horizon.seq, horizon.ahead, horizon.ahead_stride
+            assert ahead is not None  # kept only for torques that carry one
             change = ahead_change(ahead, stride, k - b) - ahead_change(ahead, stride, held.seq - b)
             return TorqueMsg._trusted(held.seq, held.tau + change, 0.0, held.qdot_hat, held.q_d, None, 0)
         # Not held: a late first reply (seq 0 too) replaces it when it comes.

@@ -42,6 +42,9 @@ if TYPE_CHECKING:
 
 #: After the plant exits, how long the others may take to leave before being stopped [s].
 GRACE_S = 5.0
+#: ... and the dashboard on top of that [s]: after the end it writes every step of the plant's
+#: truth.npz into recording.rrd (the paper's 90 000 steps: 4.7 s of CPU, BENCHMARKS.md).
+DASHBOARD_FINISH_S = 30.0
 #: Polling period of the children and of the progress bar [s].
 POLL_S = 0.1
 
@@ -97,18 +100,25 @@ class _TruthWatcher:
 
 
 def _dashboard_counters(out: Path) -> dict:
-    """ "dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired" and
-    "dashboard_lag_s" (p50/p99/max [s] from a truth's arrival to its send to Rerun) from
-    ``out/dashboard.json``; None if the dashboard wrote no such file."""
+    """ "dashboard_dropped" (payloads the dashboard dropped), "dashboard_unpaired",
+    "dashboard_lag_s" (p50/p99/max [s] from a truth's arrival to its send to Rerun) and
+    "dashboard_loop_cpu_s" (the dashboard's CPU of every thread from its first TruthMsg to the
+    EndMsg [s]) from ``out/dashboard.json``; None if the dashboard wrote no such file."""
     try:
         stats = json.loads((out / "dashboard.json").read_text())
         return {
             "dashboard_dropped": int(stats["dropped"]),
             "dashboard_unpaired": int(stats["unpaired"]),
             "dashboard_lag_s": stats.get("lag_s"),
+            "dashboard_loop_cpu_s": stats.get("loop_cpu_s"),
         }
     except (OSError, ValueError, KeyError, TypeError):
-        return {"dashboard_dropped": None, "dashboard_unpaired": None, "dashboard_lag_s": None}
+        return {
+            "dashboard_dropped": None,
+            "dashboard_unpaired": None,
+            "dashboard_lag_s": None,
+            "dashboard_loop_cpu_s": None,
+        }
 
 
 class _Terminated(BaseException):
@@ -165,10 +175,12 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
             if procs["plant"].poll() is not None:
                 plant_done_at = plant_done_at or time.monotonic()
                 late = time.monotonic() - plant_done_at
-                if late > grace + GRACE_S:
-                    _signal_all(procs, signal.SIGKILL)  # it ignored the SIGTERM too
-                elif late > grace:
-                    _signal_all(procs, signal.SIGTERM)  # a role that missed the end
+                for name, p in procs.items():
+                    allowed = grace + (DASHBOARD_FINISH_S if name == "dashboard" else 0.0)
+                    if late > allowed + GRACE_S:
+                        _signal_all({name: p}, signal.SIGKILL)  # it ignored the SIGTERM too
+                    elif late > allowed:
+                        _signal_all({name: p}, signal.SIGTERM)  # a role that missed the end
             time.sleep(POLL_S)
     except (KeyboardInterrupt, _Terminated) as stop:
         _signal_all(procs, signal.SIGINT)
