@@ -118,8 +118,15 @@ class PeriodClock:
         self.polls += 1
 
     def found(self, arrived: float) -> None:
-        """A torque of the step waited for was found at ``arrived`` [s]: learn the typical wait."""
+        """A torque of the step waited for was found at ``arrived`` [s]: learn the typical wait.
+
+        A wait longer than the deadline teaches nothing: it spanned a stall of the plant
+        itself (the torque was found when the plant woke), and learning from it made every
+        wait of the next half second sleep to the deadline."""
+        waited = arrived - self._since
+        if waited > self.deadline_s:
+            return
         if self._sleeps >= 2:
-            self.expected_s += LEARN_RATE * (arrived - self._since - self.expected_s)
+            self.expected_s += LEARN_RATE * (waited - self.expected_s)
         else:
             self.expected_s *= 1.0 - EARLY_DECAY

@@ -99,7 +99,7 @@ def test_the_typical_wait_is_learnt_only_from_torques_found_after_an_empty_poll(
     c.period_start(0)
     c.expected_s = 0.4e-3
     c.begin_wait(t.now)
-    c.found(t.now + 1e-3)  # there at the first look: it may have waited, only lower
+    c.found(t.now + 0.8e-3)  # there at the first look: it may have waited, only lower
     assert c.expected_s == pytest.approx(0.4e-3 * (1 - EARLY_DECAY), rel=1e-12)
     c.begin_wait(t.now)
     c.poll(t.now, c.deadline(0))
@@ -109,9 +109,9 @@ def test_the_typical_wait_is_learnt_only_from_torques_found_after_an_empty_poll(
     c.begin_wait(t.now)
     start = t.now
     c.poll(t.now, start + 1)
-    c.poll(t.now, start + 1)  # an empty poll, then found 1 ms after the states: learn from it
-    c.found(start + 1e-3)
-    assert c.expected_s == pytest.approx(before + LEARN_RATE * (1e-3 - before), rel=1e-12)
+    c.poll(t.now, start + 1)  # an empty poll, then found 0.8 ms after the states: learn from it
+    c.found(start + 0.8e-3)
+    assert c.expected_s == pytest.approx(before + LEARN_RATE * (0.8e-3 - before), rel=1e-12)
     assert c.expected_s > before  # a later torque raises the typical wait
 
 
@@ -136,3 +136,20 @@ def test_a_pause_right_after_a_pause_pauses_again():
     assert c.period_start(2) == pytest.approx(100.008, abs=1e-12)
     assert c.slips == 2 and c.slip_s == pytest.approx(4e-3 + 2e-3, abs=1e-12)
     assert c.deadline(2) == pytest.approx(100.008 + 0.9e-3, abs=1e-12)
+
+
+def test_a_wait_that_spanned_a_stall_of_the_plant_teaches_nothing():
+    """The plant stopped for 100 ms in its wait finds the torque when it wakes: that 100 ms is
+    not how long torques take, and learning it (0.05 x 100 ms = +5 ms) made the next waits
+    sleep to the deadline."""
+    t, c = make()
+    c.period_start(0)
+    c.expected_s = 0.4e-3
+    c.begin_wait(t.now)
+    until = c.deadline(0)
+    c.poll(t.now, until)
+    c.poll(t.now, until)  # two empty polls: the next find would be learnt from
+    c.found(t.now + 0.1)  # found after the stall
+    assert c.expected_s == 0.4e-3
+    c.found(100.0007)  # 0.7 ms after the states, within the deadline: learnt as before
+    assert c.expected_s == pytest.approx(0.4e-3 + LEARN_RATE * (0.7e-3 - 0.4e-3), abs=1e-12)
