@@ -167,7 +167,9 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
         plant_done_at = None
         grace = GRACE_S + options.linger  # a web viewer asked to linger is not late
         while any(p.poll() is None for p in procs.values()):
-            if watcher.latest is not None:
+            # Once the plant is done the bar stops: its real-time factor would fall while the
+            # dashboard writes the recording of every step (a few seconds on the paper).
+            if watcher.latest is not None and plant_done_at is None:
                 if progress is None:  # start the RTF clock when the sim clock starts
                     progress = Progress(scenario, enabled=not options.no_progress)
                 k, t = watcher.latest
