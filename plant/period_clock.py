@@ -89,15 +89,13 @@ class PeriodClock:
             self._sleep(due - now)
             now = self._clock()
         late = now - due
-        if late > self.T:
+        # Caught up, the periods after a stall start late too: one stall, one slip.
+        caught_up = not (self.start_late_s and self.start_late_s[-1] > self.T)
+        if late > self.T and (self.pause or caught_up):
+            self.slips += 1
+            self.slip_s += late
             if self.pause:
-                self.slips += 1
-                self.slip_s += late
                 self.start += late
-            elif not (self.start_late_s and self.start_late_s[-1] > self.T):
-                # Caught up, the periods after a stall start late too: one stall, one slip.
-                self.slips += 1
-                self.slip_s += late
         self.start_late_s.append(late)  # as it happened, paused or not
         return now
 

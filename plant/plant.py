@@ -175,46 +175,31 @@ class Plant:
 
     def fingertip_force_world(self, name: str) -> np.ndarray:
         """Sum of the contact forces robot ``name``'s fingertip applies on the object [N], world."""
-        total = np.zeros(3)
-        tip, obj = self.idx.fingertip_geom[name], self.idx.object_geom
-        d = self.data
-        if d.ncon == 0:
-            return total
-        # The fingertip-object pairs, from the geom ids as Python lists: a scene has a handful
-        # of contacts, where numpy's masks cost more than they save (7 µs -> 2 µs a call).
-        contact = d.contact
-        pairs = [
-            (i, g1 == tip)
-            for i, (g1, g2) in enumerate(zip(contact.geom1.tolist(), contact.geom2.tolist()))
-            if (g1 == tip and g2 == obj) or (g1 == obj and g2 == tip)
-        ]
-        for i, tip_first in pairs:
-            mujoco.mj_contactForce(self.model, d, i, self._contact_force)
-            # The contact frame's first row is the normal, from geom1 toward geom2; the force
-            # computed is the one geom1 applies on geom2.
-            f_world = contact.frame[i].reshape(3, 3).T @ self._contact_force[:3]
-            total += f_world if tip_first else -f_world
-        return total
+        return self.fingertip_forces_world()[name]
 
     def fingertip_forces_world(self) -> dict[str, np.ndarray]:
         """:meth:`fingertip_force_world` of every robot, in one pass over the contacts [N],
-        world (the same sums, in the same order, as one robot at a time)."""
+        world."""
         totals = {name: np.zeros(3) for name in self.robot_names}
         d = self.data
         if d.ncon == 0:
             return totals
         obj, tips = self.idx.object_geom, self._tip_of
         contact = d.contact
+        # The geom ids as Python lists: a scene has a handful of contacts, where numpy's masks
+        # cost more than they save (7 µs -> 2 µs a call).
         for i, (g1, g2) in enumerate(contact.geom.tolist()):
             if g2 == obj and g1 in tips:
-                name, sign = tips[g1], 1.0
+                name, tip_first = tips[g1], True
             elif g1 == obj and g2 in tips:
-                name, sign = tips[g2], -1.0
+                name, tip_first = tips[g2], False
             else:
                 continue
             mujoco.mj_contactForce(self.model, d, i, self._contact_force)
+            # The contact frame's first row is the normal, from geom1 toward geom2; the force
+            # computed is the one geom1 applies on geom2.
             f_world = contact.frame[i].reshape(3, 3).T @ self._contact_force[:3]
-            totals[name] += f_world if sign > 0 else -f_world
+            totals[name] += f_world if tip_first else -f_world
         return totals
 
     def robot_truth(self, name: str) -> RobotTruth:

@@ -79,12 +79,17 @@ def test_catch_up_keeps_the_strict_wall_clock_and_counts_the_slip():
     assert c.slips == 2 and c.slip_s == pytest.approx(100e-3 + 49e-3, abs=1e-9)  # 100.25 - 100.201
 
 
-def test_the_first_sleep_goes_to_just_before_the_typical_wait_then_short_polls():
+def waiting(expected_s: float = 0.4e-3):
+    """A clock at step 0 whose typical wait is ``expected_s``, its wait for torques begun."""
     t, c = make()
     c.period_start(0)
-    c.expected_s = 0.4e-3
+    c.expected_s = expected_s
     c.begin_wait(t.now)
-    until = c.deadline(0)
+    return t, c, c.deadline(0)
+
+
+def test_the_first_sleep_goes_to_just_before_the_typical_wait_then_short_polls():
+    t, c, until = waiting()
     c.poll(t.now, until)
     assert t.slept[-1] == pytest.approx(0.4e-3 - POLL_S, abs=1e-12)
     c.poll(t.now, until)  # past the typical wait: the shortest poll
@@ -142,11 +147,7 @@ def test_a_wait_that_spanned_a_stall_of_the_plant_teaches_nothing():
     """The plant stopped for 100 ms in its wait finds the torque when it wakes: that 100 ms is
     not how long torques take, and learning it (0.05 x 100 ms = +5 ms) made the next waits
     sleep to the deadline."""
-    t, c = make()
-    c.period_start(0)
-    c.expected_s = 0.4e-3
-    c.begin_wait(t.now)
-    until = c.deadline(0)
+    t, c, until = waiting()
     c.poll(t.now, until)
     c.poll(t.now, until)  # two empty polls: the next find would be learnt from
     c.found(t.now + 0.1)  # found after the stall
