@@ -38,6 +38,7 @@ BUNDLED = {
     "panda_short",
     "panda_a465",
     "panda_a465_short",
+    "heavy",
 }
 MODELS = {"a465", "a255", "panda"}
 TOP_LEVEL = ("coop", "agents", "plant", "bus_schema", "dashboards")

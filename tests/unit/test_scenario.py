@@ -256,3 +256,52 @@ def test_round_trip_with_any_valid_sensing(seed, noise, counts, velocity):
     d["velocity"] = velocity
     s = scenario_from_dict(d)
     assert scenario_from_dict(tomllib.loads(tomli_w.dumps(scenario_to_dict(s)))) == s
+
+
+# --- a scenario that names a base (coop/scenario/io.py, load_scenario) ---
+
+HEAVY_CHANGES = {
+    "object.mass_kg": 2.0,
+    "force.tangential": "dynamics_share",
+    "robots[0].gains.beta": 5.0,
+    "robots[1].gains.beta": 5.0,
+}
+
+
+def test_heavy_is_the_paper_with_its_four_changes(paper):
+    assert raw(bundled("heavy"))["changes"] == HEAVY_CHANGES
+    heavy = load_scenario(bundled("heavy"))
+    assert heavy == with_overrides(paper, name="heavy", **HEAVY_CHANGES)
+    assert (heavy.object.mass_kg, heavy.force_tangential) == (2.0, "dynamics_share")
+    assert [r.gains.beta for r in heavy.robots] == [5.0, 5.0]
+    # everything else is the paper's: change those five fields back and nothing differs
+    undo = {"name": "paper", "object.mass_kg": 0.1, "force.tangential": "zero"}
+    undo |= {f"robots[{i}].gains.beta": 20.0 for i in (0, 1)}
+    assert with_overrides(heavy, **undo) == paper
+
+
+def test_a_base_beside_the_file_and_a_base_of_a_base(tmp_path, short):
+    (tmp_path / "mine.toml").write_text('base = "short"\nname = "mine"\n[changes]\n"sensing.seed" = 7\n')
+    (tmp_path / "child.toml").write_text('base = "mine.toml"\n[changes]\n"object.mass_kg" = 0.3\n')
+    child = load_scenario(tmp_path / "child.toml")
+    assert child == with_overrides(short, name="mine", sensing__seed=7, object__mass_kg=0.3)
+
+
+@pytest.mark.parametrize(
+    "text, field, fix",
+    [
+        ('base = "paper"\nduration_s = 10.0\n', "duration_s", "only base, name and \\[changes\\]"),
+        ('base = "nowhere"\n', "base", "name a bundled scenario"),
+        ("base = 3\n", "base", "name a bundled scenario"),
+        ('base = "paper"\nchanges = 2\n', "changes", "a table"),
+        ('base = "paper"\n[changes]\n"object.weight_kg" = 2.0\n', "object.weight_kg", "unknown key"),
+        ('base = "paper"\n[changes]\n"object.mass_kg" = -2.0\n', "object.mass_kg", ""),
+        ('base = "loop.toml"\n', "base", "its own base"),
+    ],
+)
+def test_a_wrong_base_file_is_one_sentence(tmp_path, text, field, fix):
+    path = tmp_path / "loop.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=fix) as e:
+        load_scenario(path)
+    assert e.value.field == field
