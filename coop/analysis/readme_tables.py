@@ -59,6 +59,21 @@ README_TABLES = {
     "velocity": _velocity_table("velocity", ("a465", "a255"), _ROBOT),
     # the Panda pair (coop study velocity --scenario panda): its figures in process, lockstep
     "velocity-panda": _velocity_table("velocity-panda", ("panda_1", "panda_2"), _ROBOT[:2]),
+    # heavier boxes on the paper's path (coop study mass --scenario heavy)
+    "mass-heavy": ReadmeTable(
+        study="mass-heavy",
+        rows=(
+            *((m, "dynamics_share") for m in ("0.1", "0.5", "1.0", "2.0")),
+            ("2.0", "weight_share"),
+            ("2.0", "zero"),
+        ),
+        columns=(
+            ("mass [kg]", "mass [kg]"),
+            ("force.tangential", "force.tangential"),
+            *((f"{r} {head}", f"{r} {col}") for r in ("a465", "a255") for head, col in _ROBOT[:2]),
+            ("object held", "object_held"),
+        ),
+    ),
 }
 
 
