@@ -31,6 +31,8 @@ from coop.scenario import (
 from coop.scenario.tangential_force import GRAVITY_M_S2, TangentialForce, weight_blend, weight_share_N
 from coop.scenarios import bundled
 
+#: heavy_short (2 kg, dynamics_share, beta 5), over Zenoh (2026-12-21): measured 0.0315 N
+HEAVY_SHORT_MAX_FORCE_RMS_N = 0.04
 HEAVY_KG = 0.5  # the issue's heavier box; the short scenario's friction (mu = 1) holds it
 
 
@@ -271,26 +273,30 @@ def test_an_agents_own_part_keeps_the_share_of_the_whole_grasp():
             assert weight_share_N(mine) == weight_share_N(sc) == 0.5 * 9.81 / l
 
 
-@pytest.mark.parametrize("mode,mass", [("weight_share", "0.5"), ("dynamics_share", "2.0")])
-def test_the_tangential_feedforward_over_zenoh_is_bit_identical_to_in_process(tmp_path, mode, mass):
+#: The Zenoh runs below: scenario, its --set items, and the bound on each robot's force RMS.
+ZENOH_RUNS = {
+    # measured 0.125 N (zero: 2.81 N)
+    "weight_share 0.5 kg": ("short", ["object.mass_kg=0.5", "force.tangential=weight_share"], 0.16),
+    # heavy_short: short with a 2 kg box, dynamics_share and beta 5, through its base
+    "heavy_short": ("heavy_short", [], HEAVY_SHORT_MAX_FORCE_RMS_N),
+}
+
+
+@pytest.mark.parametrize("run", ZENOH_RUNS)
+def test_the_tangential_feedforward_over_zenoh_is_bit_identical_to_in_process(tmp_path, run):
     """Plant and agents as processes over Zenoh, lockstep, 0.5 kg with weight_share and 2 kg
-    with dynamics_share: the same truth as in process, bit for bit (each agent's share from
-    its own part, l = 2, and its own copy of the grasp centre's path)."""
+    with dynamics_share (heavy_short, a scenario with a base: every role reads the run's
+    scenario.toml): the same truth as in process, bit for bit (each agent's share from its own
+    part, l = 2, and its own copy of the grasp centre's path)."""
     import subprocess
     import sys
 
     from coop.results import rundir
 
-    args = [
-        "--scenario",
-        "short",
-        "--no-dashboard",
-        "--no-progress",
-        "--set",
-        f"object.mass_kg={mass}",
-        "--set",
-        f"force.tangential={mode}",
-    ]
+    scenario, sets, bound = ZENOH_RUNS[run]
+    args = ["--scenario", scenario, "--no-dashboard", "--no-progress"]
+    for item in sets:
+        args += ["--set", item]
     for transport in ("inproc", "zenoh"):
         subprocess.run(
             [
@@ -312,7 +318,7 @@ def test_the_tangential_feedforward_over_zenoh_is_bit_identical_to_in_process(tm
     assert [k for k in a if not np.array_equal(a[k], b[k], equal_nan=True)] == []
     m = rundir.read_metrics(tmp_path / "zenoh")
     for r in ("a465", "a255"):
-        assert m["robots"][r]["force_rms_err_N"] < 0.16  # measured 0.125 N (zero: 2.81 N)
+        assert m["robots"][r]["force_rms_err_N"] < bound
 
 
 #: short, 2 kg (studies/mass, 2026-12-21): dynamics_share feeds the box's inertia forward too,

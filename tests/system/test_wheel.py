@@ -39,6 +39,7 @@ BUNDLED = {
     "panda_a465",
     "panda_a465_short",
     "heavy",
+    "heavy_short",
 }
 MODELS = {"a465", "a255", "panda"}
 TOP_LEVEL = ("coop", "agents", "plant", "bus_schema", "dashboards")

@@ -268,16 +268,18 @@ HEAVY_CHANGES = {
 }
 
 
-def test_heavy_is_the_paper_with_its_four_changes(paper):
-    assert raw(bundled("heavy"))["changes"] == HEAVY_CHANGES
-    heavy = load_scenario(bundled("heavy"))
-    assert heavy == with_overrides(paper, name="heavy", **HEAVY_CHANGES)
+@pytest.mark.parametrize("name, base", [("heavy", "paper"), ("heavy_short", "short")])
+def test_heavy_is_its_base_with_four_changes(name, base, paper, short):
+    original = {"paper": paper, "short": short}[base]
+    assert raw(bundled(name))["base"] == base and raw(bundled(name))["changes"] == HEAVY_CHANGES
+    heavy = load_scenario(bundled(name))
+    assert heavy == with_overrides(original, name=name, **HEAVY_CHANGES)
     assert (heavy.object.mass_kg, heavy.force_tangential) == (2.0, "dynamics_share")
     assert [r.gains.beta for r in heavy.robots] == [5.0, 5.0]
-    # everything else is the paper's: change those five fields back and nothing differs
-    undo = {"name": "paper", "object.mass_kg": 0.1, "force.tangential": "zero"}
+    # everything else is the base's: change those five fields back and nothing differs
+    undo = {"name": base, "object.mass_kg": 0.1, "force.tangential": "zero"}
     undo |= {f"robots[{i}].gains.beta": 20.0 for i in (0, 1)}
-    assert with_overrides(heavy, **undo) == paper
+    assert with_overrides(heavy, **undo) == original
 
 
 def test_a_base_beside_the_file_and_a_base_of_a_base(tmp_path, short):
