@@ -336,7 +336,7 @@ def load_scenario(path: str | Path, _seen: tuple[Path, ...] = ()) -> Scenario:
     if not isinstance(changes, dict):
         raise ConfigError("changes", changes, 'write [changes] as a table of "FIELD" = VALUE')
     base = load_scenario(_base_path(d["base"], here), (*_seen, here))
-    return with_overrides(base, **changes, **({"name": d["name"]} if "name" in d else {}))
+    return with_overrides(base, **{**changes, **({"name": d["name"]} if "name" in d else {})})
 
 
 def _base_path(base: Any, including: Path) -> Path:

@@ -287,6 +287,9 @@ def test_a_base_beside_the_file_and_a_base_of_a_base(tmp_path, short):
     (tmp_path / "child.toml").write_text('base = "mine.toml"\n[changes]\n"object.mass_kg" = 0.3\n')
     child = load_scenario(tmp_path / "child.toml")
     assert child == with_overrides(short, name="mine", sensing__seed=7, object__mass_kg=0.3)
+    # a name under [changes] is a change like any other; the top-level name wins
+    (tmp_path / "named.toml").write_text('base = "short"\nname = "top"\n[changes]\nname = "inner"\n')
+    assert load_scenario(tmp_path / "named.toml").name == "top"
 
 
 @pytest.mark.parametrize(
