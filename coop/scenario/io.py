@@ -1,4 +1,4 @@
-"""Reading a scenario: TOML -> checked :class:`coop.scenario.Scenario`, and back.
+"""A scenario as plain data: the parsed TOML (a dict) -> checked :class:`coop.scenario.Scenario`, and back.
 
 Every leaf is checked by its annotated type and by its name (:mod:`coop.scenario.checks`);
 every wrong value raises :class:`coop.errors.ConfigError` naming the dotted field (e.g.
@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
 from dataclasses import fields, is_dataclass
-from pathlib import Path
 from typing import Any, get_type_hints
 
 import numpy as np
@@ -35,7 +33,6 @@ from coop.scenario.spec import (
     Scenario,
     Vec3,
 )
-from coop.scenarios import available, resolve_scenario_path
 
 # --- reading: every leaf is checked by its annotated type, and by these tables by name ---
 
@@ -293,77 +290,6 @@ def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     if obj["shape"] == "box":  # the default, which the paper's files leave out
         del obj["shape"]
     return {k: d[k] for k in _TOP if k in d}  # an optional field left out above is absent
-
-
-#: The keys of a scenario file that names a base: the base, the new name and the changes.
-_DERIVED = ("base", "name", "changes")
-
-
-def load_scenario(path: str | Path, _seen: tuple[Path, ...] = ()) -> Scenario:
-    """Read and validate a scenario TOML file.
-
-    A file may instead name another scenario as its ``base`` (a bundled name, or a path
-    relative to the file) and list what differs under ``[changes]``, each field written as
-    ``--set`` writes it::
-
-        base = "paper"
-        name = "heavy"
-        [changes]
-        "object.mass_kg" = 2.0
-        "robots[0].gains.beta" = 5.0
-
-    The result is the base with those values changed, checked like any scenario.
-    """
-    d = _read_toml(path)
-    if "base" not in d:
-        return scenario_from_dict(d)
-    extra = sorted(set(d) - set(_DERIVED))
-    if extra:
-        raise ConfigError(
-            extra[0],
-            d[extra[0]],
-            f"{Path(path).name} names a base, so it holds only base, name and [changes]: "
-            f'write it under [changes] as "{extra[0]}" = VALUE',
-        )
-    here = Path(path).resolve()
-    if here in _seen:
-        raise ConfigError(
-            "base",
-            d["base"],
-            f"{here.name} is its own base through {[p.name for p in _seen]}: break the loop",
-        )
-    changes = d.get("changes", {})
-    if not isinstance(changes, dict):
-        raise ConfigError("changes", changes, 'write [changes] as a table of "FIELD" = VALUE')
-    base = load_scenario(_base_path(d["base"], here), (*_seen, here))
-    return with_overrides(base, **{**changes, **({"name": d["name"]} if "name" in d else {})})
-
-
-def _base_path(base: Any, including: Path) -> Path:
-    """A base given as a path relative to the including file, or as a bundled scenario's name."""
-    if not isinstance(base, str) or not base:
-        raise ConfigError("base", base, 'name a bundled scenario ("paper") or a TOML file')
-    beside = including.parent / base
-    if beside.is_file():
-        return beside
-    try:
-        return resolve_scenario_path(base)
-    except ConfigError:
-        raise ConfigError(
-            "base",
-            base,
-            f"name a bundled scenario (one of {available()}) or a TOML file beside {including.name}",
-        ) from None
-
-
-def _read_toml(path: str | Path) -> dict:
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except OSError as e:
-        raise ConfigError("scenario", str(path), f"give a readable TOML file ({e.strerror})") from None
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError("scenario", str(path), f"fix the TOML syntax ({e})") from None
 
 
 def with_overrides(scenario: Scenario, **changes: Any) -> Scenario:

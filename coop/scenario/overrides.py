@@ -11,7 +11,8 @@ import tomllib
 from dataclasses import dataclass
 
 from coop.errors import ConfigError
-from coop.scenario.io import load_scenario, with_overrides
+from coop.scenario.files import load_scenario
+from coop.scenario.io import with_overrides
 from coop.scenario.spec import Scenario
 from coop.scenarios import resolve_scenario_path
 
