@@ -47,8 +47,7 @@ def run_variant(scenario, variant, keep_truth: bool = False) -> dict:
     from coop.results import rundir
     from coop.scenario import with_overrides
 
-    out: dict = {"label": variant.label, "metrics": None, "scenario_toml": None, "truth": None, "error": None}
-    out["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    out = _result(variant.label, worker=f"{socket.gethostname()}:{os.getpid()}")
     with tempfile.TemporaryDirectory(prefix="coop-study-") as tmp:
         run_dir = Path(tmp)
         try:
@@ -65,6 +64,19 @@ def run_variant(scenario, variant, keep_truth: bool = False) -> dict:
         if keep_truth and (run_dir / rundir.TRUTH).is_file():
             out["truth"] = (run_dir / rundir.TRUTH).read_bytes()
     return out
+
+
+def _result(label: str, worker: str | None = None, error: str | None = None) -> dict:
+    """A run's result with nothing in it yet: what :func:`run_variant` fills, and what a task
+    that never returned (e.g. Dask's KilledWorker) leaves."""
+    return {
+        "label": label,
+        "metrics": None,
+        "scenario_toml": None,
+        "truth": None,
+        "error": error,
+        "worker": worker,
+    }
 
 
 def write_run(run_dir: Path, result: dict) -> None:
@@ -112,7 +124,7 @@ def study_client(
     else:
         if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
             raise ConfigError("--jobs", jobs, "give a positive whole number of worker processes")
-        # Dask logs each worker's start and stop; a study's bar is what a user reads.
+        # Whatever LocalCluster's start prints stays off the study's stdout (the bar's line).
         with contextlib.redirect_stdout(io.StringIO()):
             cluster = LocalCluster(
                 n_workers=jobs,
@@ -152,9 +164,7 @@ def run_on(
             try:
                 result = future.result()
             except Exception as error:  # noqa: BLE001 - e.g. KilledWorker: the row names it
-                result = {"label": label, "metrics": None, "scenario_toml": None, "truth": None}
-                result["error"] = f"{type(error).__name__}: {error}"
-                result["worker"] = None
+                result = _result(label, error=f"{type(error).__name__}: {error}")
             write_run(Path(out_dir) / "runs" / label, result)
             results[label] = result
             on_result(result)
