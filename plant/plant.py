@@ -82,7 +82,6 @@ class Plant:
         self._tau = {name: np.zeros(len(self.idx.robot_dof[name])) for name in self.robot_names}
         self._ctrl_lo = self.model.actuator_ctrlrange[:, 0].copy()
         self._ctrl_hi = self.model.actuator_ctrlrange[:, 1].copy()
-        self._contact_force = np.zeros(6)
         self.steps = 0
         # Per robot: its qpos, dof and actuator addresses as slices where they are contiguous
         # (they are, one robot's joints in a row): a slice reads a view, an index array a copy.
@@ -97,16 +96,16 @@ class Plant:
         for n in self.robot_names:
             if not isinstance(self._qpos[n], slice) or not isinstance(self._dof[n], slice):
                 raise ValueError(f"robot {n!r}: its joints are not consecutive in the scene")
-            adr = self.idx.ft_force_adr[n]
+            ft, tip_force = self.idx.ft_force_adr[n], self.idx.tip_force_adr[n]
             self._views[n] = (
                 d.qpos[self._qpos[n]],
                 d.qvel[self._dof[n]],
-                d.sensordata[adr : adr + 3],
+                d.sensordata[ft : ft + 3],
                 d.site_xpos[self.idx.tip_site[n]],
+                d.sensordata[tip_force : tip_force + 3],
             )
         a = self.idx.object_qpos
         self._object_views = (d.qpos[a : a + 3], d.qpos[a + 3 : a + 7])
-        self._tip_of = {int(self.idx.fingertip_geom[n]): n for n in self.robot_names}
 
     # -- configuration -------------------------------------------------------------------
 
@@ -174,46 +173,23 @@ class Plant:
     # -- truth ---------------------------------------------------------------------------
 
     def fingertip_force_world(self, name: str) -> np.ndarray:
-        """Sum of the contact forces robot ``name``'s fingertip applies on the object [N], world."""
-        return self.fingertip_forces_world()[name]
+        """Net contact force robot ``name``'s fingertip applies on the object [N], world frame:
+        its :data:`plant.scene.TIP_FORCE_SENSOR`, which MuJoCo computed at the last step's (or
+        ``mj_forward``'s) contacts, the fingertip-object pairs only."""
+        return self._views[name][4].copy()
 
     def fingertip_forces_world(self) -> dict[str, np.ndarray]:
-        """:meth:`fingertip_force_world` of every robot, in one pass over the contacts [N],
-        world."""
-        totals = {name: np.zeros(3) for name in self.robot_names}
-        d = self.data
-        if d.ncon == 0:
-            return totals
-        obj, tips = self.idx.object_geom, self._tip_of
-        contact = d.contact
-        # The geom ids as Python lists: a scene has a handful of contacts, where numpy's masks
-        # cost more than they save (7 µs -> 2 µs a call).
-        for i, (g1, g2) in enumerate(contact.geom.tolist()):
-            if g2 == obj and g1 in tips:
-                name, tip_first = tips[g1], True
-            elif g1 == obj and g2 in tips:
-                name, tip_first = tips[g2], False
-            else:
-                continue
-            mujoco.mj_contactForce(self.model, d, i, self._contact_force)
-            # The contact frame's first row is the normal, from geom1 toward geom2; the force
-            # computed is the one geom1 applies on geom2.
-            f_world = contact.frame[i].reshape(3, 3).T @ self._contact_force[:3]
-            totals[name] += f_world if tip_first else -f_world
-        return totals
+        """:meth:`fingertip_force_world` of every robot [N], world."""
+        return {name: self._views[name][4].copy() for name in self.robot_names}
 
     def robot_truth(self, name: str) -> RobotTruth:
         """Everything the plant knows of robot ``name`` now (see :class:`RobotTruth`)."""
-        return self._truth(name, self.fingertip_force_world(name))
+        q, qdot, ft, tip, force = self._views[name]
+        return RobotTruth(q.copy(), qdot.copy(), self._tau[name].copy(), force.copy(), ft.copy(), tip.copy())
 
     def robot_truths(self) -> dict[str, RobotTruth]:
-        """:meth:`robot_truth` of every robot, the contacts read once."""
-        forces = self.fingertip_forces_world()
-        return {name: self._truth(name, forces[name]) for name in self.robot_names}
-
-    def _truth(self, name: str, force_world: np.ndarray) -> RobotTruth:
-        q, qdot, ft, tip = self._views[name]
-        return RobotTruth(q.copy(), qdot.copy(), self._tau[name].copy(), force_world, ft.copy(), tip.copy())
+        """:meth:`robot_truth` of every robot."""
+        return {name: self.robot_truth(name) for name in self.robot_names}
 
     def object_pose(self) -> tuple[np.ndarray, np.ndarray]:
         """Object position [m] and orientation quaternion (w, x, y, z), world frame."""

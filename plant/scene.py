@@ -52,6 +52,14 @@ STAND_HALF_SIZE_XY_M = (0.05, 0.03)
 #: sixth digit (force RMS 0.241614 -> 0.241615 N), not bit for bit.
 STAND_FRICTION = (0.1, 0.005, 0.0001)
 OBJECT_GEOM = "object"
+#: Per robot, a contact sensor "<robot>/tip_force" of the net force its fingertip applies on the
+#: object [N], world frame: MuJoCo sums the fingertip-object contacts in C inside the step, bit
+#: for bit the sum of mj_contactForce over those contacts rotated to the world (the Python loop
+#: over the contacts it replaces cost 10-26 µs a step, BENCHMARKS.md).
+TIP_FORCE_SENSOR = "tip_force"
+#: The contact sensor's intprm: data = force only (bit mjCONDATA_FORCE), reduce = "netforce" (3,
+#: MuJoCo's XML name; the enum is not exposed), one slot.
+_TIP_FORCE_INTPRM = [1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE), 3, 1]
 OBJECT_MESH = "object_mesh"
 STAND_GEOM = "stand"
 
@@ -67,6 +75,7 @@ class SceneIndex:
         fingertip_geom: robot name -> geom id of its fingertip.
         tip_site: robot name -> site id of its fingertip centre.
         ft_force_adr: robot name -> sensordata address of its wrist force sensor (3 values).
+        tip_force_adr: robot name -> sensordata address of its :data:`TIP_FORCE_SENSOR` (3 values).
         object_body: body id of the held object.
         object_geom: geom id of the held object.
         object_qpos: qpos address of the object's free joint (position xyz, then quat wxyz).
@@ -78,6 +87,7 @@ class SceneIndex:
     fingertip_geom: dict[str, int]
     tip_site: dict[str, int]
     ft_force_adr: dict[str, int]
+    tip_force_adr: dict[str, int]
     object_body: int
     object_geom: int
     object_qpos: int
@@ -156,12 +166,21 @@ def build_spec(scenario) -> mujoco.MjSpec:
             solref=list(FINGERTIP_SOLREF),
             solimp=list(FINGERTIP_SOLIMP),
         )
+        spec.add_sensor(
+            name=f"{robot.name}/{TIP_FORCE_SENSOR}",
+            type=mujoco.mjtSensor.mjSENS_CONTACT,
+            objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname=f"{robot.name}/{models.FINGERTIP_GEOM}",
+            reftype=mujoco.mjtObj.mjOBJ_GEOM,
+            refname=OBJECT_GEOM,
+            intprm=_TIP_FORCE_INTPRM,
+        )
     return spec
 
 
 def index(model: mujoco.MjModel, robot_names: list[str]) -> SceneIndex:
     """Resolve the names of the compiled scene into indices (see :class:`SceneIndex`)."""
-    qpos, dof, ctrl, tip_geom, tip_site, ft = {}, {}, {}, {}, {}, {}
+    qpos, dof, ctrl, tip_geom, tip_site, ft, tip_force = {}, {}, {}, {}, {}, {}, {}
     for name in robot_names:
         # The robot's joints, in file order, are those attached under its prefix.
         jids = [j for j in range(model.njnt) if model.joint(j).name.startswith(f"{name}/")]
@@ -172,6 +191,7 @@ def index(model: mujoco.MjModel, robot_names: list[str]) -> SceneIndex:
         tip_geom[name] = model.geom(f"{name}/{models.FINGERTIP_GEOM}").id
         tip_site[name] = model.site(f"{name}/{models.TIP_SITE}").id
         ft[name] = int(model.sensor_adr[model.sensor(f"{name}/ft_force").id])
+        tip_force[name] = int(model.sensor_adr[model.sensor(f"{name}/{TIP_FORCE_SENSOR}").id])
     obj_joint = model.joint("object").id
     return SceneIndex(
         qpos,
@@ -180,6 +200,7 @@ def index(model: mujoco.MjModel, robot_names: list[str]) -> SceneIndex:
         tip_geom,
         tip_site,
         ft,
+        tip_force,
         object_body=model.body("object").id,
         object_geom=model.geom(OBJECT_GEOM).id,
         object_qpos=int(model.jnt_qposadr[obj_joint]),

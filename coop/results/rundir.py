@@ -6,6 +6,7 @@ import json
 import math
 import os
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,8 @@ from coop.scenario import scenario_to_dict
 METRICS = "metrics.json"
 TRUTH = "truth.npz"
 SCENARIO = "scenario.toml"
+#: zlib level of truth.npz's deflate (np.savez_compressed's is 6): see :func:`write_truth`.
+TRUTH_ZLIB_LEVEL = 1
 
 
 def default_out_dir(scenario_name: str) -> Path:
@@ -44,8 +47,13 @@ def write_truth(out_dir: Path, truth: dict[str, np.ndarray]) -> None:
     never read a half-written file, so it is written under another name and renamed."""
     final = Path(out_dir) / TRUTH
     tmp = final.with_name(f".{TRUTH}.{os.getpid()}.tmp")
-    with open(tmp, "wb") as f:  # a file object: np.savez would add ".npz" to a bare name
-        np.savez_compressed(f, **truth)  # type: ignore[arg-type]
+    # np.savez_compressed's layout (one "<name>.npy" per array, deflated, zip64) at zlib's
+    # level 1 instead of its fixed 6: the paper's truth is 36.4 MB instead of 36.2 (float64
+    # state barely compresses) and takes 1.3 instead of 1.9 s (BENCHMARKS.md); np.load reads both.
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED, compresslevel=TRUTH_ZLIB_LEVEL) as zf:
+        for name, array in truth.items():
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(array), allow_pickle=False)
     os.replace(tmp, final)
 
 

@@ -121,8 +121,9 @@ def test_fingertip_force_is_along_the_push_direction(plant):
 
 
 def test_fingertip_force_is_the_sum_over_its_object_contacts_only(plant):
-    """fingertip_force_world against the same sum written with numpy masks over every contact
-    MuJoCo reports: only the fingertip-object pairs count. One fingertip presses on the object
+    """fingertip_force_world (MuJoCo's contact sensor, plant.scene.TIP_FORCE_SENSOR) against the
+    sum of mj_contactForce, written with numpy masks over every contact MuJoCo reports: only the
+    fingertip-object pairs count (rtol 1e-12; the paper's truth.npz was bit-identical). One fingertip presses on the object
     sunk 1 mm into its stand, so the stand's contacts carry force too, and the other fingertip
     touches nothing: its force is zero whatever the others carry. (MuJoCo puts the geom of
     lower type first: a fingertip sphere before a box or a mesh, so every scene here has the
