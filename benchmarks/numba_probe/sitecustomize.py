@@ -1,19 +1,23 @@
 """An experiment, not the product: the agents' step with bench_numba_step.py's kernels, in a real run.
 
     PYTHONPATH=benchmarks/numba_probe .venv/bin/coop run --scenario short --mode realtime ...
+    PYTHONPATH=benchmarks/numba_probe .venv/bin/coop run --transport inproc --no-dashboard
 
 Python imports ``sitecustomize`` at start-up from the path. In an agent process (``coop.cli
-agent``) this one replaces :meth:`agents.controller.ControllerObserver.step` by a version that
-does the observer's outputs, the contact block and the law around Pinocchio's two calls in
-numba kernels, for the case the paper runs (velocity "observer", force.tangential "zero", one
-face). Every other case (the first step, skipped states, another variant) takes the numpy
-step, on the same observer state. The observer's update is done at once, not deferred. Needs
-numba (``pip install numba``), which the project does not depend on.
+agent``), and in a ``coop run --transport inproc``, this one replaces
+:meth:`agents.controller.ControllerObserver.step` by a version that does the observer's
+outputs, the contact block and the law around Pinocchio's two calls in numba kernels, for the
+case the paper runs (velocity "observer", force.tangential "zero", one face). Every other case
+(the first step, skipped states, another variant) takes the numpy step, on the same observer
+state. The observer's update is done at once, not deferred. Needs numba (``pip install
+numba``), which the project does not depend on.
 """
 
 import sys
 
-if "agent" in sys.argv[1:3]:
+# An agent process, or a run in process (plant and agents in one), so that the lockstep loop in
+# process can be timed with and without the kernels.
+if "agent" in sys.argv[1:3] or ("run" in sys.argv[1:3] and "inproc" in sys.argv):
     import os
 
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -123,11 +123,12 @@ def test_fingertip_force_is_along_the_push_direction(plant):
 def test_fingertip_force_is_the_sum_over_its_object_contacts_only(plant):
     """fingertip_force_world (MuJoCo's contact sensor, plant.scene.TIP_FORCE_SENSOR) against the
     sum of mj_contactForce, written with numpy masks over every contact MuJoCo reports: only the
-    fingertip-object pairs count (rtol 1e-12; the paper's truth.npz was bit-identical). One fingertip presses on the object
-    sunk 1 mm into its stand, so the stand's contacts carry force too, and the other fingertip
-    touches nothing: its force is zero whatever the others carry. (MuJoCo puts the geom of
-    lower type first: a fingertip sphere before a box or a mesh, so every scene here has the
-    fingertip first; the other order is kept for other shapes.)"""
+    fingertip-object pairs count (rtol 1e-12; short's truth.npz was bit-identical to the
+    mj_contactForce loop's). One fingertip presses on the object sunk 1 mm into its stand, so the
+    stand's contacts carry force too, and the other fingertip touches nothing: its force is zero
+    whatever the others carry. (MuJoCo puts the geom of lower type first: a fingertip sphere
+    before a box or a mesh, so every scene here has the fingertip first; the other order is
+    kept for other shapes.)"""
     pressing, free = plant.robot_names
     _press_fingertips(plant, names=[pressing])
     m, d = plant.model, plant.data

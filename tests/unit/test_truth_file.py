@@ -59,6 +59,26 @@ def test_write_truth_leaves_no_temporary_file(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [rundir.TRUTH]
 
 
+def test_truth_npz_is_np_loads_npz_with_every_array_bit_for_bit_and_deflated(tmp_path):
+    """write_truth writes np.savez_compressed's layout at zlib level 1: np.load gives every
+    array back with its dtype and bits (NaN rows too), one deflated "<name>.npy" entry each."""
+    import zipfile
+
+    a = _truth(50)
+    a["a465.q_d"] = np.full((50, 3), np.nan)  # a lockstep's missing estimates are NaN rows
+    a["flags"] = np.arange(50, dtype=np.int32)
+    rundir.write_truth(tmp_path, a)
+    with np.load(tmp_path / rundir.TRUTH) as f:
+        assert list(f.files) == list(a)
+        for name, want in a.items():
+            assert f[name].dtype == want.dtype, name
+            assert f[name].tobytes() == want.tobytes(), name
+    with zipfile.ZipFile(tmp_path / rundir.TRUTH) as zf:
+        infos = zf.infolist()
+    assert [i.filename for i in infos] == [f"{name}.npy" for name in a]
+    assert {i.compress_type for i in infos} == {zipfile.ZIP_DEFLATED}
+
+
 def test_columns_are_every_row_with_the_torque_at_its_own_step(tmp_path):
     a = _truth(7)
     rundir.write_truth(tmp_path, a)
