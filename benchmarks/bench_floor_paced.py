@@ -15,7 +15,9 @@ Variants, alternated ``--repeats`` times:
 - ``direct``: the clients answer inside a Zenoh callback that runs on Zenoh's own thread
   (``Callback(f, indirect=False)``): one thread hand-off fewer per message, one GIL
   acquisition from a foreign thread more;
-- ``unix``: as ``recv``, over a Unix socket (``unixsock-stream/``) instead of TCP loopback.
+- ``unix``: as ``recv``, over a Unix socket (``unixsock-stream/``) instead of TCP loopback;
+- ``peer``: as ``recv``, with every session in Zenoh's "peer" mode instead of a router and its
+  clients (the clients still connect to the listening process only; multicast scouting off).
 
 Run: ``.venv/bin/python benchmarks/bench_floor_paced.py [--rounds 5000] [--repeats 3]``.
 """
@@ -40,7 +42,7 @@ from coop.runtime.session import LATENCY_RUNTIME, free_port, local_endpoint, mak
 PAYLOAD = bytes(48)  # a StateMsg of n = 3
 BLOCK = zenoh.CongestionControl.BLOCK
 WARMUP = 300
-VARIANTS = ("recv", "direct", "unix")
+VARIANTS = ("recv", "direct", "unix", "peer")
 
 
 def endpoint(variant: str, port: int) -> str:
@@ -51,6 +53,10 @@ def endpoint(variant: str, port: int) -> str:
     )
 
 
+def _mode(variant: str) -> str | None:
+    return "peer" if variant == "peer" else None  # None: router when listening, else client
+
+
 def _tune(name: str) -> None:
     cpu_latency.hold(0, name)
     rt_priority.apply(rt_priority.DEFAULT_PRIORITY, name, quiet=True)
@@ -59,7 +65,9 @@ def _tune(name: str) -> None:
 def client(variant: str, port: int, index: int, out: str) -> None:
     """Answer every ping on its own key; write this process's CPU per round [µs] to ``out``."""
     _tune("bench client")
-    with open_session(make_config(connect=[endpoint(variant, port)]), latency_runtime=True) as s:
+    with open_session(
+        make_config(connect=[endpoint(variant, port)], mode=_mode(variant)), latency_runtime=True
+    ) as s:
         pub = s.declare_publisher(f"floor/{index}/pong", express=True, congestion_control=BLOCK)
         rounds, cpu_at_warm, done = [0], [0.0], threading.Event()
 
@@ -95,7 +103,9 @@ def measure(variant: str, rounds: int, clients: int, period_s: float) -> dict:
     env = {**os.environ, "ZENOH_RUNTIME": LATENCY_RUNTIME}
     with tempfile.TemporaryDirectory() as tmp:
         outs = [os.path.join(tmp, f"client{i}.json") for i in range(clients)]
-        with open_session(make_config(listen=[endpoint(variant, port)]), latency_runtime=True) as s:
+        with open_session(
+            make_config(listen=[endpoint(variant, port)], mode=_mode(variant)), latency_runtime=True
+        ) as s:
             alive = s.liveliness().declare_subscriber("floor/alive/*", history=True)
             cmd = [sys.executable, __file__, "--client", variant, str(port)]
             procs = [subprocess.Popen([*cmd, str(i), outs[i]], env=env) for i in range(clients)]
