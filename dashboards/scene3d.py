@@ -6,8 +6,9 @@ Entities (world frame = the scenario's palm frame, z up, metres):
                              geom names keep MuJoCo's ``"<robot>/"`` prefix, e.g. ``a465/forearm_geom``
     world/path/<robot>       the desired fingertip-centre path over the whole scenario (static)
 
-Each geom's shape is logged once, in the geom's own frame; its pose (MuJoCo's geom_xpos and
-geom_xmat, sent as a quaternion) is sent per sample with :meth:`SceneGeometry.send_poses`. MuJoCo conventions:
+Each geom's shape is logged once, in the geom's own frame; its pose (MuJoCo's geom_xpos, and
+as a quaternion its body's xquat times its geom_quat) is sent per sample with
+:meth:`SceneGeometry.send_poses`. MuJoCo conventions:
 a capsule or cylinder is centred on its frame with its axis along z, ``size[1]`` its half
 length; a box's ``size`` is its half sizes; a sphere's ``size[0]`` its radius; a mesh's vertices
 (``mesh_vert``) are in the geom's frame, re-centred by the compiler.
@@ -37,28 +38,22 @@ def _rgba(rgba) -> list[int]:
     return [int(round(255 * float(c))) for c in rgba]
 
 
-def quaternions_xyzw(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions (x, y, z, w) of rotation matrices ``R`` (..., 3, 3), w >= 0.
-
-    Shepperd's method, vectorised: from the largest of w, x, y, z (so never dividing by a
-    small number), the others from the off-diagonal sums and differences."""
-    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
-    tr = np.stack([m00 + m11 + m22, m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11], axis=-1)
-    big = np.argmax(tr, axis=-1)  # 0: w, 1: x, 2: y, 3: z is the largest component
-    s = np.sqrt(np.maximum(1.0 + np.take_along_axis(tr, big[..., None], -1)[..., 0], 1e-300))
-    d21, d02, d10 = R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]
-    s21, s02, s10 = R[..., 2, 1] + R[..., 1, 2], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 0] + R[..., 0, 1]
-    # rows: (x, y, z, w) times 2 s, for each choice of the largest component
-    cand = np.stack(
+def geom_quaternions_xyzw(body_wxyz: np.ndarray, geom_wxyz: np.ndarray) -> np.ndarray:
+    """Unit quaternions (x, y, z, w), w >= 0, of geom frames -> world: the Hamilton product
+    q_body q_geom of each body's world orientation (MuJoCo's xquat, (..., 4), w first) and the
+    geom's orientation in its body (geom_quat, broadcast against it): what mj_kinematics turns
+    into geom_xmat, without a matrix to convert back."""
+    w1, x1, y1, z1 = np.moveaxis(body_wxyz, -1, 0)
+    w2, x2, y2, z2 = np.moveaxis(geom_wxyz, -1, 0)
+    q = np.stack(
         [
-            np.stack([d21, d02, d10, s * s], -1),
-            np.stack([s * s, s10, s02, d21], -1),
-            np.stack([s10, s * s, s21, d02], -1),
-            np.stack([s02, s21, s * s, d10], -1),
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
         ],
-        -2,
+        axis=-1,
     )
-    q = np.take_along_axis(cand, big[..., None, None], -2)[..., 0, :] / (2 * s[..., None])
     q *= np.where(q[..., 3:4] < 0, -1.0, 1.0)  # one sign for all: w >= 0
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
@@ -162,23 +157,31 @@ class SceneGeometry:
             moving geom (11 for two arms and the object).
         """
         N = len(object_pos)
-        G = len(self.geoms)
         ids = [g for g, _ in self.geoms]
-        pos, mat = np.empty((G, N, 3)), np.empty((G, N, 9))
         m, d, a = self.model, self.data, self.object_qpos
-        qpos = [(adr, q[r]) for r, adr in self.robot_qpos.items()]
+        # Every configuration written at once, and the poses copied as two slices per step:
+        # numpy's per-call overhead, not MuJoCo's kinematics, was most of the loop (three
+        # calls a step instead of seven: BENCHMARKS.md).
+        qpos = np.tile(d.qpos, (N, 1))
+        for r, adr in self.robot_qpos.items():
+            qpos[:, adr] = q[r]
+        qpos[:, a : a + 3] = object_pos
+        qpos[:, a + 3 : a + 7] = object_quat
+        span = slice(min(ids), max(ids) + 1)  # slices are views: a list of ids would copy
+        bodies = m.geom_bodyid[ids]
+        body_span = slice(int(bodies.min()), int(bodies.max()) + 1)
+        geom_xpos, xquat = d.geom_xpos[span], d.xquat[body_span]
+        xpos, body_quat = np.empty((N, *geom_xpos.shape)), np.empty((N, *xquat.shape))
         for k in range(N):  # MuJoCo's kinematics, one configuration at a time
-            for adr, qr in qpos:
-                d.qpos[adr] = qr[k]
-            d.qpos[a : a + 3] = object_pos[k]
-            d.qpos[a + 3 : a + 7] = object_quat[k]
+            d.qpos[:] = qpos[k]
             mujoco.mj_kinematics(m, d)
-            pos[:, k] = d.geom_xpos[ids]
-            mat[:, k] = d.geom_xmat[ids]
-        # the quaternions of all of them at once: a recording of every step of the paper has
-        # 90 000 x 11 of them, and mju_mat2Quat one call at a time took most of its 7 s
-        quat = quaternions_xyzw(mat.reshape(G, N, 3, 3))
-        return pos, quat
+            xpos[k] = geom_xpos
+            body_quat[k] = xquat
+        pos = np.ascontiguousarray(xpos[:, [g - span.start for g in ids]].transpose(1, 0, 2))
+        # every geom's quaternion at once, from its body's: 90 000 x 11 of them for every step
+        # of the paper, where mju_mat2Quat one call at a time took most of 7 s
+        body_of_geom = body_quat[:, bodies - body_span.start].transpose(1, 0, 2)  # (G, N, 4)
+        return pos, geom_quaternions_xyzw(body_of_geom, m.geom_quat[ids][:, None, :])
 
     def send_poses(
         self, rec, t: np.ndarray, q: dict, object_pos: np.ndarray, object_quat: np.ndarray
