@@ -25,8 +25,9 @@ import numpy as np
 
 from agents import reference
 from agents.constraint import FaceConstraint, OneContact, Projection, free_motion
+from agents.contact_block import ContactBlock
 from agents.desired import JointDesired
-from agents.law import contact_point_jacobian, control_torque
+from agents.law import contact_point_jacobian, control_torque, tangential_feedforward
 from agents.robot_model import RobotModel
 from agents.time_part import TimePart, TimeParts
 from agents.timeline import Timeline
@@ -81,7 +82,14 @@ def contact_face(scenario, robot_spec) -> FaceConstraint:
 
 
 class ControllerObserver:
-    """Law (11) + observer (13)-(14) of robot ``robot_name`` of ``scenario``."""
+    """Law (11) + observer (13)-(14) of robot ``robot_name`` of ``scenario``.
+
+    In contact, the step's block of Property 5, (5), (7) and (11)'s contact terms runs on
+    Python floats (:mod:`agents.contact_block`) unless ``float_contact_block`` is False: then
+    on the numpy reference (agents.constraint, agents.reference, agents.law), equal to 1e-12.
+    """
+
+    float_contact_block = True
 
     def __init__(self, scenario, robot_name: str, velocity: str | None = None):
         spec = scenario.robot(robot_name)
@@ -133,6 +141,7 @@ class ControllerObserver:
         self.velocity_variant = velocity or scenario.velocity
         self.velocity: VelocitySource | None = None  # made at the first measurement: q_hat(0) = q(0), at rest
         self._free = free_motion(self.model.n)
+        self._contact_block = ContactBlock(self.face, self.Lambda, self.beta, self.K_R)
         self._z_prev = np.zeros(self.model.n)
 
     def prepare(self, t: float) -> None:
@@ -204,7 +213,6 @@ class ControllerObserver:
             before = self._time_part(k_from * self.period_s).desired
             self.velocity.skip(d.q_d - before.q_d, d.qdot_d - before.qdot_d)
         e = self.velocity.estimate(q, qdot_true, periods)
-        J = None
         o: Projection
         J_ft = None  # the Jacobian of the point where f_td acts
         if w.constrained:
@@ -214,19 +222,29 @@ class ControllerObserver:
             else:
                 p_tip, J, Jdot, J_w = self.model.tip_jacobian_and_rate(q, e.qdot_o, angular=True)
                 J_ft = contact_point_jacobian(J, J_w, self.f_td_lever)
-            face = self.face
-            o = OneContact(face.row(J), face.row(Jdot))  # one face: J_phi is one row
-            delta_p = face.phi(p_tip) - w.phi_d
-            pdot = float(o.j @ e.qdot_o)
-        else:
-            o, delta_p, pdot = self._free, 0.0, 0.0
-        qdot_r, qddot_r = reference.qdot_r_and_qddot_r_hat(
-            o, d.q_d, d.qdot_d, d.qddot_d, e.q_hat, e.qdot_hat, self.Lambda,
-            w.pdot_d, w.pddot_d, pdot, self.beta, delta_p,
-        )  # fmt: skip
-        tau = control_torque(
-            self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, w.lambda_d, J_ft, w.f_t
-        )
+        if w.constrained and self.float_contact_block:
+            qdot_r, qddot_r, tau_c = self._contact_block(
+                J, Jdot, p_tip, d.q_d, d.qdot_d, d.qddot_d, e.q_hat, e.qdot_hat, e.qdot_o,
+                w.pdot_d, w.pddot_d, w.phi_d, float(w.lambda_d[0]),
+            )  # fmt: skip
+            tau = self.model.inverse_dynamics(q, qdot_r, qddot_r) + tau_c
+            if w.f_t is not None:
+                tau = tau + tangential_feedforward(J_ft, w.f_t)  # type: ignore[arg-type]
+        else:  # the numpy reference; free motion has no contact block
+            if w.constrained:
+                face = self.face
+                o = OneContact(face.row(J), face.row(Jdot))  # one face: J_phi is one row
+                delta_p = face.phi(p_tip) - w.phi_d
+                pdot = float(o.j @ e.qdot_o)
+            else:
+                o, delta_p, pdot = self._free, 0.0, 0.0
+            qdot_r, qddot_r = reference.qdot_r_and_qddot_r_hat(
+                o, d.q_d, d.qdot_d, d.qddot_d, e.q_hat, e.qdot_hat, self.Lambda,
+                w.pdot_d, w.pddot_d, pdot, self.beta, delta_p,
+            )  # fmt: skip
+            tau = control_torque(
+                self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, w.lambda_d, J_ft, w.f_t
+            )
         self._pending = (qddot_r, 1)  # to the next period; a gap is carried by skip()
         if not defer_update:
             self.complete()
