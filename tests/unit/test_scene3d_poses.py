@@ -3,14 +3,17 @@ and quaternions in Rerun's (x, y, z, w) order, checked against MuJoCo's own forw
 of the same configurations in a fresh MjData; the geoms it places once (the floor, the stand,
 the arms' bases) stay where they were placed, whatever the configuration.
 
-The quaternion is turned back into a matrix here with the closed form of a unit quaternion,
-independently of MuJoCo's mju_mat2Quat that made it; tolerance 1e-12 (rounding of unit vectors).
+The quaternion (each geom's body's xquat times its geom_quat) is turned back into a matrix here
+with the closed form of a unit quaternion and compared with MuJoCo's geom_xmat; tolerance 1e-12
+(rounding of unit vectors; over the paper's 90 000 steps they differ from the quaternions of
+the matrices by 3.3e-16 at most, BENCHMARKS.md).
 """
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 
 from coop.scenario import load_scenario
 from coop.scenarios import resolve_scenario_path
@@ -29,8 +32,9 @@ def matrix_of_xyzw(quat: np.ndarray) -> np.ndarray:
     )
 
 
-def test_poses_are_mujocos_geom_frames_as_xyzw_quaternions():
-    scenario = load_scenario(resolve_scenario_path("short"))
+@pytest.mark.parametrize("name", ["short", "panda"])  # 3-joint arms, 7-joint arms
+def test_poses_are_mujocos_geom_frames_as_xyzw_quaternions(name):
+    scenario = load_scenario(resolve_scenario_path(name))
     geometry = SceneGeometry(scenario)
     rng = np.random.default_rng(7)
     N = 5
@@ -42,6 +46,7 @@ def test_poses_are_mujocos_geom_frames_as_xyzw_quaternions():
     G = len(geometry.geoms)
     assert pos.shape == (G, N, 3) and quat.shape == (G, N, 4)
     np.testing.assert_allclose(np.linalg.norm(quat, axis=2), 1.0, atol=1e-12)
+    assert (quat[..., 3] >= 0).all()  # one sign of the two a rotation has: w >= 0
 
     m = geometry.model
     d = mujoco.MjData(m)
