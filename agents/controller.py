@@ -10,7 +10,8 @@ Each :meth:`ControllerObserver.step` is one control period:
   2. desired trajectory q_d, qdot_d, qddot_d and constrained position p_d (2);
   3. in contact: J_phi, J_phi^+, Q and their rates along qdot_o (Property 5); in free motion
      Q = I and J_phi = 0, as the paper does before t = 15 s;
-  4. qdot_r (5) and qddot_r_hat (7);
+  4. qdot_r (5) and qddot_r_hat (7) (in contact, 3 and 4 with (11)'s contact terms in one
+     block on Python floats, :mod:`agents.contact_block`);
   5. the torque (11), with the desired tangential force's feedforward J^T f_td if the scenario
      asks for one (force.tangential, agents.law), then the observer's update.
 
