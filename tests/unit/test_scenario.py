@@ -300,7 +300,7 @@ def test_a_base_beside_the_file_and_a_base_of_a_base(tmp_path, short):
         ("base = 3\n", "base", "name a bundled scenario"),
         ('base = "paper"\nchanges = 2\n', "changes", "a table"),
         ('base = "paper"\n[changes]\n"object.weight_kg" = 2.0\n', "object.weight_kg", "unknown key"),
-        ('base = "paper"\n[changes]\n"object.mass_kg" = -2.0\n', "object.mass_kg", ""),
+        ('base = "paper"\n[changes]\n"object.mass_kg" = -2.0\n', "object.mass_kg", "a number > 0"),
         ('base = "loop.toml"\n', "base", "its own base"),
     ],
 )
