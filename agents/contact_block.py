@@ -17,7 +17,7 @@ Units: rad, rad/s, rad/s^2, m, N. The numpy forms (:class:`agents.constraint.One
 :func:`agents.reference.qdot_r_and_qddot_r_hat`, :func:`agents.law.control_torque`) are the
 reference: this is the same arithmetic on Python floats, which for a handful of joints costs
 less than numpy's per-call overhead on arrays of three (benchmarks/bench_contact_block.py:
-27.0 against 14.7 µs for n = 3, 27.5 against 22.6 for n = 7). The two agree to 1e-12
+27.0 against 14.2 µs for n = 3, 26.3 against 20.3 for n = 7). The two agree to 1e-12
 (tests/unit/test_contact_block.py); they are not bit-identical, as the sums' order differs.
 """
 
