@@ -109,7 +109,7 @@ def main() -> None:
         "apply": timed(apply),
         "torque decode": timed(
             lambda: [TorqueMsg.decode(payloads[n], key="k", n=n_joints[n]) for n in names]
-        ),  # noqa: E501
+        ),
         "physics": timed(plant.step, reset),
     }
     out["sum of mins"] = round(sum(v["min"] for v in out.values() if isinstance(v, dict)), 1)
