@@ -47,6 +47,10 @@ GRACE_S = 5.0
 DASHBOARD_FINISH_S = 30.0
 #: Polling period of the children and of the progress bar [s].
 POLL_S = 0.1
+#: One attempt of the launcher to connect to the plant [s] (:func:`_open_while`).
+CONNECT_ATTEMPT_S = 0.5
+#: ... and how long it tries while the plant lives, as long as the roles wait for it [s].
+CONNECT_BOUND_S = 30.0
 
 
 class ChildFailed(CoopError):
@@ -134,6 +138,27 @@ def _raise_terminated(signum, frame) -> None:
     raise _Terminated
 
 
+def _open_while(plant: subprocess.Popen, zenoh_config, endpoint: str, scope: contextlib.ExitStack):
+    """The launcher's session to the plant, or None if the plant ended before it could connect.
+
+    The session only feeds the progress bar, so a run that ends before the launcher gets on
+    the bus is no failure: on a host shared with another run's SCHED_FIFO roles, a 500-step
+    run's plant was done in 0.17 s while the launcher still waited to connect, and the
+    launcher reported the endpoint as dead (2026-12-24, c045272). So it tries in short
+    attempts, for as long as the plant lives, up to the roles' own start-up bound.
+    """
+    deadline = time.monotonic() + CONNECT_BOUND_S
+    while True:
+        try:
+            conf = make_config(zenoh_config, connect=[endpoint], connect_timeout_s=CONNECT_ATTEMPT_S)
+            return scope.enter_context(open_session(conf))
+        except CoopError:
+            if plant.poll() is not None:
+                return None  # the run is over: metrics.json has everything the bar would show
+            if time.monotonic() > deadline:
+                raise
+
+
 def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     """Run ``scenario`` as separate processes over Zenoh; returns the exit status.
 
@@ -156,20 +181,16 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     # must not delay the children's SIGINT.
     session_scope = contextlib.ExitStack()
     try:
-        session = session_scope.enter_context(
-            open_session(
-                make_config(
-                    access.launcher_config if access else None, connect=[endpoint], connect_timeout_s=30.0
-                )
-            )
+        session = _open_while(
+            procs["plant"], access.launcher_config if access else None, endpoint, session_scope
         )
-        watcher = _TruthWatcher(session, run, scenario.robot_names)
+        watcher = _TruthWatcher(session, run, scenario.robot_names) if session is not None else None
         plant_done_at = None
         grace = GRACE_S + options.linger  # a web viewer asked to linger is not late
         while any(p.poll() is None for p in procs.values()):
             # Once the plant is done the bar stops: its real-time factor would fall while the
             # dashboard writes the recording of every step (a few seconds on the paper).
-            if watcher.latest is not None and plant_done_at is None:
+            if watcher is not None and watcher.latest is not None and plant_done_at is None:
                 if progress is None:  # start the RTF clock when the sim clock starts
                     progress = Progress(scenario, enabled=not options.no_progress)
                 k, t = watcher.latest

@@ -3,10 +3,14 @@
 Usage (a separate process, as the test does)::
 
     python tests/system/fuzz_bus.py --connect tcp/127.0.0.1:PORT --run RUN --robots a465,a255 \\
-        --count 10000 --seed 1 --rate 2000
+        --count 10000 --seed 1 --by-step 3000
 
 It joins the run as a plain client, waits for the plant's first TruthMsg, then sends
-``--count`` hostile messages at about ``--rate`` per second, spread over every key of the
+``--count`` hostile messages paced to the run itself: with ``--by-step N``, by the time the
+plant has published state k it has sent ``count * (k + 1) / N`` of them (all of them by step
+N), whatever the host's speed (a lockstep run takes as long as its host needs: a wall-clock
+rate sent 5 714 of 10 000 before a 4 s run ended on a fast host, 2026-12-24, c045272). With
+``--rate R`` instead, at about R a second. They are spread over every key of the
 run: each robot's state (q), torque (tau) and diagnostics (diag), the truth and the end key,
 plus keys nobody subscribes to. It stops early when the plant's liveliness token goes, and
 prints one JSON line: how many it sent, per key kind and per category, and whether it sent
@@ -116,6 +120,12 @@ class HostileGenerator:
             if old is None or old[1]["k"] < msg.seq <= old[1]["k"] + 1000:
                 self.latest[key] = (payload, m)
 
+    def newest_seq(self) -> int:
+        """The newest seq of a genuine state observed so far (-1 before the first)."""
+        states = {keys.state(self.run, r) for r in self.robots}
+        with self._lock:
+            return max((m["k"] for k, (_, m) in self.latest.items() if k in states), default=-1)
+
     def _template(self, key: str, kind: str):
         if kind == "end":
             seq = max((m["k"] for _, m in self.latest.values()), default=0)
@@ -200,7 +210,9 @@ def main(argv=None) -> int:
     p.add_argument("--robots", required=True)
     p.add_argument("--count", type=int, default=10000)
     p.add_argument("--seed", type=int, default=1)
-    p.add_argument("--rate", type=float, default=2000.0, help="messages per second")
+    pace = p.add_mutually_exclusive_group()
+    pace.add_argument("--rate", type=float, default=2000.0, help="messages per second")
+    pace.add_argument("--by-step", type=int, help="send them all by the plant's state N, in proportion")
     p.add_argument("--wait", type=float, default=60.0, help="longest wait for the run [s]")
     a = p.parse_args(argv)
     robots = a.robots.split(",")
@@ -257,9 +269,16 @@ def main(argv=None) -> int:
             sent["total"] += 1
             sent["by_key"][kind] += 1
             sent["by_category"][cat] += 1
-            ahead = t0 + sent["total"] / a.rate - time.perf_counter()
-            if ahead > 0:
-                time.sleep(ahead)
+            if a.by_step:
+                # Ahead of the run: wait for its next state (polled: the rings are one slot).
+                while sent["total"] * a.by_step >= a.count * (gen.newest_seq() + 1) and not ended.is_set():
+                    time.sleep(0.0005)
+                    watch()
+            else:
+                ahead = t0 + sent["total"] / a.rate - time.perf_counter()
+                if ahead > 0:
+                    time.sleep(ahead)
+        sent["last_step_seen"] = gen.newest_seq()
         sent["all_before_end"] = sent["total"] >= a.count and not ended.is_set()
         sent["seconds"] = time.perf_counter() - t0
         del subs

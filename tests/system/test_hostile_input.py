@@ -88,6 +88,7 @@ def test_wrong_key_is_counted_by_plant_and_agent():
 def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     from coop.launch.inproc import run_inproc
     from coop.scenario import load_scenario
+    from coop.scenarios import resolve_scenario_path
 
     run, port = keys.new_run_id(), free_port()
     out = tmp_path / "fuzzed"
@@ -111,8 +112,10 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
             str(FUZZ_COUNT),
             "--seed",
             "5",
-            "--rate",
-            "2500",
+            # Paced by the run's own steps, all sent by half of them: a fixed rate (2 500 a
+            # second) sent 5 714-6 336 of 10 000 before the run ended on a fast host.
+            "--by-step",
+            str(load_scenario(resolve_scenario_path("short")).n_steps // 2),
         ],
         env=ENV,
         stdout=subprocess.PIPE,
