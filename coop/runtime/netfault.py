@@ -21,12 +21,22 @@ Off by default. Flags (``coop run``, ``coop plant``, ``coop agent``)::
 Kinds: "state" and "truth" (published by the plant), "torque" and "diag" (by the agents);
 ``coop run`` passes the flags on to every role, and each wraps only the kinds it publishes.
 Loss needs ``--mode realtime``: in lockstep a lost message stops the run at ``--timeout``.
+
+A host's latency without flags: the environment variable ``COOP_NET_DELAY_MS`` (unset: off)
+delays every put of every kind by ``MS`` ms, or by ``U(LO, HI)`` ms when it is ``LO-HI``
+(``COOP_NET_DELAY_MS=1-3``: ``--net-delay-ms 2 --net-jitter-ms 1 --net-keys
+state,torque,diag,truth``). It is read where each role turns its flags into faults
+(:meth:`NetOptions.faults`), so the roles that a test or a launcher starts get it by
+inheritance without a flag; the flags win: any of ``--net-loss``, ``--net-delay-ms``,
+``--net-jitter-ms`` or ``--net-keys`` and the variable is ignored (``--net-seed`` seeds both). The
+stress harness (benchmarks/stress) sets it for its "bus-delay" condition.
 """
 
 from __future__ import annotations
 
 import heapq
 import itertools
+import os
 import threading
 import time
 import zlib
@@ -38,6 +48,8 @@ from coop.errors import ConfigError
 
 #: Kinds of key a fault can be put on.
 NET_KINDS = ("state", "torque", "diag", "truth")
+#: The environment variable of a delay on every kind when no ``--net-*`` flag is given.
+DELAY_ENV = "COOP_NET_DELAY_MS"
 
 
 @dataclass(frozen=True)
@@ -184,7 +196,10 @@ class NetOptions:
         return bool(self.loss or self.delay_ms or self.jitter_ms)
 
     def faults(self, mode: str) -> NetFaults | None:
-        """The NetFaults of the flags, or None when they ask for no fault at all."""
+        """The NetFaults of the flags, or None when they ask for no fault at all; without
+        any flag, those of ``COOP_NET_DELAY_MS`` (:func:`env_delay`) if it is set."""
+        if not self.requested and self.keys == "":
+            return env_delay(os.environ.get(DELAY_ENV, ""), self.seed)
         kinds = tuple(k.strip() for k in self.keys.split(",") if k.strip())
         if not kinds and self.requested:
             raise ConfigError("--net-keys", "", f"name the kinds to fault, among {','.join(NET_KINDS)}")
@@ -202,6 +217,25 @@ class NetOptions:
                 "lockstep waits for every message, so a lost one stops the run: use --mode realtime",
             )
         return faults if faults.active else None
+
+
+def env_delay(value: str, seed: int = 0) -> NetFaults | None:
+    """The faults of ``COOP_NET_DELAY_MS=value``: "" -> None, "MS" -> a delay of MS ms, "LO-HI"
+    -> a delay uniform in [LO, HI] ms (delay (LO + HI) / 2, jitter (HI - LO) / 2); every kind."""
+    if not value.strip():
+        return None
+    lo_s, sep, hi_s = value.strip().partition("-")
+    try:
+        lo_ms = float(lo_s)
+        hi_ms = float(hi_s) if sep else lo_ms
+    except ValueError:
+        lo_ms = hi_ms = float("nan")
+    if not 0 <= lo_ms <= hi_ms <= 1000:  # NaN included
+        raise ConfigError(DELAY_ENV, value, "give MS or LO-HI in ms, 0 <= LO <= HI <= 1000, e.g. 1-3")
+    faults = NetFaults(
+        delay_s=(lo_ms + hi_ms) / 2 * 1e-3, jitter_s=(hi_ms - lo_ms) / 2 * 1e-3, kinds=NET_KINDS, seed=seed
+    )
+    return faults if faults.active else None
 
 
 def net_argv(faults: NetFaults | None) -> list[str]:
