@@ -12,7 +12,12 @@ from coop.runtime.netfault import DELAY_ENV, NET_KINDS, NetOptions, env_delay, n
 def test_a_range_is_a_delay_and_its_jitter_on_every_kind():
     f = env_delay("1-3", seed=7)
     assert f is not None
-    assert (f.delay_s, f.jitter_s, f.kinds, f.seed) == (pytest.approx(0.002), pytest.approx(0.001), NET_KINDS, 7)
+    assert (f.delay_s, f.jitter_s, f.kinds, f.seed) == (
+        pytest.approx(0.002),
+        pytest.approx(0.001),
+        NET_KINDS,
+        7,
+    )
     assert net_argv(f)[:4] == ["--net-loss", "0.0", "--net-delay-ms", "2.0"]
 
 
