@@ -1,5 +1,6 @@
 """CHANGELOG.md (Keep a Changelog) and ``coop --version`` name the same version: its top entry is
-``## [X] - YYYY-MM-DD``, and X is pyproject.toml's version and the first line of ``coop --version``."""
+``## [X] - YYYY-MM-DD``, and X is pyproject.toml's version and the first line of ``coop --version``
+(above it, Keep a Changelog's ``## [Unreleased]`` may collect what is not yet in a version)."""
 
 from __future__ import annotations
 
@@ -13,14 +14,17 @@ from coop.cli.main import main
 
 REPO = Path(__file__).resolve().parents[2]
 ENTRY = re.compile(r"^## \[(?P<version>[^\]]+)\] - (?P<date>\d{4}-\d{2}-\d{2})$", re.M)
+UNRELEASED = "## [Unreleased]"
 
 
 def top_entry() -> tuple[str, str]:
     text = (REPO / "CHANGELOG.md").read_text()
-    first = re.search(r"^## .*$", text, re.M)
-    assert first is not None, "CHANGELOG.md has no entry"
-    match = ENTRY.match(first.group(0))
-    assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {first.group(0)!r}"
+    headings = re.findall(r"^## .*$", text, re.M)
+    assert UNRELEASED not in headings[1:], f"{UNRELEASED!r} goes at the top, above every version"
+    released = [h for h in headings if h != UNRELEASED]
+    assert released, "CHANGELOG.md has no entry"
+    match = ENTRY.match(released[0])
+    assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {released[0]!r}"
     return match["version"], match["date"]
 
 
