@@ -16,8 +16,10 @@ so the plant need not linger for it. The Zenoh callbacks only queue the payloads
 and logging happen on a worker thread (:mod:`dashboards.live`), which drops and counts what
 it cannot keep up with. At exit it writes ``DIR/dashboard.json`` (counters: "dropped",
 "unpaired", "logged_samples", "rejected", "received", "lag_s"; "recording_from": "truth" or
-"live"; CPU [s] of every thread, :func:`cpu_stats`: "cpu_s", "loop_cpu_s", "finish_cpu_s"),
-which the launcher merges into metrics.json.
+"live"; CPU [s] of every thread, :func:`cpu_stats`: "cpu_s", "loop_cpu_s", "finish_cpu_s";
+"end_seen_unix_s", when it learned the run's end, its EndMsg or the plant's departure [s
+since the epoch]: niced, its exit after that may take seconds on a loaded host), which the
+launcher merges into metrics.json.
 
 Exit status: 0 after an EndMsg (whatever its reason: the dashboard itself did not fail);
 1 if no EndMsg arrives and the plant disappears, or no plant appears within
@@ -233,6 +235,7 @@ def main(options: DashboardOptions) -> int:
             stats["recording_from"] = recording.write(truth, live.kept)
             recording.close()
         stats.update(live.stats(), **cpu_stats(live.first_truth_cpu_s, end_cpu_s), nice=os.nice(0))
+        stats["end_seen_unix_s"] = dash.finished_unix_s if dash is not None else None
         (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
     if recording is None or dash is None:
         return status

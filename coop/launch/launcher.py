@@ -77,6 +77,26 @@ def _signal_all(procs: dict, sig: int) -> None:
                 pass
 
 
+def _stop_all(procs: dict, sig: int) -> list[str]:
+    """Send ``sig`` to every child still running and wait for each as long as it may take
+    to finish on its own (:data:`GRACE_S`, the dashboard :data:`DASHBOARD_FINISH_S` more: it
+    writes the recording of what it kept); SIGKILL the ones that took longer. Their names.
+
+    A fixed 5 s for all was too short on a loaded host: the niced dashboard, still writing
+    its recording, was SIGKILLed after a Ctrl-C (tests/system/test_interrupt.py)."""
+    _signal_all(procs, sig)
+    start = time.monotonic()
+    late = []
+    for name, p in procs.items():
+        allowed = GRACE_S + (DASHBOARD_FINISH_S if name == "dashboard" else 0.0)
+        try:
+            p.wait(timeout=max(0.0, start + allowed - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            late.append(name)
+            _signal_all({name: p}, signal.SIGKILL)
+    return late
+
+
 def _wait_all(procs: dict, timeout_s: float) -> None:
     deadline = time.monotonic() + timeout_s
     for p in procs.values():
@@ -173,7 +193,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     cmds, access = secure_role_commands(cmds, scenario, run, options)  # --access-control, --tls
     procs = _spawn(cmds)
     progress = None
-    status, failed = 0, []
+    status, failed, killed = 0, [], []
     # Without a handler SIGTERM would end the launcher at once, skipping the finally below,
     # and its children would run on, orphaned.
     previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
@@ -206,9 +226,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
                         _signal_all({name: p}, signal.SIGTERM)  # a role that missed the end
             time.sleep(POLL_S)
     except (KeyboardInterrupt, _Terminated) as stop:
-        _signal_all(procs, signal.SIGINT)
-        _wait_all(procs, GRACE_S)
-        _signal_all(procs, signal.SIGKILL)
+        killed = _stop_all(procs, signal.SIGINT)
         status = 143 if isinstance(stop, _Terminated) else 130
     finally:
         session_scope.close()
@@ -223,6 +241,8 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode != 0]
     if status in (130, 143):
         how = "terminated" if status == 143 else "interrupted"
+        if killed:
+            print(f"coop: {', '.join(killed)} did not stop in time after the signal: killed", file=sys.stderr)
         print(f"coop: {how}; the children were stopped", file=sys.stderr)
         return status
     if failed:

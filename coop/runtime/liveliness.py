@@ -67,7 +67,10 @@ class Liveliness:
 class RunMember:
     """What a role that follows the plant's run shares: its end, and the plant's liveliness.
 
-    ``done`` is set once, by :meth:`finish`, with the exit ``status`` and a ``message``.
+    ``done`` is set once, by :meth:`finish`, with the exit ``status`` and a ``message``, and
+    ``finished_unix_s``, the wall time [s since the epoch] at which the role learned the end
+    (the plant's end message or its departure): what a role promises to see at once, whatever
+    its exit then costs.
     Subclasses subscribe :meth:`on_plant` to the plant's liveliness token (with history):
     the plant's token disappearing after it was seen ends the run with status 1.
     """
@@ -77,10 +80,12 @@ class RunMember:
         self.done = threading.Event()
         self.status, self.message = 1, ""
         self.plant_seen = False
+        self.finished_unix_s: float | None = None
 
     def finish(self, status: int, message: str) -> None:
         if not self.done.is_set():
             self.status, self.message = status, message
+            self.finished_unix_s = time.time()
             self.done.set()
 
     def on_plant(self, sample) -> None:

@@ -106,10 +106,13 @@ def test_agent_code_subscribes_to_its_own_data_key_only():
 
 def test_an_agent_session_receives_nothing_of_the_other_robot(tmp_path):
     """A session subscribed like agent a465 sees only a465 (and run-wide) traffic, while a
-    wildcard spy proves that a255's traffic did flow on the same router."""
+    wildcard spy proves that a255's traffic did flow on the same router.
+
+    The agents start once the spies are subscribed, and the plant steps only once every agent
+    is there: with all started together, a loaded host's 0.3 s run was over before the test's
+    session had connected (its open then timed out on a closed port)."""
     run, port = keys.new_run_id(), free_port()
     plant = coop(*role_args(run, port, "plant", "--duration", "0.3", "--out", str(tmp_path)))
-    agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     like_a465, spy, lock = [], [], threading.Lock()
     with open_session(make_config(connect=[local_endpoint(port)])) as s:
 
@@ -121,6 +124,7 @@ def test_an_agent_session_receives_nothing_of_the_other_robot(tmp_path):
             for k in agent_keys(run, "a465")["data"] + agent_keys(run, "a465")["control"]
         ]
         subs.append(s.declare_subscriber(f"coop/{run}/**", collect(spy)))
+        agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
         results = [finish(p) for p in (plant, *agents)]
         time.sleep(0.2)
     del subs

@@ -6,6 +6,8 @@ and port. Measured figures are printed (run with ``-s`` to see them).
 
 from __future__ import annotations
 
+import contextlib
+import json
 import os
 import re
 import signal
@@ -36,8 +38,12 @@ from tests.processes import (
 REALTIME_PERIOD_S = 0.004
 
 
-def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=()):
-    """Plant and agents (and a dashboard) by hand; ``roles``: flags for the plant and the agents."""
+def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), before_agents=None):
+    """Plant and agents (and a dashboard) by hand; ``roles``: flags for the plant and the agents.
+
+    ``before_agents(port, run)``, if given, is called between the plant's start and the
+    agents': whatever it sets up on the bus is there before the first step, since the plant
+    steps only once every agent is."""
     run, port = keys.new_run_id(), free_port()
     m = ["--mode", mode, *roles]
     if mode == "realtime":
@@ -45,8 +51,11 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=()):
     # With a dashboard, the plant waits for it, so a dashboard slow to start is there before the fault.
     wait = ["--await-dashboard", "20"] if dashboard else []
     plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *wait, *plant_extra))
+    if before_agents is not None:
+        before_agents(port, run)
     agents = {r: coop(*role_args(run, port, "agent", "--robot", r, *m)) for r in ROBOTS}
-    dash = coop(*role_args(run, port, "dashboard")) if dashboard else None
+    dash_out = str(tmp_path / "dashboard")
+    dash = coop(*role_args(run, port, "dashboard", "--out", dash_out)) if dashboard else None
     return run, port, plant, agents, dash
 
 
@@ -117,20 +126,26 @@ def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_p
 
 
 def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
+    """The agents (SCHED_FIFO) exit within a second of the plant's SIGKILL; the dashboard sees
+    the plant go within that second too (dashboard.json's "end_seen_unix_s"), and exits 1. Its
+    exit itself is not bounded: niced, it yields the cores to everyone, and on a loaded host
+    writing what it recorded took it more than 5 s."""
     run, port, plant, agents, dash = _start(tmp_path, dashboard=True)
     wait_for_steps(port, run, 1000)
     plant.kill()
-    killed = time.monotonic()
+    killed, killed_unix_s = time.monotonic(), time.time()
     exits = {}
-    while len(exits) < 3 and time.monotonic() - killed < 5:
-        for name, p in [*agents.items(), ("dashboard", dash)]:
+    while len(exits) < 2 and time.monotonic() - killed < 5:
+        for name, p in agents.items():
             if name not in exits and p.poll() is not None:
                 exits[name] = time.monotonic() - killed
         time.sleep(0.005)
-    print(f"\nplant SIGKILL -> exit after {', '.join(f'{n} {t * 1e3:.0f} ms' for n, t in exits.items())}")
     for name, p in [*agents.items(), ("dashboard", dash)]:
-        code, log = finish(p, 5)
+        code, log = finish(p, 5 if name in agents else 120)
         assert code == 1 and "plant went away" in log, log
+    stats = json.loads((tmp_path / "dashboard" / "dashboard.json").read_text())
+    exits["dashboard (saw it)"] = stats["end_seen_unix_s"] - killed_unix_s
+    print(f"\nplant SIGKILL -> {', '.join(f'{n} {t * 1e3:.0f} ms' for n, t in exits.items())}")
     assert len(exits) == 3 and max(exits.values()) < 1.0, exits
     assert finish(plant)[0] == -signal.SIGKILL
 
@@ -138,23 +153,32 @@ def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
 def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
     """An intruder (no access control) answers every a465 state first with a huge torque,
     or with a NaN one: the plant clips the first, rejects the second, applies no NaN. The roles
-    run under normal scheduling, so that the intruder can win the race."""
-    run, port, plant, agents, _ = _start(tmp_path, "--duration", "0.5", roles=NORMAL_SCHEDULING)
+    run under normal scheduling, so that the intruder can win the race. It is on the bus
+    before the agents start (a loaded host's 0.5 s run was otherwise over before its session
+    had connected)."""
     sent = {"huge": 0, "nan": 0}
-    with open_session(make_config(connect=[local_endpoint(port)])) as s:
-        pub = s.declare_publisher(keys.torque(run, "a465"))
+    subs: list = []
+    with contextlib.ExitStack() as stack:
 
-        def on_state(sample):
-            msg = StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465"))
-            kind = "nan" if msg.seq % 2 else "huge"
-            tau = np.full(3, np.nan) if kind == "nan" else np.array([1e6, -1e6, 1e9])
-            pub.put(TorqueMsg(seq=msg.seq, tau=tau, compute_s=0.0).encode())
-            sent[kind] += 1
+        def intruder(port: int, run: str) -> None:
+            s = stack.enter_context(open_session(make_config(connect=[local_endpoint(port)])))
+            pub = s.declare_publisher(keys.torque(run, "a465"))
 
-        sub = s.declare_subscriber(keys.state(run, "a465"), on_state)
+            def on_state(sample):
+                msg = StateMsg.decode(sample.payload.to_bytes(), key=keys.state(run, "a465"))
+                kind = "nan" if msg.seq % 2 else "huge"
+                tau = np.full(3, np.nan) if kind == "nan" else np.array([1e6, -1e6, 1e9])
+                pub.put(TorqueMsg(seq=msg.seq, tau=tau, compute_s=0.0).encode())
+                sent[kind] += 1
+
+            subs.append(s.declare_subscriber(keys.state(run, "a465"), on_state))
+
+        _, _, plant, agents, _ = _start(
+            tmp_path, "--duration", "0.5", roles=NORMAL_SCHEDULING, before_agents=intruder
+        )
         code, log = finish(plant, 60)
         results = [finish(a, 10) for a in agents.values()]
-        del sub
+        subs.clear()
     m = rundir.read_metrics(tmp_path)
     truth = rundir.read_truth(tmp_path)
     tau = truth["a465.tau"]

@@ -84,8 +84,11 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     assert log.strip().splitlines()[-1] == f"coop: {word}; the children were stopped", log
     assert [k for k in kids if alive(k)] == [], "a child outlived the launcher"
     assert not access_dir.exists(), f"credentials left behind in {access_dir}"
-    # The children stopped on the forwarded SIGINT within the launcher's grace (5 s), not on
-    # its SIGKILL: the plant ended its run as "stopped" and wrote the run directory.
-    assert took < 5.0, took
+    # The children stopped on the forwarded signal, not on the launcher's SIGKILL (which it
+    # names): the plant ended its run as "stopped" and wrote the run directory, the dashboard
+    # its counters. (A bound of 5 s on the launcher's exit failed on a loaded host: the niced
+    # dashboard, writing its recording, took longer and was killed.)
+    assert "did not stop in time" not in log, log
+    assert (out / "dashboard.json").is_file()
     m = rundir.read_metrics(out)
     assert m["end_reason"] == "stopped" and 0 < m["steps"] < 30000, (m["end_reason"], m["steps"])
