@@ -1,6 +1,6 @@
-"""coop/torque_delay.py (scenario torque_delay_periods = d): the torque computed from the state
+"""plant/torque_delay.py (scenario torque_delay_periods = d): the torque computed from the state
 of step n reaches the plant at step n + d; before that, the step-0 torque is held. And
-coop/inproc.py stops a run whose agent computes a non-finite torque.
+coop/launch/inproc.py stops a run whose agent computes a non-finite torque.
 
 The agents are replaced by a fake AgentNode whose torque is (seq, seq, seq): it stands in for
 the controller-observer, so the test sees which step's torque the exchange hands the plant.

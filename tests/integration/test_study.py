@@ -1,4 +1,4 @@
-"""coop/study.py: a tiny study of two variants of the short scenario, run on 2 processes.
+"""coop/analysis/study.py: a tiny study of two variants of the short scenario, run on 2 processes.
 
 Checks the files it writes (table.md, table.csv, figure.png, STUDIES.md's section), that the
 table's figures are the runs' metrics.json, and the one-sentence errors of `coop study`; and,

@@ -1,4 +1,4 @@
-"""Zenoh authentication and access control (coop/access.py), with real sessions.
+"""Zenoh authentication and access control (coop/runtime/access.py), with real sessions.
 
 The router is a session opened with the plant's generated config (as ``coop plant`` does);
 the others are clients with the generated configs, or intruders. Each test has its own run

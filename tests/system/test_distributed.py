@@ -252,7 +252,7 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
     from coop.runtime import rt_priority
 
-    if _fifo_allowed():  # the plant ran under SCHED_FIFO (coop/rt_priority.py), and the agents
+    if _fifo_allowed():  # the plant ran under SCHED_FIFO (coop/runtime/rt_priority.py), and the agents
         assert m["plant_rt_priority"] == rt_priority.DEFAULT_PRIORITY
         assert log.count(f"SCHED_FIFO priority {rt_priority.DEFAULT_PRIORITY}") == len(ROBOTS), log
     else:

@@ -2,7 +2,7 @@
 
 The launcher runs in a session of its own (``start_new_session``), as a shell's foreground
 job does, and SIGINT goes to that whole group, as the terminal sends it on Ctrl-C. Its
-children (plant, agents, dashboard) are in sessions of their own (coop/launcher.py), so the
+children (plant, agents, dashboard) are in sessions of their own (coop/launch/launcher.py), so the
 SIGINT reaches them only through the launcher's forwarding. The run uses
 ``--access-control``: the credentials are then a private temporary directory, named in every
 child's ``--zenoh-config``, which the launcher must remove.

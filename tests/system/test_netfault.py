@@ -1,4 +1,4 @@
-"""Network faults injected in the bus layer (coop/netfault.py): seeded loss, delay, jitter."""
+"""Network faults injected in the bus layer (coop/runtime/netfault.py): seeded loss, delay, jitter."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""TLS on the bus (coop/tls.py, coop access --tls, coop run --tls), with real Zenoh sessions.
+"""TLS on the bus (coop/runtime/tls.py, coop access --tls, coop run --tls), with real Zenoh sessions.
 
 The router is a session opened with the plant's generated config, listening on
 tls/127.0.0.1:PORT; the clients use the generated configs, or a different CA, or plain TCP.

@@ -1,4 +1,4 @@
-"""Theorem 1's conditions (20)-(21), the computable parts (coop/gains_study.py).
+"""Theorem 1's conditions (20)-(21), the computable parts (coop/analysis/gains_study.py).
 
 (20) lambda_min(K_R) >= mu_1 + 1 + delta and (21) k_d >= (lambda_max(K_R) + omega) / lambda_h,
 with mu_1 >= 0, delta > 0, omega > 0 unknown: the study checks lambda_min(K_R) > 1 and

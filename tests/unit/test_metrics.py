@@ -1,4 +1,4 @@
-"""coop/metrics.py on synthetic truth dicts whose errors are known in closed form.
+"""coop/results/metrics.py on synthetic truth dicts whose errors are known in closed form.
 
 The short scenario's windows: force = its sine segment, 3 <= t <= 4 s; tracking = the circle,
 3 <= t <= 4 s; velocity t >= 1 s; hold = [lift_end_s, put_down_start_s] = [2.8, 4.2] s; slip =

@@ -1,4 +1,4 @@
-"""coop/metrics.py's loss_metrics and robot_metrics' whole-run tracking figures, on the synthetic
+"""coop/results/metrics.py's loss_metrics and robot_metrics' whole-run tracking figures, on the synthetic
 truth of test_metrics (windows of the short scenario: hold = [lift_end_s, put_down_start_s] =
 [2.8, 4.2] s) with the fingertips on their desired path throughout (test_metrics moves them
 50 mm off outside the circle, to catch a wrong tracking window, which would read as creep here);

@@ -1,4 +1,4 @@
-"""coop/object_geometry.py: the object's faces against closed forms, and the contact check.
+"""coop/scenario/object_geometry.py: the object's faces against closed forms, and the contact check.
 
 Identities (tolerance 1e-12 unless stated): every vertex satisfies every face inequality
 m_j . v <= d_j and lies on exactly 3 faces (box and triangular prism: each vertex is a corner

@@ -1,4 +1,4 @@
-"""coop/scenario.py: the optional fields of the delay and mismatch studies, their defaults and
+"""coop/scenario/spec.py: the optional fields of the delay and mismatch studies, their defaults and
 their one-sentence errors (torque_delay_periods; robots[i].model_error)."""
 
 import tomllib
