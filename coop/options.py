@@ -99,6 +99,17 @@ class Timing:
         """The SCHED_FIFO priority asked for (0: normal scheduling)."""
         return rt_priority.requested(self.rt_priority)
 
+    def check_deadline(self) -> None:
+        """``--deadline`` is real time's: in lockstep the plant waits for every torque (up to
+        ``--timeout``), so a deadline has no meaning there and is refused, not ignored."""
+        if self.deadline is not None and self.mode != "realtime":
+            raise ConfigError(
+                "--deadline",
+                self.deadline,
+                "it is the torque deadline of --mode realtime: add --mode realtime, or leave it "
+                "out in lockstep, where the plant waits for every torque up to --timeout",
+            )
+
 
 @dataclass(frozen=True, kw_only=True)
 class RunOptions(Timing):
@@ -133,6 +144,7 @@ class RunOptions(Timing):
                 "the viewer is the dashboard's: it needs --transport zenoh and no --no-dashboard",
             )
         _ = self.priority  # a bad --rt-priority stops here, before any process starts
+        self.check_deadline()
         if self.transport != "inproc":
             if not self.no_dashboard and self.viewer:
                 check_viewer(self.viewer)
@@ -194,6 +206,7 @@ class PlantOptions(Timing, RoleOptions):
     def validate(self, scenario: Scenario) -> NetFaults | None:
         """The plant's checks; returns its network faults (None: off)."""
         check_bus_velocity(scenario)
+        self.check_deadline()
         if self.timeout <= 0:
             raise ConfigError("--timeout", self.timeout, "give a positive number of seconds")
         if self.truth_every < 0:

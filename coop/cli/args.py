@@ -86,7 +86,8 @@ def add_timing_arguments(p: argparse.ArgumentParser, truth_every: int) -> None:
         "--deadline",
         type=float,
         metavar="S",
-        help="realtime: torque k is due S s after step k starts (default: half a period)",
+        help="realtime: torque k is due S s after step k starts (default: half a period; "
+        "refused in lockstep, where the plant waits for every torque)",
     )
     p.add_argument(
         "--truth-every",

@@ -51,3 +51,35 @@ def test_bad_linger_is_one_sentence_naming_the_flag(linger, viewer, fix):
     with pytest.raises(ConfigError, match="--linger") as err:
         RunOptions(linger=linger, viewer=viewer).validate(load_scenario(bundled("short")))
     assert fix in str(err.value)
+
+
+@pytest.mark.parametrize("transport", ["zenoh", "inproc"])
+def test_a_deadline_in_lockstep_is_refused_not_ignored(transport):
+    """--deadline is real time's; in lockstep the plant waits for every torque, so it would
+    mean nothing (issue 32: it used to be dropped silently)."""
+    short = load_scenario(bundled("short"))
+    with pytest.raises(ConfigError, match="--deadline") as err:
+        RunOptions(deadline=0.0009, transport=transport).validate(short)
+    assert "--mode realtime" in str(err.value)
+    RunOptions(deadline=0.0009, mode="realtime").validate(short)  # where it means something
+    RunOptions().validate(short)  # no deadline: lockstep as ever
+
+
+def test_coop_plant_refuses_a_deadline_in_lockstep_too():
+    from coop.options import PlantOptions
+
+    short = load_scenario(bundled("short"))
+    with pytest.raises(ConfigError, match="--deadline"):
+        PlantOptions(run="run-01", deadline=0.0009).validate(short)
+    PlantOptions(run="run-01", deadline=0.0009, mode="realtime").validate(short)
+
+
+def test_coop_run_with_a_lockstep_deadline_exits_2_with_one_sentence(tmp_path, capsys):
+    from coop.cli.main import main
+
+    out = tmp_path / "run"
+    status = main(["run", "--transport", "inproc", "--deadline", "0.0009", "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.startswith("coop: error: --deadline") and err.count("\n") == 1, err
+    assert "Traceback" not in err and not out.exists()  # refused before anything ran
