@@ -28,7 +28,7 @@ from coop.analysis.study_variants import NUMERIC_STUDIES, ROBUSTNESS, STUDIES
 from coop.cli import args as flags
 from coop.cli.access import add_security_parsers
 from coop.cli.versions import version_text
-from coop.errors import ConfigError, CoopError
+from coop.errors import ConfigError, CoopError, SimulationError
 from coop.launch.progress import Progress, print_summary
 from coop.options import RUN_TRUTH_EVERY, TRUTH_EVERY
 from coop.results.rundir import default_out_dir
@@ -50,14 +50,21 @@ def cmd_run(args: argparse.Namespace) -> int:
         from coop.launch import launcher  # heavy: the distributed runtime, zenoh
 
         return launcher.run_distributed(scenario, out, options)
-    from coop.launch.inproc import run_inproc  # heavy: MuJoCo and Pinocchio
+    from coop.launch import inproc  # heavy: MuJoCo and Pinocchio
 
     progress = Progress(scenario, enabled=not options.no_progress)
     try:
-        metrics = run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
-    finally:
-        progress.close()
+        try:
+            metrics = inproc.run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
+        finally:
+            progress.close()
+    except SimulationError:
+        if not options.no_dashboard:  # truth.npz holds the rows up to the failure: show them too
+            inproc.record(scenario, out)
+        raise
     print_summary(metrics, out)
+    if not options.no_dashboard:
+        print(f"  recording: {inproc.record(scenario, out)} (every step; open it with `rerun FILE`)")
     return 0
 
 
@@ -168,7 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--port", type=int, help="zenoh: TCP port of the plant on 127.0.0.1 (default: a free one)"
     )
-    run.add_argument("--no-dashboard", action="store_true", help="zenoh: do not start the dashboard")
+    run.add_argument(
+        "--no-dashboard",
+        action="store_true",
+        help="no dashboard: no live view and no DIR/recording.rrd (zenoh: no dashboard process; "
+        "inproc: no recording written from truth.npz at the end)",
+    )
     flags.add_viewer_argument(run)
     run.add_argument(
         "--linger",

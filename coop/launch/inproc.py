@@ -11,6 +11,12 @@ the bus never carries (the true joint velocity), and it exists only here.
 
 A non-finite torque from an agent (a diverged closed loop) raises
 :class:`coop.errors.SimulationError`, so the run stops there like a MuJoCo instability.
+
+``coop run --transport inproc`` then writes ``DIR/recording.rrd`` (:func:`record`), as a Zenoh
+run's dashboard does at its end: every control step from truth.npz, with no viewer (the
+dashboard's, and the bus it watches, do not exist here); ``--no-dashboard`` leaves it out, as
+it leaves out the dashboard over Zenoh. The studies and the tests call :func:`run_inproc`
+alone, and record nothing.
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ import numpy as np
 from agents.node import AgentNode, initial_poses
 from bus_schema import keys
 from coop.errors import SimulationError
+from coop.results import rundir
 from coop.results.faults import fault_record
 from coop.results.summary import cpu_us_per_step, finish, stop_steps, summarize
 from plant.loop import PlantLoop
@@ -113,3 +120,22 @@ def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: f
         metrics["cpu_us_per_step"] = cpu
         finish(out_dir, scenario, truth, metrics)
     return metrics
+
+
+def record(scenario: Scenario, out_dir: Path) -> Path:
+    """``out_dir/recording.rrd`` from ``out_dir/truth.npz``: every control step, written as a
+    Zenoh run's dashboard writes it at the end (:class:`dashboards.process.Recording`: the
+    static scene, the styles, then every row in columns), under a fresh recording id; returns
+    its path. Costs about 0.4 s for the short scenario's 6000 steps (2026-12-24, c045272), plus
+    Rerun's import."""
+    from bus_schema import new_run_id
+    from dashboards.process import Recording  # heavy: Rerun; --no-dashboard never loads it
+    from dashboards.viewer import RRD_NAME
+
+    recording = Recording(scenario, new_run_id(), Path(out_dir), viewer="none")
+    try:
+        recording.write(Path(out_dir) / rundir.TRUTH, [])
+    finally:
+        recording.close()
+        recording.file.disconnect()
+    return Path(out_dir) / RRD_NAME

@@ -2,7 +2,8 @@
 the run directory of issue 2, section 6, the closed-loop quality on the 6 s short scenario,
 determinism, and the command line's error handling.
 
-Two short runs (6 s of sim time each, about 4 s of wall time each).
+Two short runs (6 s of sim time each, about 4 s of wall time each); the first also writes
+recording.rrd from its truth.npz (about 0.4 s), the second, with --no-dashboard, does not.
 Measured on short.toml (in process, lockstep: deterministic): force RMS error 0.399 N (both),
 tracking RMS 0.129 mm (a465) / 0.099 mm (a255); the bounds are ~1.25x these, per robot.
 """
@@ -81,8 +82,10 @@ QUALITY_MAX = {
 SLIP_MAX_MM = 0.0023
 
 
-def coop_run(out: Path) -> int:
-    return main(["run", "--transport", "inproc", "--scenario", "short", "--out", str(out), "--no-progress"])
+def coop_run(out: Path, *extra: str) -> int:
+    return main(
+        ["run", "--transport", "inproc", "--scenario", "short", "--out", str(out), "--no-progress", *extra]
+    )
 
 
 @pytest.fixture(scope="module")
@@ -162,10 +165,26 @@ def test_object_held_force_and_tracking(run_dir):
         assert r["torque_clipped"] == 0 and r["torque_rejected"] == 0, name
 
 
+def test_the_in_process_run_records_every_step(run_dir):
+    """`coop run --transport inproc` writes DIR/recording.rrd, as a Zenoh run's dashboard does:
+    every control step from truth.npz (the README: "Every run records DIR/recording.rrd")."""
+    from tests.integration.test_dashboard_rerun import read_rrd
+
+    rrd = read_rrd(run_dir / "recording.rrd")
+    truth = rundir.read_truth(run_dir)
+    fx = rrd["/forces/a255/fx/measured"]
+    assert fx["rows"] == SHORT.n_steps == len(fx["values"]) and fx["static"] == 1  # the style
+    np.testing.assert_allclose(np.array(fx["values"])[:, 0], truth["a255.force_world"][:, 0], atol=1e-9)
+    assert rrd["/world/geoms/object"]["rows"] == SHORT.n_steps
+    assert rrd["/phase"]["rows"] == 5  # approach, lift, circles, put_down, return
+
+
 def test_two_runs_are_bit_identical(run_dir, tmp_path):
     """Every array of truth.npz has the same dtype, shape and bytes. (The .npz files themselves
-    are zip archives that carry a write time, so their bytes may differ.)"""
-    assert coop_run(tmp_path / "again") == 0
+    are zip archives that carry a write time, so their bytes may differ.) The second run, with
+    --no-dashboard, writes no recording."""
+    assert coop_run(tmp_path / "again", "--no-dashboard") == 0
+    assert not (tmp_path / "again" / "recording.rrd").exists()
     a, b = rundir.read_truth(run_dir), rundir.read_truth(tmp_path / "again")
     assert a.keys() == b.keys()
     for key in a:
