@@ -78,7 +78,9 @@ def test_coop_run_with_a_lockstep_deadline_exits_2_with_one_sentence(tmp_path, c
     from coop.cli.main import main
 
     out = tmp_path / "run"
-    status = main(["run", "--transport", "inproc", "--deadline", "0.0009", "--out", str(out), "--no-progress"])
+    status = main(
+        ["run", "--transport", "inproc", "--deadline", "0.0009", "--out", str(out), "--no-progress"]
+    )
     err = capsys.readouterr().err
     assert status == 2
     assert err.startswith("coop: error: --deadline") and err.count("\n") == 1, err
