@@ -5,7 +5,9 @@ rows and columns are chosen from ``studies/STUDY/table.csv`` (written by ``coop 
 by :data:`README_TABLES`. ``coop study STUDY`` rewrites the README's tables of that study
 (the README next to STUDIES.md). The timing table (``<!-- table:timings -->``) is made from
 ``benchmarks/timings.json``: measured wall times, each with its date, commit and BENCHMARKS.md
-section (:func:`render_timings`). By hand, after editing a table.csv, timings.json or this module:
+section (:func:`render_timings`). The figures the README's prose copies from a study's table
+are :mod:`coop.analysis.readme_quotes`: each is rewritten in place, in its words, from the table.
+By hand, after editing a table.csv, timings.json or this module:
 
     python -m coop.analysis.readme_tables            # rewrite README.md from studies/ and timings.json
     python -m coop.analysis.readme_tables --check    # exit 1 if README.md differs (tests do this)
@@ -13,13 +15,14 @@ section (:func:`render_timings`). By hand, after editing a table.csv, timings.js
 
 from __future__ import annotations
 
-import csv
 import json
 import re
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from coop.analysis.readme_quotes import quoted
+from coop.analysis.tables import study_row
 from coop.errors import ConfigError
 
 
@@ -80,16 +83,11 @@ README_TABLES = {
 def render(name: str, studies_dir: Path) -> str:
     """The markdown table ``name`` of :data:`README_TABLES` from ``studies_dir``'s table.csv."""
     spec = README_TABLES[name]
-    path = Path(studies_dir) / spec.study / "table.csv"
-    with open(path, newline="") as fh:
-        table = list(csv.DictReader(fh))
     key_columns = [col for _, col in spec.columns[: len(spec.rows[0])]]
-    by_key = {tuple(row[c] for c in key_columns): row for row in table}
     lines = ["| " + " | ".join(head for head, _ in spec.columns) + " |", "|" + "---|" * len(spec.columns)]
     for key in spec.rows:
-        if key not in by_key:
-            raise ConfigError(f"{path} row", " / ".join(key), f"the study has {sorted(by_key)}")
-        lines.append("| " + " | ".join(by_key[key][col] for _, col in spec.columns) + " |")
+        row = study_row(spec.study, studies_dir, key, key_columns)
+        lines.append("| " + " | ".join(row[col] for _, col in spec.columns) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -134,7 +132,8 @@ def _replace(text: str, name: str, table: str) -> str:
 
 def updated(text: str, studies_dir: Path, study: str | None = None, timings: Path | None = None) -> str:
     """``text`` (a README) with its marked tables rewritten (only those of ``study`` if given),
-    and its timing table from ``timings`` if given."""
+    its figures quoted in the prose (:data:`coop.analysis.readme_quotes.README_QUOTES`, those of
+    ``study`` only if given), and its timing table from ``timings`` if given."""
     if timings is not None and f"<!-- table:{TIMINGS} -->" in text:
         text = _replace(text, TIMINGS, render_timings(timings))
     for name, spec in README_TABLES.items():
@@ -146,7 +145,7 @@ def updated(text: str, studies_dir: Path, study: str | None = None, timings: Pat
             continue  # a README without this table
         table = render(name, studies_dir)
         text = pattern.sub(lambda _: f"{start}\n{table}{end}", text)  # noqa: B023 (called by sub, at once)
-    return text
+    return quoted(text, studies_dir, study)
 
 
 def update_readme(

@@ -117,3 +117,32 @@ def test_the_timing_rewrite_replaces_only_its_section(tmp_path):
     timings.write_text(json.dumps({"rows": [{**row, "date": "yesterday"}]}))
     with pytest.raises(ConfigError, match="YYYY-MM-DD"):
         update_readme(readme, tmp_path / "studies", timings=timings)
+
+
+def test_the_readme_prose_quotes_the_studies_tables(tmp_path):
+    """Each figure the README's prose copies from a study is the table's cell, and a changed
+    cell is rewritten in the prose, in the README's words and line breaks."""
+    from coop.analysis.readme_quotes import README_QUOTES, quoted
+
+    text = (REPO / "README.md").read_text()
+    assert quoted(text, REPO / "studies") == text
+    for quote in README_QUOTES:
+        assert len(quote.pattern().findall(text)) == 1, quote.text
+    studies = tmp_path / "studies"
+    shutil.copytree(REPO / "studies", studies, ignore=shutil.ignore_patterns("*.png", "runs"))
+    csv = studies / "delay" / "table.csv"
+    lines = csv.read_text().splitlines()
+    slip = lines[0].split(",").index("slip [mm]")
+    row = lines[1].split(",")  # T = 1 ms, no delay
+    assert row[:2] == ["1", "0"]
+    was, row[slip] = row[slip], "9.876"
+    csv.write_text("\n".join([lines[0], ",".join(row), *lines[2:]]) + "\n")
+    new = quoted(text, studies)
+    assert f"circles, {was} mm in the observer run" in text.replace("\n", " ")
+    assert "circles, 9.876 mm in the observer run" in new.replace("\n", " ")
+    assert new.count("\n") == text.count("\n") and len(new) == len(text) - len(was) + 5
+    # A quote whose words were edited in the README is an error, not a silent skip...
+    with pytest.raises(ConfigError, match="README quote"):
+        quoted(text.replace("in the observer run", "in the observer's run"), studies)
+    # ...while a README with none of the quotes (not this project's) is left alone.
+    assert quoted("a README\n", studies) == "a README\n"
