@@ -1,6 +1,9 @@
 """The paper's 90 s experiment in process: the "done when" figures of the science core.
 
-Slow (two full runs, about 1 min each on 2 cores): marked ``slow``.
+Slow (two full runs, about 1 min each on 2 cores): marked ``slow``. The same two runs are rows
+of the studies' tables (velocity "observer, ideal" and "oracle, ideal", delay "T = 1 ms, no
+delay", mismatch "exact model"): the last test checks those committed rows against them
+(coop/analysis/table_check.py; tests/integration/test_tables_from_code.py checks the others).
 The bounds are ~1.25x the measured values (in process, lockstep: deterministic), written beside
 each. The values are those of the same runs in the studies (studies/velocity/table.md, rows
 "observer, ideal" and "oracle, ideal"; studies/delay/table.md, row T = 1 ms, delay 0, for the
@@ -12,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from coop.analysis import table_check
 from coop.launch.inproc import run_inproc
 from coop.results import rundir
 from coop.scenario import load_scenario, with_overrides
@@ -87,3 +91,23 @@ def test_paper_put_down_has_no_tangential_spike(paper_runs):
     for name in paper_runs["observer"]["robots"]:
         e = float(np.abs(truth[f"{name}.force_world"][w][:, 1:]).max())  # f_t = 0 with "zero"
         assert e <= PUT_DOWN_TANGENTIAL_MAX_N, (name, e)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "key, label, velocity",
+    [
+        ("velocity", "observer-ideal", "observer"),
+        ("velocity", "oracle-ideal", "oracle"),
+        ("delay", "T1ms-d0", "observer"),
+        ("mismatch", "mass1-damping1", "observer"),
+    ],
+)
+def test_the_studies_rows_of_these_runs_are_what_they_compute(paper_runs, key, label, velocity):
+    """Each committed row equals its run's, to one unit of the table's last digit
+    (table_check.differences): a stale table fails here until `coop study` reruns it."""
+    spec = table_check.row_spec(key, label)
+    paper = load_scenario(resolve_scenario_path("paper"))
+    assert spec.run_scenario() == with_overrides(paper, velocity=velocity)  # the row is this run
+    row = table_check.row_of(spec, paper_runs[velocity])
+    assert table_check.differences(table_check.committed_row(key, row), row.cells) == []
