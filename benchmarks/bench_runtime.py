@@ -50,6 +50,8 @@ def run_once(scenario: str, transport: str, out: Path, extra=()) -> dict:
     ]
     if transport == "zenoh" and "--viewer" not in extra:
         cmd += ["--viewer", "none"]
+    if transport == "inproc":  # the loop alone: no recording.rrd after it (written since 2026-12-24)
+        cmd += ["--no-dashboard"]
     start = time.perf_counter()
     done = subprocess.run(cmd, env=ENV, capture_output=True, text=True)
     wall = time.perf_counter() - start

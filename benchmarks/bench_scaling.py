@@ -39,9 +39,8 @@ def one_run(scenario: str, out: Path, transport: str) -> dict:
         "--no-progress",
         "--transport",
         transport,
+        "--no-dashboard",  # over Zenoh: no dashboard process; in process: no recording.rrd after the loop
     ]
-    if transport == "zenoh":
-        cmd.append("--no-dashboard")
     subprocess.run(cmd, check=True, capture_output=True, env={**os.environ, "PYTHONPATH": str(REPO)})
     m = json.loads((out / "metrics.json").read_text())
     return {
