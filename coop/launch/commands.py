@@ -27,6 +27,13 @@ if TYPE_CHECKING:
 #: (``coop plant --await-dashboard``). Its start-up (scene, styles, the viewer) took 1-3 s
 #: here; a dashboard that fails to come costs the run this much, and then joins late or not.
 DASHBOARD_WAIT_S = 10.0
+#: The roles' ``--startup-timeout`` under ``coop run`` [s]: how long each waits for the others
+#: to come on the bus. The launcher watches its children and stops the run when an agent dies
+#: before the run has started (coop.launch.launcher), so a role still starting on a loaded
+#: host is waited for, not given up on: with the roles' own 30 s (the default of roles started
+#: by hand), 1 of 20 short runs failed beside two CPU hogs on a host at load 30, the plant's
+#: start-up longer than the agents' 30 s to connect (2026-12-24, benchmarks/stress/short_runs.py).
+LAUNCH_STARTUP_S = 600.0
 
 
 def role_commands(
@@ -40,7 +47,7 @@ def role_commands(
 ) -> dict[str, list[str]]:
     """Command line of every role, by name ("plant", "agent <robot>", "dashboard")."""
     base = [sys.executable, "-m", "coop.cli"]
-    common = ["--run", run, "--scenario", str(scenario_file)]
+    common = ["--run", run, "--scenario", str(scenario_file), "--startup-timeout", str(LAUNCH_STARTUP_S)]
     timing = [
         "--mode",
         options.mode,

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING
 
 from bus_schema import BusSchemaError, TruthMsg, keys
 from coop.errors import CoopError
-from coop.launch.commands import role_commands, secure_role_commands
+from coop.launch.commands import LAUNCH_STARTUP_S, role_commands, secure_role_commands
 from coop.launch.progress import Progress, print_summary
 from coop.options import RunOptions
 from coop.results import rundir
@@ -50,7 +50,7 @@ POLL_S = 0.1
 #: One attempt of the launcher to connect to the plant [s] (:func:`_open_while`).
 CONNECT_ATTEMPT_S = 0.5
 #: ... and how long it tries while the plant lives, as long as the roles wait for it [s].
-CONNECT_BOUND_S = 30.0
+CONNECT_BOUND_S = LAUNCH_STARTUP_S
 
 
 class ChildFailed(CoopError):
@@ -158,8 +158,16 @@ def _raise_terminated(signum, frame) -> None:
     raise _Terminated
 
 
-def _open_while(plant: subprocess.Popen, zenoh_config, endpoint: str, scope: contextlib.ExitStack):
-    """The launcher's session to the plant, or None if the plant ended before it could connect.
+def _failed_agents(procs: dict) -> list[str]:
+    """The agents that have exited with a non-zero status."""
+    return [n for n, p in procs.items() if n.startswith("agent ") and p.poll() not in (None, 0)]
+
+
+def _open_while(
+    plant: subprocess.Popen, zenoh_config, endpoint: str, scope: contextlib.ExitStack, procs=None
+):
+    """The launcher's session to the plant, or None if the plant ended before it could connect
+    (or, of ``procs``, an agent failed: the run will not start).
 
     The session only feeds the progress bar, so a run that ends before the launcher gets on
     the bus is no failure: on a host shared with another run's SCHED_FIFO roles, a 500-step
@@ -173,7 +181,7 @@ def _open_while(plant: subprocess.Popen, zenoh_config, endpoint: str, scope: con
             conf = make_config(zenoh_config, connect=[endpoint], connect_timeout_s=CONNECT_ATTEMPT_S)
             return scope.enter_context(open_session(conf))
         except CoopError:
-            if plant.poll() is not None:
+            if plant.poll() is not None or (procs is not None and _failed_agents(procs)):
                 return None  # the run is over: metrics.json has everything the bar would show
             if time.monotonic() > deadline:
                 raise
@@ -202,7 +210,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     session_scope = contextlib.ExitStack()
     try:
         session = _open_while(
-            procs["plant"], access.launcher_config if access else None, endpoint, session_scope
+            procs["plant"], access.launcher_config if access else None, endpoint, session_scope, procs
         )
         watcher = _TruthWatcher(session, run, scenario.robot_names) if session is not None else None
         plant_done_at = None
@@ -215,6 +223,19 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
                     progress = Progress(scenario, enabled=not options.no_progress)
                 k, t = watcher.latest
                 progress(k - k % progress.every, t)
+            started = watcher is not None and watcher.latest is not None
+            # (Without truths, --truth-every 0, the launcher cannot tell: the plant's own bound.)
+            if (
+                options.truth_every
+                and not started
+                and procs["plant"].poll() is None
+                and _failed_agents(procs)
+            ):
+                # An agent died before the first step: the plant, which waits for it as long as
+                # the roles start (LAUNCH_STARTUP_S), would wait in vain. From the first step
+                # on, the plant sees an agent go (its token) and brakes, records, ends.
+                _stop_all(procs, signal.SIGTERM)
+                break
             if procs["plant"].poll() is not None:
                 plant_done_at = plant_done_at or time.monotonic()
                 late = time.monotonic() - plant_done_at

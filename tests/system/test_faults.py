@@ -125,6 +125,28 @@ def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_p
     assert (out / rundir.TRUTH).is_file() and rundir.read_metrics(out)["faults"]
 
 
+def test_an_agent_dead_before_the_first_step_stops_the_launched_run(tmp_path):
+    """Under `coop run` the roles wait for each other as long as they start (LAUNCH_STARTUP_S,
+    600 s: on a loaded host a start-up took longer than the 30 s of a hand-started role), so
+    the launcher must see an agent die before the run has started: the plant would wait for
+    it in vain. Killed as soon as it is forked, long before its imports are done."""
+    launcher = coop(
+        "run", "--scenario", "short", "--out", str(tmp_path / "run"), "--no-progress", "--no-dashboard"
+    )
+    agent = None
+    while agent is None and launcher.poll() is None:
+        agent = next((k for k in children_of(launcher.pid) if "a465" in cmdline(k)), None)
+        time.sleep(0.005)
+    assert agent is not None, "the launcher ended before it started agent a465"
+    os.kill(agent, signal.SIGKILL)
+    code, log = finish(launcher, 120)  # not the 600 s the plant would wait
+    assert code == 1, log
+    last = log.strip().splitlines()[-1]
+    # Before the first step (the launcher saw no truth yet): the launcher names the agent; had
+    # the run started on a fast host, the plant records the fault itself.
+    assert "agent a465 (status -9)" in last or "fault of agent/a465 (agent_gone)" in last, log
+
+
 def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
     """The agents (SCHED_FIFO) exit within a second of the plant's SIGKILL; the dashboard sees
     the plant go within that second too (dashboard.json's "end_seen_unix_s"), and exits 1. Its

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from coop.errors import ConfigError
-from coop.launch.commands import DASHBOARD_WAIT_S, role_commands
+from coop.launch.commands import DASHBOARD_WAIT_S, LAUNCH_STARTUP_S, role_commands
 from coop.options import RunOptions
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
@@ -51,3 +51,11 @@ def test_bad_linger_is_one_sentence_naming_the_flag(linger, viewer, fix):
     with pytest.raises(ConfigError, match="--linger") as err:
         RunOptions(linger=linger, viewer=viewer).validate(load_scenario(bundled("short")))
     assert fix in str(err.value)
+
+
+def test_every_role_waits_for_the_others_as_long_as_the_launcher_allows():
+    """Under `coop run` the launcher watches its children (an agent dead before the first step
+    stops the run), so every role gets LAUNCH_STARTUP_S instead of the hand-started roles' 30 s."""
+    cmds = commands()
+    assert sorted(cmds) == ["agent a255", "agent a465", "dashboard", "plant"]
+    assert all(float(flag(argv, "--startup-timeout")) == LAUNCH_STARTUP_S for argv in cmds.values())  # type: ignore[arg-type]
