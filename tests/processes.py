@@ -7,11 +7,13 @@ can run in parallel (pytest -n) without hearing each other.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -26,6 +28,12 @@ ROBOTS = ("a465", "a255")
 #: Role flags for normal scheduling, for a test whose own normal process (an intruder, a
 #: fuzzer) must get its share of the cores: under the roles' default SCHED_FIFO it never would.
 NORMAL_SCHEDULING = ("--rt-priority", "0")
+
+
+#: A guard against a hang, not a bound on speed: the waits below last as long as the process
+#: they watch (a plant, a launcher) runs, since on a loaded host its start-up alone took more
+#: than the 30 s they once allowed (benchmarks/stress, 2026-12-24). [s]
+HANG_GUARD_S = 600.0
 
 
 def cli(*argv: str, timeout: float | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
@@ -76,9 +84,10 @@ def coop(*argv: str, **kw) -> subprocess.Popen:
     )
 
 
-def finish(p: subprocess.Popen, timeout: float = 60) -> tuple[int, str]:
+def finish(p: subprocess.Popen, timeout: float = HANG_GUARD_S) -> tuple[int, str]:
     """Wait for ``p`` [s]; (exit code, stdout + stderr). A child still running is killed and
-    the test fails with the end of its stderr."""
+    the test fails with the end of its stderr. The default is a hang guard: a test that bounds
+    a role's exit as what it checks gives its own ``timeout``."""
     try:
         out, err = p.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -86,6 +95,13 @@ def finish(p: subprocess.Popen, timeout: float = 60) -> tuple[int, str]:
         out, err = p.communicate()
         pytest.fail(f"{p.args[3]} did not finish in {timeout} s: {err[-2000:]}")
     return p.returncode, out + err
+
+
+#: What a hand-started role's --startup-timeout (and a plant's --await-dashboard) is in the
+#: tests [s]: the test watches its processes, as the launcher does under `coop run`
+#: (LAUNCH_STARTUP_S), so a role waits for the others as long as they start. 20 s was
+#: overrun beside another run, where a role's start-up alone took 17 s (2026-12-24).
+ROLE_WAIT = "600"
 
 
 def role_args(run: str, port: int, role: str, *extra: str) -> list[str]:
@@ -96,46 +112,81 @@ def role_args(run: str, port: int, role: str, *extra: str) -> list[str]:
     if role == "dashboard" and "--out" not in extra:
         # its recording.rrd goes to a temporary folder, not into the checkout's runs/
         flag += ["--out", tempfile.mkdtemp(prefix="coop-dashboard-")]
-    return [role, "--run", run, "--scenario", "short", *flag, "--startup-timeout", "20", *extra]
+    return [role, "--run", run, "--scenario", "short", *flag, "--startup-timeout", ROLE_WAIT, *extra]
 
 
-def _wait_for_seq(endpoint: str, key: str, seq_of, seq: int, zenoh_config, timeout: float, failure: str):
-    """Block until a sample on ``key`` whose ``seq_of(payload)`` is ``seq`` or later arrives."""
+#: One attempt to connect, repeated while the watched process lives [s].
+CONNECT_ATTEMPT_S = 1.0
+
+
+def session_while(alive: subprocess.Popen, endpoint: str, scope, zenoh_config: str | None = None):
+    """A Zenoh session to ``endpoint`` (entered into the ExitStack ``scope``), tried in short
+    attempts for as long as ``alive`` (the plant that will listen there, or its launcher)
+    runs; fails the test once that process has ended."""
+    from coop.errors import CoopError
+
+    deadline = time.monotonic() + HANG_GUARD_S
+    while True:
+        conf = make_config(zenoh_config, connect=[endpoint], connect_timeout_s=CONNECT_ATTEMPT_S)
+        try:
+            return scope.enter_context(open_session(conf))
+        except CoopError as error:
+            if alive.poll() is not None or time.monotonic() > deadline:
+                pytest.fail(f"no session to {endpoint} (process status {alive.returncode}): {error}")
+
+
+def wait_while(alive: subprocess.Popen, done, failure: str, every_s: float = 0.1) -> None:
+    """Block until ``done()`` holds, for as long as ``alive`` runs (fail the test once it has
+    ended first, or after HANG_GUARD_S)."""
+    deadline = time.monotonic() + HANG_GUARD_S
+    while not done():
+        if alive.poll() is not None:
+            pytest.fail(f"{failure}: the process ended first (status {alive.returncode})")
+        if time.monotonic() > deadline:
+            pytest.fail(f"{failure} in {HANG_GUARD_S:g} s")
+        time.sleep(every_s)
+
+
+def _wait_for_seq(endpoint: str, key: str, seq_of, seq: int, zenoh_config, alive, failure: str):
+    """Block until a sample on ``key`` whose ``seq_of(payload)`` is ``seq`` or later arrives,
+    for as long as ``alive`` runs."""
     seen = threading.Event()
-    with open_session(make_config(zenoh_config, connect=[endpoint])) as session:
+    with contextlib.ExitStack() as scope:
+        session = session_while(alive, endpoint, scope, zenoh_config)
 
         def on_sample(sample) -> None:
             if seq_of(sample.payload.to_bytes()) >= seq:
                 seen.set()
 
         sub = session.declare_subscriber(key, on_sample)
-        assert seen.wait(timeout), failure
+        wait_while(alive, seen.is_set, failure)
         del sub
 
 
-def wait_for_steps(port: int, run: str, k: int, timeout: float = 30.0) -> None:
-    """Block until the plant published state k of a465 (the run is under way)."""
+def wait_for_steps(port: int, run: str, k: int, plant: subprocess.Popen) -> None:
+    """Block until the plant published state k of a465 (the run is under way), as long as
+    ``plant`` runs."""
     key = keys.state(run, "a465")
 
     def seq_of(payload: bytes) -> int:
         return StateMsg.decode(payload, key=key).seq
 
-    _wait_for_seq(local_endpoint(port), key, seq_of, k, None, timeout, "the run did not start")
+    _wait_for_seq(local_endpoint(port), key, seq_of, k, None, plant, f"no state {k} of a465")
 
 
 def wait_for_truth(
-    endpoint: str, run: str, seq: int, zenoh_config: str | None = None, timeout: float = 60.0
+    endpoint: str, run: str, seq: int, alive: subprocess.Popen, zenoh_config: str | None = None
 ) -> None:
     """Block until the plant on ``endpoint`` published the truth of step ``seq`` or later: the
-    way to know that a launched run is under way (a fixed sleep was not, on a loaded host).
-    ``zenoh_config``: a role's credentials, for a run under --access-control."""
+    way to know that a launched run is under way (a fixed sleep was not, on a loaded host), as
+    long as ``alive`` (the plant, or its launcher) runs. ``zenoh_config``: a role's
+    credentials, for a run under --access-control."""
     key = keys.truth(run)
 
     def seq_of(payload: bytes) -> int:
         return TruthMsg.decode(payload, key=key, robots=ROBOTS).seq
 
-    failure = f"no truth of step {seq} within {timeout:g} s"
-    _wait_for_seq(endpoint, key, seq_of, seq, zenoh_config, timeout, failure)
+    _wait_for_seq(endpoint, key, seq_of, seq, zenoh_config, alive, f"no truth of step {seq}")
 
 
 def children_of(pid: int) -> list[int]:

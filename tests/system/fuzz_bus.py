@@ -213,7 +213,9 @@ def main(argv=None) -> int:
     pace = p.add_mutually_exclusive_group()
     pace.add_argument("--rate", type=float, default=2000.0, help="messages per second")
     pace.add_argument("--by-step", type=int, help="send them all by the plant's state N, in proportion")
-    p.add_argument("--wait", type=float, default=60.0, help="longest wait for the run [s]")
+    # A hang guard: the wait for the first truth also ends when the plant's token goes. 60 s
+    # was overrun beside another run, where the roles' start-up took that long (2026-12-24).
+    p.add_argument("--wait", type=float, default=600.0, help="longest wait for the run [s]")
     a = p.parse_args(argv)
     robots = a.robots.split(",")
     gen = HostileGenerator(a.run, robots, a.seed)
@@ -251,7 +253,7 @@ def main(argv=None) -> int:
         }
         print("fuzz_bus: connected", file=sys.stderr, flush=True)  # the test starts the agents now
         deadline = time.monotonic() + a.wait
-        while not started.is_set() and time.monotonic() < deadline:
+        while not started.is_set() and not ended.is_set() and time.monotonic() < deadline:
             watch()
             time.sleep(0.001)
         if not started.is_set():

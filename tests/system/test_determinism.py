@@ -43,7 +43,7 @@ def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path
     plant = coop(*role_args(run, port, "plant", *noise, "--out", str(second)))
     agents = [coop(*role_args(run, port, "agent", "--robot", r, *noise)) for r in ROBOTS]
     dash = coop(*role_args(run, port, "dashboard", *noise))
-    wait_for_steps(port, run, 2000)
+    wait_for_steps(port, run, 2000, plant)
     dash.send_signal(signal.SIGKILL)
     results = [finish(p, 120) for p in (plant, *agents)]
     finish(dash)

@@ -7,6 +7,7 @@ a second with --duration.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import subprocess
@@ -20,8 +21,8 @@ import pytest
 from agents.process import agent_keys
 from bus_schema import keys
 from coop.results import rundir
-from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.processes import ROBOTS, coop, finish, role_args, wait_for_steps
+from coop.runtime.session import free_port, local_endpoint
+from tests.processes import ROBOTS, ROLE_WAIT, coop, finish, role_args, session_while, wait_for_steps
 
 
 @pytest.fixture(scope="module")
@@ -114,7 +115,8 @@ def test_an_agent_session_receives_nothing_of_the_other_robot(tmp_path):
     run, port = keys.new_run_id(), free_port()
     plant = coop(*role_args(run, port, "plant", "--duration", "0.3", "--out", str(tmp_path)))
     like_a465, spy, lock = [], [], threading.Lock()
-    with open_session(make_config(connect=[local_endpoint(port)])) as s:
+    with contextlib.ExitStack() as scope:
+        s = session_while(plant, local_endpoint(port), scope)
 
         def collect(into):
             return lambda sample: (lock.acquire(), into.append(str(sample.key_expr)), lock.release())
@@ -140,7 +142,7 @@ def test_start_order_does_not_matter(tmp_path, plant_first):
     # The plant waits for the dashboard: a 0.2 s run is otherwise over before a dashboard on a
     # loaded host has opened its session, and the dashboard then times out on a closed port.
     plant_argv = role_args(
-        run, port, "plant", "--duration", "0.2", "--out", str(tmp_path), "--await-dashboard", "20"
+        run, port, "plant", "--duration", "0.2", "--out", str(tmp_path), "--await-dashboard", ROLE_WAIT
     )
     start_plant = lambda: coop(*plant_argv)  # noqa: E731
     procs = [start_plant()] if plant_first else []
@@ -160,9 +162,8 @@ def test_the_plant_awaits_a_late_dashboard(tmp_path):
     from k = 0. Without the wait, this 0.5 s run is over long before the dashboard is up."""
     run, port = keys.new_run_id(), free_port()
     dash_out = tmp_path / "dash"
-    plant = coop(
-        *role_args(run, port, "plant", "--duration", "0.5", "--out", str(tmp_path), "--await-dashboard", "30")
-    )
+    plant_flags = ("--duration", "0.5", "--out", str(tmp_path), "--await-dashboard", ROLE_WAIT)
+    plant = coop(*role_args(run, port, "plant", *plant_flags))
     agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     time.sleep(3.0)
     assert plant.poll() is None  # still waiting: the agents alone do not start it
@@ -181,7 +182,7 @@ def test_agent_exits_within_a_second_when_the_plant_dies(tmp_path):
     longer = ("--scenario", "paper", "--duration", "30")
     plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *longer))
     agents = [coop(*role_args(run, port, "agent", "--robot", r, *longer)) for r in ROBOTS]
-    wait_for_steps(port, run, 500)  # the run is under way
+    wait_for_steps(port, run, 500, plant)  # the run is under way
     assert plant.poll() is None and all(a.poll() is None for a in agents)
     plant.kill()
     killed = time.monotonic()

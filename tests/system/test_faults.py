@@ -22,14 +22,17 @@ from coop.runtime.session import free_port, local_endpoint, make_config, open_se
 from tests.processes import (
     NORMAL_SCHEDULING,
     ROBOTS,
+    ROLE_WAIT,
     children_of,
     cmdline,
     coop,
     finish,
     flag_values,
     role_args,
+    session_while,
     wait_for_steps,
     wait_for_truth,
+    wait_while,
 )
 
 #: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up
@@ -41,7 +44,7 @@ REALTIME_PERIOD_S = 0.004
 def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), before_agents=None):
     """Plant and agents (and a dashboard) by hand; ``roles``: flags for the plant and the agents.
 
-    ``before_agents(port, run)``, if given, is called between the plant's start and the
+    ``before_agents(port, run, plant)``, if given, is called between the plant's start and the
     agents': whatever it sets up on the bus is there before the first step, since the plant
     steps only once every agent is."""
     run, port = keys.new_run_id(), free_port()
@@ -49,10 +52,10 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), b
     if mode == "realtime":
         m += ["--control-period", str(REALTIME_PERIOD_S)]
     # With a dashboard, the plant waits for it, so a dashboard slow to start is there before the fault.
-    wait = ["--await-dashboard", "20"] if dashboard else []
+    wait = ["--await-dashboard", ROLE_WAIT] if dashboard else []
     plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *wait, *plant_extra))
     if before_agents is not None:
-        before_agents(port, run)
+        before_agents(port, run, plant)
     agents = {r: coop(*role_args(run, port, "agent", "--robot", r, *m)) for r in ROBOTS}
     dash_out = str(tmp_path / "dashboard")
     dash = coop(*role_args(run, port, "dashboard", "--out", dash_out)) if dashboard else None
@@ -63,7 +66,7 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), b
 def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     run, port, plant, agents, _ = _start(tmp_path, mode=mode)
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
-    wait_for_steps(port, run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
+    wait_for_steps(port, run, round(2.5 / period), plant)  # t = 2.5 s: the lift, object squeezed
     killed_at = time.time()
     agents["a465"].send_signal(signal.SIGKILL)
     code, log = finish(plant, 30)
@@ -103,18 +106,19 @@ def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_p
         "run", "--scenario", "paper", "--duration", "30", "--out", str(out), "--no-progress", "--no-dashboard"
     )
     pids: dict[str, int] = {}  # "plant", "a465"
-    deadline = time.monotonic() + 30
-    while len(pids) < 2 and time.monotonic() < deadline:
-        time.sleep(0.2)
+
+    def found() -> bool:
         for pid in children_of(launcher.pid):
             argv = cmdline(pid)
             if argv[3:4] == ["plant"]:
                 pids["plant"] = pid
             elif argv[3:4] == ["agent"] and "a465" in argv:
                 pids["a465"] = pid
-    assert len(pids) == 2, f"no plant or no agent a465 among the launcher's children: {pids}"
+        return len(pids) == 2
+
+    wait_while(launcher, found, f"no plant or no agent a465 among the launcher's children: {pids}", 0.2)
     plant = flag_values(cmdline(pids["plant"]), "--listen", "--run")
-    wait_for_truth(plant["--listen"], plant["--run"], 500)  # the run is under way
+    wait_for_truth(plant["--listen"], plant["--run"], 500, launcher)  # the run is under way
     agent_pid = pids["a465"]
     os.kill(agent_pid, signal.SIGKILL)
     code, log = finish(launcher, 60)
@@ -153,7 +157,7 @@ def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
     exit itself is not bounded: niced, it yields the cores to everyone, and on a loaded host
     writing what it recorded took it more than 5 s."""
     run, port, plant, agents, dash = _start(tmp_path, dashboard=True)
-    wait_for_steps(port, run, 1000)
+    wait_for_steps(port, run, 1000, plant)
     plant.kill()
     killed, killed_unix_s = time.monotonic(), time.time()
     exits = {}
@@ -182,8 +186,8 @@ def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
     subs: list = []
     with contextlib.ExitStack() as stack:
 
-        def intruder(port: int, run: str) -> None:
-            s = stack.enter_context(open_session(make_config(connect=[local_endpoint(port)])))
+        def intruder(port: int, run: str, plant) -> None:
+            s = session_while(plant, local_endpoint(port), stack)
             pub = s.declare_publisher(keys.torque(run, "a465"))
 
             def on_state(sample):
@@ -198,8 +202,8 @@ def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
         _, _, plant, agents, _ = _start(
             tmp_path, "--duration", "0.5", roles=NORMAL_SCHEDULING, before_agents=intruder
         )
-        code, log = finish(plant, 60)
-        results = [finish(a, 10) for a in agents.values()]
+        code, log = finish(plant, 120)
+        results = [finish(a, 120) for a in agents.values()]  # they end on its "complete"
         subs.clear()
     m = rundir.read_metrics(tmp_path)
     truth = rundir.read_truth(tmp_path)
@@ -227,7 +231,7 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     timeout; the watchdog wakes it once a reply is ``--timeout`` overdue (checked every
     plant.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
     run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5")
-    wait_for_steps(port, run, 2500)  # t = 2.5 s: the lift, object squeezed
+    wait_for_steps(port, run, 2500, plant)  # t = 2.5 s: the lift, object squeezed
     frozen_at = time.time()
     agents["a465"].send_signal(signal.SIGSTOP)
     try:
@@ -261,14 +265,25 @@ def test_an_agent_whose_plant_never_appears_exits_1_with_one_sentence():
     run, port = keys.new_run_id(), free_port()
     argv = role_args(run, port, "agent", "--robot", "a465")
     argv[argv.index("--startup-timeout") + 1] = "1.5"
-    with open_session(make_config(listen=[local_endpoint(port)])):  # a router, no plant
-        start = time.monotonic()
-        code, log = finish(coop(*argv), 30)
-        took = time.monotonic() - start
+    token_at: list[float] = []
+    with open_session(make_config(listen=[local_endpoint(port)])) as router:  # a router, no plant
+        # The agent's timer starts once its token is out; its imports before that took 2 s
+        # on a quiet host and 17 s beside another run, so the wait is timed from the token.
+        watch = router.liveliness().declare_subscriber(
+            keys.alive(run, keys.agent_role("a465")), lambda sample: token_at.append(time.monotonic())
+        )
+        code, log = finish(coop(*argv), 120)
+        exited = time.monotonic()
+        del watch
     assert code == 1, log
     assert f"no plant on run {run} after 1.5 s" in log, log
     assert log.strip().count("\n") == 0, log  # one line, no traceback
-    assert took < 1.5 + 5.0, took  # start-up (imports, ~2 s on 2 cores) plus the timeout
+    assert token_at, "the agent's token never reached the router"
+    waited = exited - token_at[0]
+    print(f"\nagent: token -> exit {waited:.2f} s (--startup-timeout 1.5)")
+    # At least the 1.5 s; and not role_args' 20 s, which it would wait had the flag been lost
+    # (token to exit: 1.6 s on a host at load 8, 2026-12-24).
+    assert 1.5 - 0.05 <= waited < 20.0, waited
 
 
 def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tmp_path):
@@ -280,7 +295,7 @@ def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tm
     fault; once resumed, the agent finds the states of the pause queued and skips to the
     newest one; the run completes."""
     run, port, plant, agents, _ = _start(tmp_path, mode="realtime")
-    wait_for_steps(port, run, round(2.5 / REALTIME_PERIOD_S))
+    wait_for_steps(port, run, round(2.5 / REALTIME_PERIOD_S), plant)
     agents["a465"].send_signal(signal.SIGSTOP)
     time.sleep(0.1)
     agents["a465"].send_signal(signal.SIGCONT)

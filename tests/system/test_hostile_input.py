@@ -20,7 +20,7 @@ import pytest
 from bus_schema import BusSchemaError, StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
-from tests.processes import ENV, NORMAL_SCHEDULING, REPO, ROBOTS, coop, finish, role_args
+from tests.processes import ENV, NORMAL_SCHEDULING, REPO, ROBOTS, ROLE_WAIT, coop, finish, role_args
 from tests.system.fuzz_bus import CATEGORIES, HostileGenerator
 
 FUZZ_COUNT = 10_000
@@ -94,7 +94,7 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     out = tmp_path / "fuzzed"
     # Normal scheduling (not the roles' default SCHED_FIFO): the fuzzer, a normal process,
     # must get its share of the cores to send all its messages while the run lasts.
-    wait = ("--await-dashboard", "20")  # the dashboard is up before the fuzzing starts
+    wait = ("--await-dashboard", ROLE_WAIT)  # the dashboard is up before the fuzzing starts
     plant_flags = ("--out", str(out), "--timeout", "5", *NORMAL_SCHEDULING, *wait)
     plant = coop(*role_args(run, port, "plant", *plant_flags))
     dash = coop(*role_args(run, port, "dashboard"))

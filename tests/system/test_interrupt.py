@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from coop.results import rundir
-from tests.processes import children_of, cmdline, coop, finish, flag_values, wait_for_truth
+from tests.processes import children_of, cmdline, coop, finish, flag_values, wait_for_truth, wait_while
 
 
 def alive(pid: int) -> bool:
@@ -49,15 +49,14 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
         start_new_session=True,
     )
     assert os.getpgid(launcher.pid) == launcher.pid  # its own group, as a foreground job
-    deadline = time.monotonic() + 30
     kids: list[int] = []
-    # Plant, two agents, dashboard; a child forked but not yet exec'd still reads "run".
-    while (
-        not (len(kids) == 4 and all(cmdline(k)[3:4] != ["run"] for k in kids)) and time.monotonic() < deadline
-    ):
-        time.sleep(0.2)
-        kids = children_of(launcher.pid)
-    assert len(kids) == 4, (kids, [cmdline(k) for k in kids])
+
+    def all_started() -> bool:
+        # Plant, two agents, dashboard; a child forked but not yet exec'd still reads "run".
+        kids[:] = children_of(launcher.pid)
+        return len(kids) == 4 and all(cmdline(k)[3:4] != ["run"] for k in kids)
+
+    wait_while(launcher, all_started, "the launcher did not start its four roles", 0.2)
     roles = {cmdline(k)[3]: k for k in kids}  # [python, -m, coop.cli, ROLE, ...]
     assert sorted(roles) == ["agent", "dashboard", "plant"], roles
     configs = {
@@ -69,7 +68,7 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
     # A fixed sleep was not enough on a loaded host: a signal before the first step left no
     # run directory to check. Watch the truth with the dashboard's own credentials instead.
     arg = flag_values(cmdline(roles["dashboard"]), "--zenoh-config", "--connect", "--run")
-    wait_for_truth(arg["--connect"], arg["--run"], 500, zenoh_config=arg["--zenoh-config"])
+    wait_for_truth(arg["--connect"], arg["--run"], 500, launcher, zenoh_config=arg["--zenoh-config"])
     assert launcher.poll() is None, "the run ended before the Ctrl-C"
 
     sent = time.monotonic()
@@ -77,7 +76,7 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
         os.killpg(launcher.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
     else:
         os.kill(launcher.pid, signal.SIGTERM)  # the launcher alone: it must stop its children
-    code, log = finish(launcher, 30)
+    code, log = finish(launcher, 120)  # the dashboard may write its recording for 35 s
     took = time.monotonic() - sent
     print(f"\n{how} -> launcher exit {code} after {took:.2f} s")
     assert code == code_expected, log

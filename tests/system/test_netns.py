@@ -22,7 +22,7 @@ import pytest
 
 from bus_schema import keys
 from coop.results import rundir
-from tests.processes import ENV
+from tests.processes import ENV, HANG_GUARD_S, ROLE_WAIT
 
 SUBNET = "10.77.0"
 PORT = 7447
@@ -89,7 +89,7 @@ def test_lockstep_across_namespaces_equals_localhost(tmp_path):
     with hosts(["plant", "a465", "a255", "dash"]) as h:
         run = keys.new_run_id()
         plant_ep = f"tcp/{h['plant'][1]}:{PORT}"
-        common = ["--run", run, "--scenario", "short", "--startup-timeout", "30"]
+        common = ["--run", run, "--scenario", "short", "--startup-timeout", ROLE_WAIT]
         procs = {
             "plant": in_ns(
                 h["plant"][0],
@@ -102,7 +102,7 @@ def test_lockstep_across_namespaces_equals_localhost(tmp_path):
                 "--out",
                 str(tmp_path / "ns"),
                 "--await-dashboard",  # the dashboard must see every truth from k = 0
-                "30",
+                ROLE_WAIT,
             )
         }
         for r in ("a465", "a255"):
@@ -121,7 +121,7 @@ def test_lockstep_across_namespaces_equals_localhost(tmp_path):
         logs = {}
         for name, p in procs.items():
             try:
-                out, err = p.communicate(timeout=90)
+                out, err = p.communicate(timeout=HANG_GUARD_S)
             except subprocess.TimeoutExpired:
                 p.kill()
                 out, err = p.communicate()
