@@ -30,6 +30,7 @@ from coop.results import rundir
 from coop.runtime.session import free_port
 from coop.scenario import load_scenario, with_overrides
 from coop.scenarios import bundled
+from tests.processes import HANG_GUARD_S, wait_while
 
 SHORT = load_scenario(bundled("short"))
 DRAWS = 4
@@ -195,12 +196,11 @@ def test_ctrl_c_cancels_the_study_keeps_its_finished_runs_and_exits_130(tmp_path
         text=True,
     )
     runs = out / "robustness" / "runs"
-    deadline = time.monotonic() + 120
-    while not list(runs.glob("*/metrics.json")) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert list(runs.glob("*/metrics.json")), "no run finished in 120 s"
+    # As long as the study lives: its first run took more than 120 s on a host at load 12-18
+    # (benchmarks/stress, 2026-12-24).
+    wait_while(p, lambda: bool(list(runs.glob("*/metrics.json"))), "no run of the study finished", 0.2)
     p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    _, err = p.communicate(timeout=HANG_GUARD_S)
     assert p.returncode == 130, err[-2000:]
     assert "interrupted" in err and "Traceback" not in err
     finished = list(runs.glob("*/metrics.json"))
