@@ -29,11 +29,16 @@ from bus_schema import keys
 from coop.runtime.session import make_config, open_session
 
 
-def role_pid(role: str, parent: int, timeout_s: float = 60.0) -> int:
-    """The pid of the launcher's child that runs ``role`` ("plant", or an agent's robot name)."""
+def _alive(pid: int) -> bool:
+    return Path(f"/proc/{pid}").exists()
+
+
+def role_pid(role: str, parent: int) -> int:
+    """The pid of the launcher's child that runs ``role`` ("plant", or an agent's robot name),
+    looked for as long as the launcher ``parent`` lives (a fixed 60 s was overrun on a host
+    beside another run, 2026-12-24)."""
     pattern = re.compile(r"coop\.cli plant " if role == "plant" else rf"coop\.cli agent .*--robot {role}\b")
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
+    while _alive(parent):
         for pid in filter(str.isdigit, os.listdir("/proc")):
             try:
                 stat = Path(f"/proc/{pid}/stat").read_text()
@@ -44,19 +49,29 @@ def role_pid(role: str, parent: int, timeout_s: float = 60.0) -> int:
             if ppid == parent and pattern.search(cmd):
                 return int(pid)
         time.sleep(0.05)
-    raise SystemExit(f"bench_stall: no {role} process under the launcher after {timeout_s:g} s")
+    raise SystemExit(f"bench_stall: the launcher ended before it started a {role} process")
 
 
-def wait_for_first_truth(plant_pid: int, timeout_s: float = 60.0) -> None:
+def wait_for_first_truth(plant_pid: int) -> None:
     """Block until the plant of ``plant_pid`` publishes its first truth: its loop is running
-    (its --run and --listen are read off its command line)."""
+    (its --run and --listen are read off its command line); tried for as long as it lives."""
+    from coop.errors import CoopError
+
     argv = Path(f"/proc/{plant_pid}/cmdline").read_bytes().decode().split("\0")
     run, endpoint = argv[argv.index("--run") + 1], argv[argv.index("--listen") + 1]
     seen = threading.Event()
-    with open_session(make_config(None, connect=[endpoint], connect_timeout_s=timeout_s)) as session:
+    while True:
+        try:
+            session = open_session(make_config(None, connect=[endpoint], connect_timeout_s=1.0))
+            break
+        except CoopError:
+            if not _alive(plant_pid):
+                raise SystemExit("bench_stall: the plant ended before it listened") from None
+    with session:
         sub = session.declare_subscriber(keys.truth(run), lambda sample: seen.set())
-        if not seen.wait(timeout_s):
-            raise SystemExit(f"bench_stall: the plant published no truth within {timeout_s:g} s")
+        while not seen.wait(0.1):
+            if not _alive(plant_pid):
+                raise SystemExit("bench_stall: the plant ended before its first truth")
         del sub
 
 

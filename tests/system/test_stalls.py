@@ -22,7 +22,7 @@ import json
 import subprocess
 import sys
 
-from tests.processes import ENV, REPO, ROBOTS
+from tests.processes import ENV, HANG_GUARD_S, REPO, ROBOTS
 
 STALL = [sys.executable, str(REPO / "benchmarks" / "bench_stall.py"), "--scenario", "short"]
 STALL += ["--stop-ms", "100", "--every-s", "1.5", "--first-s", "1.0"]
@@ -30,7 +30,7 @@ STALL += ["--stop-ms", "100", "--every-s", "1.5", "--first-s", "1.0"]
 
 def stalled_run(role: str, *extra: str) -> dict:
     p = subprocess.run(
-        [*STALL, "--role", role, "--", *extra], env=ENV, capture_output=True, text=True, timeout=180
+        [*STALL, "--role", role, "--", *extra], env=ENV, capture_output=True, text=True, timeout=HANG_GUARD_S
     )
     assert p.returncode == 0, p.stderr[-3000:]
     return json.loads(p.stdout.strip().splitlines()[-1])
