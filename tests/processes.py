@@ -149,18 +149,23 @@ def wait_while(alive: subprocess.Popen, done, failure: str, every_s: float = 0.1
 
 def _wait_for_seq(endpoint: str, key: str, seq_of, seq: int, zenoh_config, alive, failure: str):
     """Block until a sample on ``key`` whose ``seq_of(payload)`` is ``seq`` or later arrives,
-    for as long as ``alive`` runs."""
-    seen = threading.Event()
+    for as long as ``alive`` runs.
+
+    Only the newest sample is kept (a one-slot ring, polled): with a callback on every sample,
+    a test process starved on a loaded host read a backlog, saw step 500 of a launched run
+    when the plant was at its end, and signalled a run that had already completed."""
+    import zenoh
+
     with contextlib.ExitStack() as scope:
         session = session_while(alive, endpoint, scope, zenoh_config)
+        sub = session.declare_subscriber(key, zenoh.handlers.RingChannel(1))
 
-        def on_sample(sample) -> None:
-            if seq_of(sample.payload.to_bytes()) >= seq:
-                seen.set()
+        def reached() -> bool:
+            sample = sub.try_recv()
+            return sample is not None and seq_of(sample.payload.to_bytes()) >= seq
 
-        sub = session.declare_subscriber(key, on_sample)
-        wait_while(alive, seen.is_set, failure)
-        del sub
+        wait_while(alive, reached, failure, every_s=0.005)
+        sub.undeclare()
 
 
 def wait_for_steps(port: int, run: str, k: int, plant: subprocess.Popen) -> None:
