@@ -58,7 +58,7 @@ def table(runs: list[dict]) -> str:
     ]
     for r in runs:
         c = r["counts"]
-        wall = f"{r['wall_s']}" + (" (timed out)" if r["timed_out"] else "")
+        wall = f"{r['wall_s']}" + (" (timed out)" if r["timed_out"] else "") + (" (stopped)" if r["interrupted"] else "")
         counts = " | ".join(str(c.get(k, 0)) for k in ("passed", "failed", "error", "skipped"))
         lines.append(f"| {r['condition']} | {r['repeat']} | {counts} | {wall} | {r['load_1min']['median']} |")
     failures = [(r["condition"], r["repeat"], k, t["reason"]) for r in runs for k, t in r["failed"].items()]
@@ -96,6 +96,8 @@ def main(argv: list[str] | None = None) -> int:
                     results["runs"].append(r)
                     print(f"[stress] {name} run {k}: {r['counts']} in {r['wall_s']} s", flush=True)
                     (out / "results.json").write_text(json.dumps(results, indent=1) + "\n")
+                    if r["interrupted"]:
+                        raise KeyboardInterrupt
         except KeyboardInterrupt:
             print("[stress] stopped: the results so far are kept", file=sys.stderr)
     text = table(results["runs"])

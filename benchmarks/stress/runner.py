@@ -74,11 +74,13 @@ def run_pytest(name: str, pytest_args: list[str], work: Path, timeout_s: float) 
             proc = subprocess.Popen(
                 cmd, cwd=REPO, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
             )
-            timed_out = False
+            timed_out = interrupted = False
             try:
                 proc.wait(timeout_s)
             except subprocess.TimeoutExpired:
                 timed_out = True
+            except KeyboardInterrupt:  # the harness was stopped: keep what this run recorded
+                interrupted = True
             finally:
                 if proc.poll() is None:  # overran, or the harness was stopped
                     os.killpg(proc.pid, signal.SIGTERM)
@@ -101,6 +103,7 @@ def run_pytest(name: str, pytest_args: list[str], work: Path, timeout_s: float) 
         "wall_s": round(wall_s, 1),
         "exit_status": proc.returncode,
         "timed_out": timed_out,
+        "interrupted": interrupted,
         "load_1min": load_figures,
         "counts": counts,
         "failed": {k: t for k, t in tests.items() if t["outcome"] in ("failed", "error")},
