@@ -58,7 +58,8 @@ def table(runs: list[dict]) -> str:
     ]
     for r in runs:
         c = r["counts"]
-        wall = f"{r['wall_s']}" + (" (timed out)" if r["timed_out"] else "") + (" (stopped)" if r["interrupted"] else "")
+        wall = f"{r['wall_s']}" + (" (timed out)" if r["timed_out"] else "")
+        wall += " (stopped)" if r.get("interrupted") else ""
         counts = " | ".join(str(c.get(k, 0)) for k in ("passed", "failed", "error", "skipped"))
         lines.append(f"| {r['condition']} | {r['repeat']} | {counts} | {wall} | {r['load_1min']['median']} |")
     failures = [(r["condition"], r["repeat"], k, t["reason"]) for r in runs for k, t in r["failed"].items()]
