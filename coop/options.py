@@ -17,8 +17,7 @@ from typing import TYPE_CHECKING
 
 from bus_schema import keys
 from coop.errors import ConfigError
-from coop.runtime import rt_priority
-from coop.runtime.cpu_latency import DEFAULT_US
+from coop.runtime import cpu_latency, rt_priority
 from coop.runtime.netfault import NetFaults, NetOptions
 from coop.runtime.session import Endpoints
 from coop.scenario.overrides import ScenarioOptions
@@ -59,6 +58,13 @@ def check_viewer(viewer: str | None) -> str:
     return viewer
 
 
+def _resolve_cpu_dma_latency(options) -> None:
+    """A frozen options' ``cpu_dma_latency`` not given becomes its mode's default."""
+    object.__setattr__(
+        options, "cpu_dma_latency", cpu_latency.resolve(options.cpu_dma_latency, options.mode)
+    )
+
+
 #: TruthMsg stride of ``coop plant`` run by hand [steps] (100 Hz at 1 kHz).
 TRUTH_EVERY = 10
 #: ... and of the plant ``coop run`` starts [steps]: 20 Hz at 1 kHz, the live view's rate
@@ -78,8 +84,11 @@ class Timing:
         deadline: realtime: torque k is due this long after step k starts [s]; None: T / 2.
         truth_every: publish the truth every this many steps (0: never).
         duration: stop after this much sim time [s]; None: the whole scenario.
-        rt_priority: SCHED_FIFO priority; None: the default of ``mode``.
-        cpu_dma_latency: CPU wake-up latency bound [µs]; None: left to the OS.
+        rt_priority: SCHED_FIFO priority; None: the default of ``mode``
+            (:func:`coop.runtime.rt_priority.default_priority`: 20 in real time, none in lockstep).
+        cpu_dma_latency: CPU wake-up latency bound [µs]; None: left to the OS; not given
+            (:data:`~coop.runtime.cpu_latency.MODE_DEFAULT`): the default of ``mode``, 0 in real
+            time and None in lockstep, resolved when the options are made.
         plant_slip: realtime: "pause" (a plant that wakes more than a period late pauses
             the simulated world, :mod:`plant.period_clock`) or "catch-up" (strict wall clock:
             the missed periods run back to back on held torques).
@@ -91,13 +100,16 @@ class Timing:
     truth_every: int = TRUTH_EVERY
     duration: float | None = None
     rt_priority: int | None = None
-    cpu_dma_latency: int | None = DEFAULT_US
+    cpu_dma_latency: int | None = cpu_latency.MODE_DEFAULT
     plant_slip: str = "pause"
+
+    def __post_init__(self) -> None:
+        _resolve_cpu_dma_latency(self)
 
     @property
     def priority(self) -> int:
         """The SCHED_FIFO priority asked for (0: normal scheduling)."""
-        return rt_priority.requested(self.rt_priority)
+        return rt_priority.requested(self.rt_priority, self.mode)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -220,8 +232,11 @@ class AgentOptions(RoleOptions):
     mode: str = "lockstep"
     diag_every: int = 10
     rt_priority: int | None = None
-    cpu_dma_latency: int | None = DEFAULT_US
+    cpu_dma_latency: int | None = cpu_latency.MODE_DEFAULT
     net: NetOptions = field(default_factory=NetOptions)
+
+    def __post_init__(self) -> None:
+        _resolve_cpu_dma_latency(self)
 
     def validate(self, scenario: Scenario) -> NetFaults | None:
         """The agent's checks, all before any session opens; returns its network faults."""

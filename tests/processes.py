@@ -24,7 +24,8 @@ REPO = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONPATH": str(REPO)}
 ROBOTS = ("a465", "a255")
 #: Role flags for normal scheduling, for a test whose own normal process (an intruder, a
-#: fuzzer) must get its share of the cores: under the roles' default SCHED_FIFO it never would.
+#: fuzzer) must get its share of the cores: under SCHED_FIFO (real time's default, or asked
+#: for) it never would. Lockstep runs at normal scheduling by default; the flag says so anyway.
 NORMAL_SCHEDULING = ("--rt-priority", "0")
 
 

@@ -112,18 +112,18 @@ def add_realtime_arguments(p: argparse.ArgumentParser) -> None:
         "--rt-priority",
         type=int,
         metavar="N",
-        help=f"run the plant and the agents under SCHED_FIFO priority N, 1-99 (default "
-        f"{rt_priority.DEFAULT_PRIORITY}; 0: normal scheduling; in lockstep it only makes the "
-        "run faster, and a refusal is silent)",
+        help=f"run the plant and the agents under SCHED_FIFO priority N, 1-99 (default: "
+        f"{rt_priority.DEFAULT_PRIORITY} in real time, normal scheduling in lockstep; 0: normal "
+        "scheduling; in lockstep it changes no number, only the speed)",
     )
     p.add_argument(
         "--cpu-dma-latency",
         type=cpu_latency.parse,
-        default=cpu_latency.DEFAULT_US,
+        default=cpu_latency.MODE_DEFAULT,  # not a string: argparse does not parse it
         metavar="US|none",
         help="keep the CPUs' wake-up latency under US µs while the run lasts, through "
-        f"{cpu_latency.PATH} (default {cpu_latency.DEFAULT_US}: no deep idle state); "
-        "none: leave it to the OS",
+        f"{cpu_latency.PATH} (default: {cpu_latency.DEFAULT_US} in real time, no deep idle "
+        "state; none in lockstep); none: leave it to the OS",
     )
 
 

@@ -12,6 +12,10 @@ would have saved, only while the process lives.
 
 The request lasts as long as the file stays open, that is until the process exits. Without
 the right to open it (root only, by default), the role says so in one line and goes on.
+
+It is real time's default (:data:`DEFAULT_US`). A lockstep run asks for nothing unless
+``--cpu-dma-latency US`` is given: it keeps no deadline, and a simulation that holds every
+CPU of a shared host awake takes power and, with SCHED_FIFO, the host itself (issue 32).
 """
 
 from __future__ import annotations
@@ -23,8 +27,11 @@ import sys
 from coop.errors import ConfigError
 
 PATH = "/dev/cpu_dma_latency"
-#: Default request [µs]: 0, the shallowest idle state.
+#: Real time's default request [µs]: 0, the shallowest idle state.
 DEFAULT_US = 0
+#: The options' value for "not given": the mode's default (:func:`resolve`). No request
+#: can be negative, so it never stands for one.
+MODE_DEFAULT = -1
 
 _held: list[int] = []  # open descriptors: the request lasts while they stay open
 
@@ -40,6 +47,17 @@ def parse(value: str) -> int | None:
     if us < 0:
         raise ConfigError("--cpu-dma-latency", value, "give a whole number of µs >= 0, or none")
     return us
+
+
+def default_us(mode: str) -> int | None:
+    """The request of ``mode`` when --cpu-dma-latency is not given [µs]: :data:`DEFAULT_US`
+    in real time, None (left to the OS) in lockstep."""
+    return DEFAULT_US if mode == "realtime" else None
+
+
+def resolve(us: int | None, mode: str) -> int | None:
+    """``us``, or :func:`default_us` of ``mode`` if it is :data:`MODE_DEFAULT` (not given)."""
+    return default_us(mode) if us == MODE_DEFAULT else us
 
 
 def hold(us: int | None, role: str) -> int | None:

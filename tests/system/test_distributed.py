@@ -46,6 +46,8 @@ def test_short_scenario_end_to_end_over_zenoh(zenoh_short):
     assert all(p > 0 for p in pids)
     assert sum(m["bus_rejects"].values()) == 0
     assert m["latency_us"]["p50"] > 0
+    # A lockstep simulation leaves the host's scheduler alone unless --rt-priority asks.
+    assert m["plant_rt_priority"] == 0 and "SCHED_FIFO" not in log, log
 
 
 def test_inproc_and_zenoh_lockstep_are_bit_identical(zenoh_short, tmp_path):

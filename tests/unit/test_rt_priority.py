@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -17,12 +18,49 @@ from coop.errors import ConfigError
 from coop.runtime import rt_priority
 
 
-def test_default_is_fifo_in_both_modes_and_a_refusal_is_quiet_in_lockstep_only():
-    assert rt_priority.requested(None) == rt_priority.DEFAULT_PRIORITY  # lockstep: faster, same numbers
+def test_default_is_fifo_in_real_time_only_and_a_refusal_is_quiet_in_lockstep_only():
+    assert rt_priority.requested(None, "realtime") == rt_priority.DEFAULT_PRIORITY == 20
+    assert rt_priority.requested(None, "lockstep") == 0  # a simulation leaves the host's scheduler alone
+    assert rt_priority.requested(20, "lockstep") == 20  # unless asked
     assert rt_priority.refusal_matters("realtime", None) and rt_priority.refusal_matters("lockstep", 7)
     assert not rt_priority.refusal_matters("lockstep", None)
-    assert rt_priority.requested(0) == 0
+    assert rt_priority.requested(0, "realtime") == 0
     assert rt_priority.requested(7) == 7
+
+
+def _role_options(role: str, *argv: str):
+    """The options ``coop ROLE ARGV`` makes (the real parser, no process started)."""
+    from coop.cli import args as flags
+    from coop.cli.main import build_parser
+
+    ns = build_parser().parse_args([role, *argv])
+    return getattr(flags, f"{role}_options")(ns)
+
+
+@pytest.mark.parametrize("role", ["run", "plant", "agent"])
+def test_lockstep_takes_neither_fifo_nor_cpu_dma_latency_unless_asked(role):
+    extra = {"run": (), "plant": ("--run", "r1"), "agent": ("--run", "r1", "--robot", "a465")}[role]
+    lockstep = _role_options(role, *extra)
+    assert lockstep.cpu_dma_latency is None
+    assert rt_priority.requested(lockstep.rt_priority, lockstep.mode) == 0
+    realtime = _role_options(role, *extra, "--mode", "realtime")
+    assert realtime.cpu_dma_latency == 0
+    assert rt_priority.requested(realtime.rt_priority, realtime.mode) == 20
+    asked = _role_options(role, *extra, "--rt-priority", "20", "--cpu-dma-latency", "0")
+    assert (asked.cpu_dma_latency, rt_priority.requested(asked.rt_priority, asked.mode)) == (0, 20)
+    left = _role_options(role, *extra, "--mode", "realtime", "--cpu-dma-latency", "none")
+    assert left.cpu_dma_latency is None  # an explicit none stays none in real time
+
+
+def test_the_launcher_hands_its_children_the_resolved_request():
+    from coop.launch.commands import role_commands
+    from coop.options import RunOptions
+
+    def dma(**kw) -> set[str]:
+        cmds = role_commands(Path("s.toml"), Path("out"), "r1", "tcp/127.0.0.1:1", ("a465",), RunOptions(**kw))
+        return {argv[argv.index("--cpu-dma-latency") + 1] for n, argv in cmds.items() if n != "dashboard"}
+
+    assert dma() == {"none"} and dma(mode="realtime") == {"0"} and dma(cpu_dma_latency=5) == {"5"}
 
 
 @pytest.mark.parametrize("bad", [-1, 100, 1000])
