@@ -11,15 +11,18 @@ arguments in one place, the oracle check is :func:`check_bus_velocity`, and nowh
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from bus_schema import keys
 from coop.errors import ConfigError
 from coop.runtime import cpu_latency, rt_priority
+from coop.results.rundir import check_out_dir, default_out_dir
 from coop.runtime.netfault import NetFaults, NetOptions
-from coop.runtime.session import Endpoints
+from coop.runtime.session import Endpoints, check_port
 from coop.scenario.overrides import ScenarioOptions
 
 if TYPE_CHECKING:
@@ -29,6 +32,12 @@ if TYPE_CHECKING:
 STARTUP_TIMEOUT_S = 30.0
 #: The dashboard's viewers (:mod:`dashboards.viewer`).
 VIEWERS = ("spawn", "web", "none")
+
+
+def check_seconds(flag: str, value: float, zero_ok: bool = False) -> None:
+    """A time flag: a finite number of seconds, > 0 (or >= 0 with ``zero_ok``)."""
+    if not (math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):  # NaN and inf included
+        raise ConfigError(flag, value, f"give {'0 or ' if zero_ok else ''}a positive number of seconds")
 
 
 def check_bus_velocity(scenario: Scenario) -> None:
@@ -111,6 +120,26 @@ class Timing:
         """The SCHED_FIFO priority asked for (0: normal scheduling)."""
         return rt_priority.requested(self.rt_priority, self.mode)
 
+    def check_timing(self, scenario: Scenario) -> None:
+        """--duration, --timeout, --deadline, --truth-every and --rt-priority against the
+        scenario's control period T; ConfigError naming the first wrong one."""
+        T = scenario.control_period_s
+        if self.duration is not None and not (math.isfinite(self.duration) and self.duration >= T - 1e-12):
+            raise ConfigError(
+                "--duration", self.duration, f"give a positive number of seconds, at least one control period ({T:g} s)"
+            )
+        check_seconds("--timeout", self.timeout)
+        if self.deadline is not None and not (math.isfinite(self.deadline) and 0 < self.deadline < T):
+            raise ConfigError(
+                "--deadline",
+                self.deadline,
+                f"give a number of seconds above 0 and below the control period ({T:g} s): the plant "
+                "steps the physics between the deadline and the next period",
+            )
+        if self.truth_every < 0:
+            raise ConfigError("--truth-every", self.truth_every, "give 0 (never) or a step count")
+        _ = self.priority  # a bad --rt-priority stops here, before any process starts
+
 
 @dataclass(frozen=True, kw_only=True)
 class RunOptions(Timing):
@@ -130,12 +159,17 @@ class RunOptions(Timing):
     tls: bool = False
     net: NetOptions = field(default_factory=NetOptions)
 
-    def validate(self, scenario: Scenario) -> NetFaults | None:
-        """Every check of ``coop run`` that needs more than one flag; the network faults."""
+    def validate(self, scenario: Scenario, out: Path | None = None) -> NetFaults | None:
+        """Every check of ``coop run`` that can be made before a process starts or a file is
+        written, the run directory ``out`` included (None: the default one); the network faults.
+
+        The launcher starts nothing before this has passed, so a refused value costs no process
+        and leaves no run directory (issue 32)."""
         if self.transport != "inproc":
             check_bus_velocity(scenario)
-        if not self.linger >= 0:  # NaN included
-            raise ConfigError("--linger", self.linger, "give 0 or a positive number of seconds")
+        self.check_timing(scenario)
+        check_out_dir(out if out is not None else Path(self.out or default_out_dir(scenario.name)))
+        check_seconds("--linger", self.linger, zero_ok=True)
         if self.linger and self.viewer != "web":
             raise ConfigError("--linger", self.linger, "it keeps the web viewer up: add --viewer web")
         if self.viewer and (self.transport == "inproc" or self.no_dashboard):
@@ -144,8 +178,9 @@ class RunOptions(Timing):
                 self.viewer,
                 "the viewer is the dashboard's: it needs --transport zenoh and no --no-dashboard",
             )
-        _ = self.priority  # a bad --rt-priority stops here, before any process starts
         if self.transport != "inproc":
+            if self.port is not None:
+                check_port(self.port)
             if not self.no_dashboard and self.viewer:
                 check_viewer(self.viewer)
             return self.net.faults(self.mode)
@@ -183,8 +218,12 @@ class RoleOptions:
     endpoints: Endpoints = field(default_factory=Endpoints)
 
     def check_run(self) -> None:
-        """The run id must be a key chunk (:func:`bus_schema.keys.check_name`)."""
+        """The run id must be a key chunk (:func:`bus_schema.keys.check_name`), the start-up
+        timeout a number of seconds, the endpoints well formed (:meth:`Endpoints.check`):
+        every role checks them before its slow start-up (MuJoCo, Pinocchio, Rerun)."""
         keys.check_name("run", self.run)
+        check_seconds("--startup-timeout", self.startup_timeout)
+        self.endpoints.check()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -206,15 +245,13 @@ class PlantOptions(Timing, RoleOptions):
     def validate(self, scenario: Scenario) -> NetFaults | None:
         """The plant's checks; returns its network faults (None: off)."""
         check_bus_velocity(scenario)
-        if self.timeout <= 0:
-            raise ConfigError("--timeout", self.timeout, "give a positive number of seconds")
-        if self.truth_every < 0:
-            raise ConfigError("--truth-every", self.truth_every, "give 0 (never) or a step count")
-        if not self.await_dashboard >= 0:  # NaN included
+        self.check_timing(scenario)
+        if not (math.isfinite(self.await_dashboard) and self.await_dashboard >= 0):  # NaN included
             raise ConfigError(
                 "--await-dashboard", self.await_dashboard, "give 0 (do not wait) or a number of seconds"
             )
         self.check_run()
+        check_out_dir(Path(self.out or default_out_dir(scenario.name)))  # written at the end of the run
         return self.net.faults(self.mode)
 
 
@@ -268,6 +305,6 @@ class DashboardOptions(RoleOptions):
         """The dashboard's checks; returns the viewer to use."""
         self.check_run()
         viewer = check_viewer(self.viewer)
-        if self.linger < 0:
-            raise ConfigError("--linger", self.linger, "give 0 or a positive number of seconds")
+        check_seconds("--linger", self.linger, zero_ok=True)
+        check_out_dir(Path(self.out or default_out_dir(scenario.name)))
         return viewer

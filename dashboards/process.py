@@ -246,11 +246,17 @@ def main(options: DashboardOptions) -> int:
             rec.disconnect()
     if status == 130:
         return 130
-    counts = ", ".join(f"{v} {k}" for k, v in stats["received"].items())
-    print(
-        f"coop dashboard: {dash.message}; received {counts}; {stats['rejected']} payloads rejected, "
-        f"{stats['dropped']} dropped; {stats['logged_samples']} samples came live; "
-        f"{out / 'recording.rrd'} from the {stats['recording_from']}",
-        file=sys.stderr if status else sys.stdout,
-    )
+    print(exit_line(dash.message, stats, out), file=sys.stderr if status else sys.stdout)
     return status
+
+
+def exit_line(message: str, stats: dict, out: Path) -> str:
+    """The dashboard's last line: every count is the dashboard.json entry ``stats`` holds
+    ("received", "rejected", "dropped", "logged_samples", "live_samples", "recording_from")."""
+    counts = ", ".join(f"{v} {k}" for k, v in stats["received"].items())
+    return (
+        f"coop dashboard: {message}; received {counts}; {stats['rejected']} payloads rejected, "
+        f"{stats['dropped']} dropped; {stats['logged_samples']} samples logged, "
+        f"{stats['live_samples']} of them sent to the live viewer; "
+        f"{out / 'recording.rrd'} from the {stats['recording_from']}"
+    )

@@ -17,9 +17,10 @@ Sequence:
      in this process, stays up until they have received the end.
 
 The plant writes the run directory because it alone holds the truth; the dashboard only
-watches. Exit status: 0 when the run completed; 1 on a fault (a reply timed out, an agent
-went away, the physics failed; the run directory still holds the rows simulated so far);
-130 on Ctrl-C.
+watches. Exit status (:mod:`coop.results.outcome`): 0 when the run completed and held the
+object; 3 when it completed but lost it (one sentence says when); 1 on a fault (a reply timed
+out, an agent went away, the physics failed; the run directory still holds the rows simulated
+so far); 130 on Ctrl-C.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import zenoh
 from bus_schema import EndMsg, keys
 from coop.errors import CoopError, SimulationError
 from coop.options import PlantOptions
+from coop.results import outcome
 from coop.results.faults import fault_record
 from coop.results.rundir import default_out_dir
 from coop.results.summary import cpu_us_per_step, finish, stop_steps, summarize
@@ -217,6 +219,9 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
         # Keep the router up until the others got the end (they drop their tokens).
         live.wait_for(lambda roles, seen: roles <= {keys.PLANT_ROLE}, LINGER_S)
         del token
+    if status == 0 and outcome.object_lost(metrics):
+        status = outcome.OBJECT_LOST
+        print(outcome.lost_sentence(metrics, out, "coop plant"), file=sys.stderr)
     print(
         f"coop plant: {reason}; {metrics['steps']} steps in {wall_s:.2f} s, run directory {out}",
         file=sys.stderr if status else sys.stdout,

@@ -149,8 +149,9 @@ def gains_rows(scenario) -> tuple[list[str], list[list[str]], dict]:
     return header, rows, series
 
 
-def gains_study(scenario, study_dir: Path) -> str:
-    """Write table.md, table.csv and figure.png of the gains study; returns the Markdown body."""
+def gains_study(scenario, study_dir: Path, figure_link: str | None = None) -> str:
+    """Write table.md, table.csv and figure.png of the gains study; returns the Markdown body,
+    whose link to the figure is ``figure_link`` (default: STUDY_DIR's parent/name/figure.png)."""
     # Here, not at the top: the headless backend must be chosen before pyplot is imported.
     import matplotlib
 
@@ -186,6 +187,6 @@ def gains_study(scenario, study_dir: Path) -> str:
         f"limits (seed {SEED}); k_d lambda_h uses the smaller. (21) holds at best if "
         "k_d lambda_h > lambda_max(K_R) (omega_i > 0 is unknown, so the margin must exceed it). "
         f"Figure: [{Path(study_dir).name}/figure.png]"
-        f"({Path(study_dir).parent.name}/{Path(study_dir).name}/figure.png).\n\n"
+        f"({figure_link or f'{Path(study_dir).parent.name}/{Path(study_dir).name}/figure.png'}).\n\n"
     )
     return note + md

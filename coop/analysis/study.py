@@ -14,8 +14,12 @@ run_inproc` (lockstep, bit-identical to a Zenoh run) as one Dask task (:mod:`coo
 :func:`study_key`; metrics.json and scenario.toml; truth.npz is deleted once measured
 unless ``keep_truth``). Every figure of the table is one of metrics.json, computed from the
 recorded truth by :mod:`coop.results.metrics`. The study writes ``OUT/NAME/table.md``, ``table.csv``,
-``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table,
-and the README's tables copied from it (:mod:`coop.analysis.readme_tables`).
+``figure.png``, and replaces its section of a STUDIES.md with the command and table: by default
+``OUT/STUDIES.md``, so that a study writes inside OUT only (a plain run in a checkout leaves the
+tracked STUDIES.md alone); ``--studies-md PATH`` puts it in PATH instead (``--studies-md
+STUDIES.md`` in a checkout), and then also rewrites the README.md beside PATH's copies of the
+study's tables, if it has any (:mod:`coop.analysis.readme_tables`). The command lists every
+file it wrote (:mod:`coop.analysis.written`).
 A variant whose simulation fails (:class:`coop.errors.SimulationError`: a MuJoCo instability, or
 an agent's non-finite torque when its loop diverged) is still a row: its metrics cover the rows
 recorded up to the failure, with ``run_complete`` False.
@@ -26,6 +30,7 @@ The ``gains`` study is numeric (no simulation): see :mod:`coop.analysis.gains_st
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 from pathlib import Path
@@ -165,6 +170,9 @@ def study_key(name: str, scenario_name: str) -> str:
     return name if scenario_name in BARE_NAME_SCENARIOS else f"{name}-{scenario_name}"
 
 
+#: A study's section goes into this file of OUT unless --studies-md names another.
+STUDIES_MD = "STUDIES.md"
+
 #: The hand-written heading that closes STUDIES.md: new study sections go above it.
 CONCLUSIONS = "## Conclusions"
 
@@ -214,13 +222,13 @@ def run_study(
     scheduler: str | None = None,
 ) -> dict:
     """Run study ``name`` (or the given ``variants``) and write its files; returns a summary
-    {"dir", "header", "rows", "metrics"}. STUDIES.md defaults to next to ``out``."""
+    {"dir", "header", "rows", "metrics"}. STUDIES.md defaults to ``out/STUDIES.md``."""
     out = Path(out)
     study_dir = out / study_key(name, scenario.name)
     command = command or f"coop study {name} --scenario {scenario.name} --jobs {jobs} --out {out}"
-    studies_md = studies_md or out.resolve().parent / "STUDIES.md"
+    studies_md = Path(studies_md or out / STUDIES_MD)
     if name in NUMERIC_STUDIES and variants is None:
-        md = gains_study(scenario, study_dir)
+        md = gains_study(scenario, study_dir, _link(study_dir / "figure.png", studies_md))
         update_studies_md(studies_md, study_key(name, scenario.name), f"```bash\n{command}\n```\n\n{md}")
         return {"dir": study_dir, "markdown": md}
     if variants is None:
@@ -263,7 +271,7 @@ def run_robustness(
     key = study_key(ROBUSTNESS, scenario.name)
     study_dir = out / key
     command = command or f"coop study robustness --scenario {scenario_arg} --draws {draws} --seed {seed}"
-    studies_md = studies_md or out.resolve().parent / "STUDIES.md"
+    studies_md = Path(studies_md or out / STUDIES_MD)
     variants = robustness.robustness_variants(scenario, draws, seed)
     if study_dir.exists():
         shutil.rmtree(study_dir / "runs", ignore_errors=True)
@@ -272,8 +280,8 @@ def run_robustness(
     body = (
         f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {draws} seeded draws in process "
         f"(lockstep) from its `[robustness]` intervals. Figure: "
-        f"[{key}/figure.png]({out.name}/{key}/figure.png); every draw: "
-        f"[{key}/table.csv]({out.name}/{key}/table.csv).\n\n{md}"
+        f"[{key}/figure.png]({_link(study_dir / 'figure.png', studies_md)}); every draw: "
+        f"[{key}/table.csv]({_link(study_dir / 'table.csv', studies_md)}).\n\n{md}"
     )
     update_studies_md(studies_md, key, body)
     return {"dir": study_dir, "summary": s, "metrics": metrics, "variants": variants}
@@ -299,8 +307,14 @@ def write_study_files(
     body = (
         f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {len(variants)} runs in process "
         f"(lockstep), metrics from each run's truth (coop/results/metrics.py). Figure: "
-        f"[{key}/figure.png]({Path(out).name}/{key}/figure.png).\n\n{md}"
+        f"[{key}/figure.png]({_link(study_dir / 'figure.png', studies_md)}).\n\n{md}"
     )
     update_studies_md(studies_md, key, body)
-    update_readme(Path(studies_md).parent / "README.md", Path(out), key)  # its copies of this table
+    update_readme(Path(studies_md).parent / "README.md", Path(out), key)  # its copies of this table, if any
     return {"dir": study_dir, "header": header, "rows": rows, "metrics": metrics}
+
+
+def _link(target: Path, studies_md: Path) -> str:
+    """``target``'s path relative to the folder of ``studies_md``, for a link in it."""
+    return Path(os.path.relpath(Path(target).resolve(), Path(studies_md).resolve().parent)).as_posix()
+

@@ -13,7 +13,8 @@ entry point: :func:`plant.process.main`, :func:`agents.process.main`,
 :func:`dashboards.process.main`, the launcher or the in-process runner.
 
 A wrong argument or scenario value stops the program with one sentence naming the field and
-the fix (exit status 2); it never ends in a traceback.
+the fix (exit status 2); it never ends in a traceback. ``coop run`` and ``coop plant`` end with
+one of :data:`coop.results.outcome.EXIT_STATUSES` (3: the run completed but lost the object).
 """
 
 from __future__ import annotations
@@ -28,10 +29,12 @@ from coop.analysis.study_variants import NUMERIC_STUDIES, ROBUSTNESS, STUDIES
 from coop.cli import args as flags
 from coop.cli.access import add_security_parsers
 from coop.cli.versions import version_text
-from coop.errors import ConfigError, CoopError
+from coop.errors import ConfigError, CoopError, SimulationError
 from coop.launch.progress import Progress, print_summary
 from coop.options import RUN_TRUTH_EVERY, TRUTH_EVERY
-from coop.results.rundir import default_out_dir
+from coop.results import outcome
+from coop.results.faults import describe_fault
+from coop.results.rundir import check_out_dir, default_out_dir
 from coop.scenario import load_scenario
 from coop.scenario.overrides import load_with_overrides
 from coop.scenarios import resolve_scenario_path
@@ -42,23 +45,30 @@ from coop.scenarios import resolve_scenario_path
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    """``coop run``; its exit status is one of coop.results.outcome.EXIT_STATUSES."""
     options = flags.run_options(args)
     scenario = load_with_overrides(options.scenario)
     out = Path(options.out) if options.out else default_out_dir(scenario.name)
-    options.validate(scenario)
+    options.validate(scenario, out)  # every check, before anything starts or is written
     if options.transport != "inproc":
         from coop.launch import launcher  # heavy: the distributed runtime, zenoh
 
         return launcher.run_distributed(scenario, out, options)
     from coop.launch.inproc import run_inproc  # heavy: MuJoCo and Pinocchio
 
-    progress = Progress(scenario, enabled=not options.no_progress)
+    progress = Progress(scenario, enabled=not options.no_progress, stop_after_s=options.duration)
     try:
         metrics = run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
-    finally:
+    except SimulationError as error:  # a fault, as over Zenoh: metrics.json records it
         progress.close()
+        print(describe_fault(out) or f"coop: error: {error}; run directory kept: {out}", file=sys.stderr)
+        return 1
+    finally:
+        progress.close()  # closing twice is harmless
     print_summary(metrics, out)
-    return 0
+    if outcome.object_lost(metrics):
+        print(outcome.lost_sentence(metrics, out), file=sys.stderr)
+    return outcome.status_of(metrics)
 
 
 def cmd_plant(args: argparse.Namespace) -> int:
@@ -90,6 +100,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 def cmd_study(args: argparse.Namespace) -> int:
     from coop.analysis import study  # heavy: MuJoCo, Pinocchio and matplotlib
+    from coop.analysis.written import describe_written, snapshot, written_since
 
     known = sorted(STUDIES) + list(NUMERIC_STUDIES) + [ROBUSTNESS]
     if args.name not in known:
@@ -98,26 +109,48 @@ def cmd_study(args: argparse.Namespace) -> int:
         raise ConfigError("--jobs", args.jobs, "give a positive whole number of processes")
     if args.draws < 1:
         raise ConfigError("--draws", args.draws, "give a positive whole number of draws")
+    out = Path(args.out)
+    check_out_dir(out)
+    studies_md = Path(args.studies_md) if args.studies_md else out / study.STUDIES_MD
+    if studies_md.is_dir():
+        raise ConfigError("--studies-md", args.studies_md, "it is a directory: give the path of a markdown file")
+    check_out_dir(studies_md.parent, "--studies-md")
     scenario_arg = args.scenario or ("short" if args.name == ROBUSTNESS else "paper")
     scenario = load_scenario(resolve_scenario_path(scenario_arg))
     where = f"--scheduler {args.scheduler}" if args.scheduler else f"--jobs {args.jobs}"
     command = f"coop study {args.name} --scenario {scenario_arg} {where} --out {args.out}"
+    if args.studies_md:
+        command += f" --studies-md {args.studies_md}"
+    roots = (out, studies_md, studies_md.parent / "README.md")  # what a study may write
+    before = snapshot(*roots)
     if args.name == ROBUSTNESS:
         command = command.replace(" --out", f" --draws {args.draws} --seed {args.seed} --out")
-        res = study.run_robustness(
-            scenario, scenario_arg, Path(args.out), args.draws, args.seed, args.jobs, command, args.scheduler
+        study.run_robustness(
+            scenario,
+            scenario_arg,
+            out,
+            args.draws,
+            args.seed,
+            args.jobs,
+            command,
+            args.scheduler,
+            studies_md=studies_md,
         )
     else:
-        res = study.run_study(
+        study.run_study(
             args.name,
             scenario,
-            Path(args.out),
+            out,
             jobs=args.jobs,
             command=command,
             keep_truth=args.keep_truth,
             scheduler=args.scheduler,
+            studies_md=studies_md,
         )
-    print(f"wrote {res['dir']}/table.md")
+    written = written_since(before, *roots)
+    print(f"coop study {args.name}: wrote {len(written)} files")
+    for line in describe_written(written):
+        print(f"  {line}")
     return 0
 
 
@@ -256,7 +289,18 @@ def add_role_parsers(sub) -> None:
         metavar="tcp://HOST:PORT",
         help="run on an existing Dask cluster (`dask scheduler`, `dask worker`) instead",
     )
-    study.add_argument("--out", default="studies", help="directory of the studies (default: studies)")
+    study.add_argument(
+        "--out",
+        default="studies",
+        help="directory of the studies (default: studies); the study writes inside it only",
+    )
+    study.add_argument(
+        "--studies-md",
+        metavar="PATH",
+        help="the markdown file that gets the study's section (default: OUT/STUDIES.md; "
+        "--studies-md STUDIES.md in a checkout rewrites the tracked one, and the copies of the "
+        "study's tables in the README.md beside it)",
+    )
     study.add_argument("--keep-truth", action="store_true", help="keep each run's truth.npz")
     study.add_argument(
         "--draws", type=int, default=200, help="robustness: how many seeded draws (default: 200)"

@@ -10,7 +10,10 @@ The launcher
     which forwards SIGINT to its children and to nothing else (a SIGTERM to the launcher,
     as a service manager or ``timeout`` sends it, stops them the same way: exit 143);
   - shows the progress bar from the plant's TruthMsg (sim time, real-time factor, phase);
-  - waits for every child, and fails with one sentence if any of them failed;
+  - waits for every child, and fails with one sentence if any of them failed; a child that
+    refuses its input (exit 2) before the run starts stops the others at once, and the run
+    directory the launcher made for it is removed (:func:`_refused`);
+  - exits with the run's outcome (:mod:`coop.results.outcome`): 0 held, 3 lost, 1 a fault;
   - writes the children's real pids (``Popen.pid``) into metrics.json: "plant_pid", each
     robot's "pid", and "dashboard_pid".
 """
@@ -20,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -28,11 +32,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from bus_schema import BusSchemaError, TruthMsg, keys
-from coop.errors import CoopError
+from coop.errors import ConfigError, CoopError
 from coop.launch.commands import role_commands, secure_role_commands
 from coop.launch.progress import Progress, print_summary
 from coop.options import RunOptions
-from coop.results import rundir
+from coop.results import outcome, rundir
 from coop.results.faults import describe_fault
 from coop.results.summary import cpu_us_per_step
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
@@ -47,6 +51,12 @@ GRACE_S = 5.0
 DASHBOARD_FINISH_S = 30.0
 #: Polling period of the children and of the progress bar [s].
 POLL_S = 0.1
+#: How long the launcher waits for the plant to listen [s], and each try of that wait [s]:
+#: between tries it looks at the children, so that one that refused its input ends the wait.
+CONNECT_S = 30.0
+CONNECT_TRY_S = 0.5
+#: The exit status of a child that refused its input (coop.cli.main: one sentence, exit 2).
+REFUSED = 2
 
 
 class ChildFailed(CoopError):
@@ -134,6 +144,36 @@ def _raise_terminated(signum, frame) -> None:
     raise _Terminated
 
 
+class _Refused(Exception):
+    """A child refused its input (exit :data:`REFUSED`) before the run started."""
+
+    def __init__(self, role: str):
+        super().__init__(role)
+        self.role = role
+
+
+def _raise_if_refused(procs: dict) -> None:
+    """_Refused for the first child that exited with :data:`REFUSED` (it printed its own
+    sentence). Called only before the run's first truth: a refusal is a start-up's."""
+    role = next((name for name, p in procs.items() if p.poll() == REFUSED), None)
+    if role is not None:
+        raise _Refused(role)
+
+
+def _open_launcher_session(scope: contextlib.ExitStack, config, procs: dict):
+    """The launcher's session, a client of the plant's router (``config(timeout_s)`` makes
+    its config). Tries CONNECT_TRY_S at a time for CONNECT_S, looking at the children in
+    between (_Refused if one refused its input); then Zenoh's error, as a ConfigError."""
+    start = time.monotonic()
+    while True:
+        _raise_if_refused(procs)
+        try:
+            return scope.enter_context(open_session(config(CONNECT_TRY_S)))
+        except ConfigError:
+            if time.monotonic() - start > CONNECT_S:
+                raise
+
+
 def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     """Run ``scenario`` as separate processes over Zenoh; returns the exit status.
 
@@ -141,6 +181,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     """
     net = options.net.faults(options.mode)
     out = Path(out).resolve()
+    made_out = not out.exists()  # removed again if a child refuses its input before the start
     rundir.write_scenario(out, scenario)
     run = keys.new_run_id()
     endpoint = local_endpoint(options.port or free_port(), "tls" if options.tls else "tcp")
@@ -148,7 +189,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     cmds, access = secure_role_commands(cmds, scenario, run, options)  # --access-control, --tls
     procs = _spawn(cmds)
     progress = None
-    status, failed = 0, []
+    status, failed, refused = 0, [], None
     # Without a handler SIGTERM would end the launcher at once, skipping the finally below,
     # and its children would run on, orphaned.
     previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
@@ -156,22 +197,24 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     # must not delay the children's SIGINT.
     session_scope = contextlib.ExitStack()
     try:
-        session = session_scope.enter_context(
-            open_session(
-                make_config(
-                    access.launcher_config if access else None, connect=[endpoint], connect_timeout_s=30.0
-                )
-            )
+        session = _open_launcher_session(
+            session_scope,
+            lambda timeout_s: make_config(
+                access.launcher_config if access else None, connect=[endpoint], connect_timeout_s=timeout_s
+            ),
+            procs,
         )
         watcher = _TruthWatcher(session, run, scenario.robot_names)
         plant_done_at = None
         grace = GRACE_S + options.linger  # a web viewer asked to linger is not late
         while any(p.poll() is None for p in procs.values()):
+            if watcher.latest is None:  # not started yet: a refusal ends it
+                _raise_if_refused(procs)
             # Once the plant is done the bar stops: its real-time factor would fall while the
             # dashboard writes the recording of every step (a few seconds on the paper).
             if watcher.latest is not None and plant_done_at is None:
                 if progress is None:  # start the RTF clock when the sim clock starts
-                    progress = Progress(scenario, enabled=not options.no_progress)
+                    progress = Progress(scenario, enabled=not options.no_progress, stop_after_s=options.duration)
                 k, t = watcher.latest
                 progress(k - k % progress.every, t)
             if procs["plant"].poll() is not None:
@@ -184,6 +227,11 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
                     elif late > allowed:
                         _signal_all({name: p}, signal.SIGTERM)  # a role that missed the end
             time.sleep(POLL_S)
+        if watcher.latest is None:
+            _raise_if_refused(procs)
+    except _Refused as refusal:  # its sentence is said; the others have nothing to do
+        refused = refusal.role
+        _signal_all(procs, signal.SIGKILL)
     except (KeyboardInterrupt, _Terminated) as stop:
         _signal_all(procs, signal.SIGINT)
         _wait_all(procs, GRACE_S)
@@ -199,7 +247,13 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
         _wait_all(procs, GRACE_S)
         if access is not None:
             access.remove()  # the credentials were for this run only
-    failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode != 0]
+    if refused:
+        if made_out and not (out / rundir.METRICS).exists():
+            shutil.rmtree(out, ignore_errors=True)
+        return REFUSED
+    # A plant that lost the object exits OBJECT_LOST: the run itself completed.
+    ok = {name: (0, outcome.OBJECT_LOST) if name == "plant" else (0,) for name in procs}
+    failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode not in ok[name]]
     if status in (130, 143):
         how = "terminated" if status == 143 else "interrupted"
         print(f"coop: {how}; the children were stopped", file=sys.stderr)
@@ -223,4 +277,6 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     metrics["launcher_pid"] = os.getpid()
     rundir.write_metrics(out, metrics)
     print_summary(metrics, out)
-    return 0
+    if outcome.object_lost(metrics):
+        print(outcome.lost_sentence(metrics, out), file=sys.stderr)
+    return outcome.status_of(metrics)

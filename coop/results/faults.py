@@ -57,7 +57,15 @@ def describe_fault(out) -> str | None:
         if isinstance(stop, dict)
         else ""
     )
+    # Lockstep leaves the host's scheduler alone by default (coop.runtime.rt_priority); on a
+    # host whose cores are taken, a normal process can then wait longer than --timeout.
+    starved = (
+        "; on a busy host a lockstep run at normal scheduling can wait that long: give "
+        "--rt-priority 20 or a longer --timeout"
+        if kind == "timeout" and metrics.get("mode") == "lockstep" and metrics.get("plant_rt_priority") == 0
+        else ""
+    )
     return (
         f"coop: error: the run stopped on a fault of {role} ({kind}) at t = {t:.3f} s: "
-        f"{detail}{braked}; run directory kept: {out}"
+        f"{detail}{braked}{starved}; run directory kept: {out}"
     )

@@ -10,6 +10,9 @@ Definitions, per robot R:
 - force error = R.force_normal - R.force_desired [N]; RMS and max of its absolute value;
 - tracking error = || R.tip_pos - R.tip_pos_desired || [mm] (3-D, so the fingertip's pressing
   into the rubber-like contact counts); RMS and max;
+- force_max_err_run_N: the largest |force error| over every recorded row (the whole run, not
+  only the force window) [N]: what a finger that let go of the object reaches (its desired
+  force against no contact), wherever in the run that happens;
 - track_max_run_mm: the largest tracking error over every recorded row (the whole run, free
   motion included, not only the circles) [mm]; track_diverged_s: the first instant at which the
   tracking error exceeds DIVERGED_MM [s] (None if never): where a loop went unstable, which the
@@ -67,7 +70,8 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
     """Force, tracking, velocity and torque figures of robot ``name`` (see module docstring)."""
     t = truth["t"]
     fd = truth[f"{name}.force_desired"]
-    f_err = (truth[f"{name}.force_normal"] - fd)[force_window(scenario, t, fd)]
+    f_err_all = truth[f"{name}.force_normal"] - fd
+    f_err = f_err_all[force_window(scenario, t, fd)]
     track = _window(t, scenario.path.circle_start_s, scenario.path.circle_end_s)
     e_all_mm = 1000 * np.linalg.norm(truth[f"{name}.tip_pos"] - truth[f"{name}.tip_pos_desired"], axis=1)
     e_mm = e_all_mm[track]
@@ -93,6 +97,7 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
         "torque_chatter_Nm_s": float(np.sqrt(np.mean(np.sum(tau_rate**2, axis=1))))
         if tau_rate.size
         else float("nan"),
+        "force_max_err_run_N": peak(f_err_all),
         "track_max_run_mm": peak(e_all_mm),
         "track_diverged_s": float(t[diverged[0]]) if diverged.size else None,
     }

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
+from coop.errors import ConfigError
 from coop.scenario import scenario_to_dict
 
 METRICS = "metrics.json"
@@ -24,6 +25,20 @@ TRUTH_ZLIB_LEVEL = 1
 def default_out_dir(scenario_name: str) -> Path:
     """``runs/<scenario>-<time>``: the run directory when no ``--out`` is given."""
     return Path("runs") / f"{scenario_name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def check_out_dir(out: Path, flag: str = "--out") -> None:
+    """ConfigError unless ``out`` can be a run directory: an existing directory, or one that
+    can be made (its nearest existing parent is a directory this process may write). Checked
+    before anything starts: a run must not find out at its end that it cannot write."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(flag, str(out), "it is a file: give a directory (an existing or a new one)")
+    parent = out if out.exists() else next((p for p in out.absolute().parents if p.exists()), None)
+    if parent is None or not parent.is_dir():
+        raise ConfigError(flag, str(out), f"{parent} is a file, not a directory: give another path")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(flag, str(out), f"{parent} is not writable: give a directory you can write")
 
 
 def _json_safe(value):

@@ -147,6 +147,17 @@ class Endpoints:
     connect: tuple[str, ...] = ()
     mode: str | None = None
 
+    def check(self) -> None:
+        """What :func:`make_config` refuses that needs no Zenoh: a malformed endpoint, a
+        --zenoh-config that is not a file, or no way to the bus at all; ConfigError."""
+        for flag, eps in (("--listen", self.listen), ("--connect", self.connect)):
+            for ep in eps:
+                _check_endpoint(flag, ep)
+        if self.zenoh_config and not Path(self.zenoh_config).is_file():
+            raise ConfigError("--zenoh-config", self.zenoh_config, "give an existing json5 file")
+        if not (self.zenoh_config or self.listen or self.connect):
+            raise ConfigError("--connect", None, "give --listen or --connect endpoints, or a --zenoh-config file")
+
     def config(self, connect_timeout_s: float = 30.0):
         """The zenoh.Config of these endpoints (:func:`make_config`)."""
         return make_config(self.zenoh_config, self.listen, self.connect, self.mode, connect_timeout_s)
@@ -207,6 +218,23 @@ def free_port(host: str = "127.0.0.1") -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind((host, 0))
         return s.getsockname()[1]
+
+
+def check_port(port: int, host: str = "127.0.0.1") -> None:
+    """``coop run --port``: 0 (a free one) or a TCP port from 1 to 65535 that is free on
+    ``host`` now; ConfigError otherwise (checked before the plant is started to listen there)."""
+    if not 0 <= port <= 65535:
+        raise ConfigError("--port", port, "give a TCP port from 1 to 65535, or leave it out for a free one")
+    if port == 0:
+        return
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)  # as a listener: TIME_WAIT is no owner
+        try:
+            s.bind((host, port))
+        except OSError as e:
+            raise ConfigError(
+                "--port", port, f"{host}:{port} cannot be listened on ({e.strerror}): give a free port"
+            ) from None
 
 
 def local_endpoint(port: int, protocol: str = "tcp") -> str:

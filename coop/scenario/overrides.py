@@ -7,6 +7,7 @@ so a value changed on the command line is checked exactly like the file's.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass
 
@@ -67,6 +68,8 @@ def load_with_overrides(options: ScenarioOptions) -> Scenario:
         }
     )
     if options.control_period is not None and options.physics_substeps is None:
+        if not math.isfinite(options.control_period):  # the scenario's check says > 0; this is first
+            raise ConfigError("--control-period", options.control_period, "give a positive number of seconds")
         # A new control period keeps the physics timestep: the contact model is tuned for it.
         changes["physics_substeps"] = max(1, round(options.control_period / scenario.physics_timestep_s))
     return with_overrides(scenario, **changes) if changes else scenario

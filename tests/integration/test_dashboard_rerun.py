@@ -8,6 +8,7 @@ run, dashboards.truth_file), and the same values as truth.npz.
 from __future__ import annotations
 
 import json
+import re
 import os
 import time
 from collections import defaultdict
@@ -48,12 +49,33 @@ def read_rrd(path: Path) -> dict[str, dict]:
     return dict(out)
 
 
+#: What each module run printed (stdout + stderr), by its run directory.
+PRINTED: dict[Path, str] = {}
+
+
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("dash-short")
     p = cli("run", "--scenario", "short", "--out", str(out), "--no-progress", "--viewer", "none", timeout=180)
     assert p.returncode == 0, p.stderr[-3000:]
+    PRINTED[out] = p.stdout + p.stderr
     return out, read_rrd(out / "recording.rrd")
+
+
+def test_the_dashboards_last_line_says_what_dashboard_json_holds(short_run):
+    """Every count the dashboard prints is the one dashboard.json records: with --viewer none
+    it logs every truth and sends none live (it once printed "120 samples came live" beside
+    "live_samples": 0, issue 32)."""
+    out, _ = short_run
+    stats = json.loads((out / "dashboard.json").read_text())
+    line = next(x for x in PRINTED[out].splitlines() if x.startswith("coop dashboard: run ended"))
+    counts = re.search(r"(\d+) samples logged, (\d+) of them sent to the live viewer", line)
+    assert counts is not None, line
+    assert (int(counts[1]), int(counts[2])) == (stats["logged_samples"], stats["live_samples"])
+    assert stats["live_samples"] == 0 < stats["logged_samples"]
+    assert all(f"{v} {k}" in line for k, v in stats["received"].items()), line
+    assert f"{stats['rejected']} payloads rejected, {stats['dropped']} dropped" in line
+    assert line.endswith(f"recording.rrd from the {stats['recording_from']}")
 
 
 def test_the_dashboard_runs_niced(short_run):

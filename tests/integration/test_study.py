@@ -9,6 +9,9 @@ to the paper scenario (the delay grid keeps the 0.5 ms physics timestep).
 import csv
 import json
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -17,6 +20,7 @@ from coop.cli import main
 from coop.errors import ConfigError
 from coop.scenario import load_scenario, scenario_to_dict, with_overrides
 from coop.scenarios import bundled
+from tests.processes import ENV
 
 SHORT = load_scenario(bundled("short"))
 
@@ -196,3 +200,37 @@ def test_a_run_that_cannot_be_made_is_a_row_naming_its_error(tmp_path):
     header, rows = table_rows(SHORT, variants, metrics)
     assert header[-1] == "error" and rows[0][-1] == "" and rows[1][-1].startswith("ConfigError")
     assert (tmp_path / "runs" / "bad" / "error.txt").read_text().startswith("ConfigError")
+
+
+def _study(cwd: Path, *argv: str) -> list[str]:
+    """``coop study ARGV`` run in ``cwd``; the lines it printed after its first."""
+    p = subprocess.run(
+        [sys.executable, "-m", "coop.cli", "study", *argv], cwd=cwd, env=ENV, capture_output=True, text=True
+    )
+    assert p.returncode == 0, p.stderr[-3000:]
+    lines = p.stdout.splitlines()
+    assert lines[0] == f"coop study {argv[0]}: wrote {len(lines) - 1} files", p.stdout
+    return [line.strip() for line in lines[1:]]
+
+
+def test_the_command_writes_inside_out_only_and_lists_every_file(tmp_path):
+    """`coop study` in a folder that holds a STUDIES.md and a README.md (a checkout) leaves
+    them alone: its section goes to OUT/STUDIES.md, and the console names every file it wrote.
+    With --studies-md the section goes where it says. The gains study: no simulation, 6 s."""
+    tracked = {name: f"# {name}, tracked\n" for name in ("STUDIES.md", "README.md")}
+    for name, text in tracked.items():
+        (tmp_path / name).write_text(text)
+    listed = _study(tmp_path, "gains", "--scenario", "short", "--out", "out")
+    files = sorted(str(p.relative_to(tmp_path)) for p in (tmp_path / "out").rglob("*") if p.is_file())
+    assert listed == files == ["out/STUDIES.md", "out/gains/figure.png", "out/gains/table.csv", "out/gains/table.md"]
+    assert {name: (tmp_path / name).read_text() for name in tracked} == tracked
+    section = (tmp_path / "out" / "STUDIES.md").read_text()
+    assert "<!-- study:gains -->" in section and "(gains/figure.png)" in section  # beside it
+
+    listed = _study(tmp_path, "gains", "--scenario", "short", "--out", "out", "--studies-md", "STUDIES.md")
+    assert listed == ["STUDIES.md", "out/gains/figure.png", "out/gains/table.csv", "out/gains/table.md"]
+    text = (tmp_path / "STUDIES.md").read_text()
+    assert text.startswith(tracked["STUDIES.md"]) and "(out/gains/figure.png)" in text
+    assert "--studies-md STUDIES.md" in text  # the command that made the section
+    assert (tmp_path / "README.md").read_text() == tracked["README.md"]  # it has no table of this study
+

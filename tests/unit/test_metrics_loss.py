@@ -66,3 +66,17 @@ def test_whole_run_tracking_peak_and_divergence_time():
     assert m["track_diverged_s"] == pytest.approx(1.25, abs=1e-9)
     assert m["track_max_mm"] == pytest.approx(0.0, abs=1e-9)  # the circle window saw none of it
     assert robot_metrics(SHORT, truth, "a255")["track_diverged_s"] is None
+
+
+def test_whole_run_force_peak_sees_a_finger_that_let_go_outside_the_force_window():
+    truth = _truth()
+    t = truth["t"]
+    base = robot_metrics(SHORT, truth, "a255")
+    # the synthetic truth is 100 N off outside the force window (test_metrics: to catch a wrong window)
+    assert base["force_max_err_run_N"] == pytest.approx(100.0, rel=1e-9)
+    truth["a255.force_normal"] = truth["a255.force_normal"].copy()
+    k = int(np.searchsorted(t, 2.9))  # lift, before the sine window [3, 4] s
+    truth["a255.force_normal"][k] = truth["a255.force_desired"][k] - 140.0  # let go
+    m = robot_metrics(SHORT, truth, "a255")
+    assert m["force_max_err_run_N"] == pytest.approx(140.0, rel=1e-9)
+    assert m["force_max_err_N"] == pytest.approx(base["force_max_err_N"], rel=1e-12)  # the window: unchanged
