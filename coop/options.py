@@ -19,8 +19,8 @@ from typing import TYPE_CHECKING
 
 from bus_schema import keys
 from coop.errors import ConfigError
-from coop.runtime import cpu_latency, rt_priority
 from coop.results.rundir import check_out_dir, default_out_dir
+from coop.runtime import cpu_latency, rt_priority
 from coop.runtime.netfault import NetFaults, NetOptions
 from coop.runtime.session import Endpoints, check_port
 from coop.scenario.overrides import ScenarioOptions
@@ -69,9 +69,7 @@ def check_viewer(viewer: str | None) -> str:
 
 def _resolve_cpu_dma_latency(options) -> None:
     """A frozen options' ``cpu_dma_latency`` not given becomes its mode's default."""
-    object.__setattr__(
-        options, "cpu_dma_latency", cpu_latency.resolve(options.cpu_dma_latency, options.mode)
-    )
+    object.__setattr__(options, "cpu_dma_latency", cpu_latency.resolve(options.cpu_dma_latency, options.mode))
 
 
 #: TruthMsg stride of ``coop plant`` run by hand [steps] (100 Hz at 1 kHz).
@@ -126,7 +124,9 @@ class Timing:
         T = scenario.control_period_s
         if self.duration is not None and not (math.isfinite(self.duration) and self.duration >= T - 1e-12):
             raise ConfigError(
-                "--duration", self.duration, f"give a positive number of seconds, at least one control period ({T:g} s)"
+                "--duration",
+                self.duration,
+                f"give a positive number of seconds, at least one control period ({T:g} s)",
             )
         check_seconds("--timeout", self.timeout)
         if self.deadline is not None and not (math.isfinite(self.deadline) and 0 < self.deadline < T):

@@ -317,4 +317,3 @@ def write_study_files(
 def _link(target: Path, studies_md: Path) -> str:
     """``target``'s path relative to the folder of ``studies_md``, for a link in it."""
     return Path(os.path.relpath(Path(target).resolve(), Path(studies_md).resolve().parent)).as_posix()
-

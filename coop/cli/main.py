@@ -113,7 +113,9 @@ def cmd_study(args: argparse.Namespace) -> int:
     check_out_dir(out)
     studies_md = Path(args.studies_md) if args.studies_md else out / study.STUDIES_MD
     if studies_md.is_dir():
-        raise ConfigError("--studies-md", args.studies_md, "it is a directory: give the path of a markdown file")
+        raise ConfigError(
+            "--studies-md", args.studies_md, "it is a directory: give the path of a markdown file"
+        )
     check_out_dir(studies_md.parent, "--studies-md")
     scenario_arg = args.scenario or ("short" if args.name == ROBUSTNESS else "paper")
     scenario = load_scenario(resolve_scenario_path(scenario_arg))

@@ -214,7 +214,9 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
             # dashboard writes the recording of every step (a few seconds on the paper).
             if watcher.latest is not None and plant_done_at is None:
                 if progress is None:  # start the RTF clock when the sim clock starts
-                    progress = Progress(scenario, enabled=not options.no_progress, stop_after_s=options.duration)
+                    progress = Progress(
+                        scenario, enabled=not options.no_progress, stop_after_s=options.duration
+                    )
                 k, t = watcher.latest
                 progress(k - k % progress.every, t)
             if procs["plant"].poll() is not None:

@@ -156,7 +156,9 @@ class Endpoints:
         if self.zenoh_config and not Path(self.zenoh_config).is_file():
             raise ConfigError("--zenoh-config", self.zenoh_config, "give an existing json5 file")
         if not (self.zenoh_config or self.listen or self.connect):
-            raise ConfigError("--connect", None, "give --listen or --connect endpoints, or a --zenoh-config file")
+            raise ConfigError(
+                "--connect", None, "give --listen or --connect endpoints, or a --zenoh-config file"
+            )
 
     def config(self, connect_timeout_s: float = 30.0):
         """The zenoh.Config of these endpoints (:func:`make_config`)."""

@@ -8,8 +8,8 @@ run, dashboards.truth_file), and the same values as truth.npz.
 from __future__ import annotations
 
 import json
-import re
 import os
+import re
 import time
 from collections import defaultdict
 from pathlib import Path

@@ -222,7 +222,11 @@ def test_the_command_writes_inside_out_only_and_lists_every_file(tmp_path):
         (tmp_path / name).write_text(text)
     listed = _study(tmp_path, "gains", "--scenario", "short", "--out", "out")
     files = sorted(str(p.relative_to(tmp_path)) for p in (tmp_path / "out").rglob("*") if p.is_file())
-    assert listed == files == ["out/STUDIES.md", "out/gains/figure.png", "out/gains/table.csv", "out/gains/table.md"]
+    assert (
+        listed
+        == files
+        == ["out/STUDIES.md", "out/gains/figure.png", "out/gains/table.csv", "out/gains/table.md"]
+    )
     assert {name: (tmp_path / name).read_text() for name in tracked} == tracked
     section = (tmp_path / "out" / "STUDIES.md").read_text()
     assert "<!-- study:gains -->" in section and "(gains/figure.png)" in section  # beside it
@@ -233,4 +237,3 @@ def test_the_command_writes_inside_out_only_and_lists_every_file(tmp_path):
     assert text.startswith(tracked["STUDIES.md"]) and "(out/gains/figure.png)" in text
     assert "--studies-md STUDIES.md" in text  # the command that made the section
     assert (tmp_path / "README.md").read_text() == tracked["README.md"]  # it has no table of this study
-

@@ -5,9 +5,9 @@ cut of the run are tests/integration/test_lost_object.py's (lost at 2.800 s, cut
 
 from __future__ import annotations
 
+from coop.results.outcome import OBJECT_LOST
 from coop.runtime.session import free_port
 from tests.integration.test_lost_object import SLIPPERY, check_lost
-from coop.results.outcome import OBJECT_LOST
 from tests.processes import ROBOTS, cli, coop, finish, role_args
 
 

@@ -55,5 +55,7 @@ def test_a_lockstep_timeout_at_normal_scheduling_names_the_way_out(tmp_path, rt,
     fault = fault_record("agent/a255", "timeout", 3.332, "no tau of a255 for step 3332 within 1 s", step=3332)
     rundir.write_metrics(tmp_path, {"mode": "lockstep", "plant_rt_priority": rt, "faults": [fault]})
     line = describe_fault(tmp_path)
-    assert line is not None and line.startswith("coop: error: the run stopped on a fault of agent/a255 (timeout)")
+    assert line is not None and line.startswith(
+        "coop: error: the run stopped on a fault of agent/a255 (timeout)"
+    )
     assert ("give --rt-priority 20 or a longer --timeout" in line) is hint

@@ -54,7 +54,9 @@ def test_into_a_file_lines_without_carriage_returns_and_a_bounded_count(rtf):
     # one per tenth of the run, plus one per LINE_EVERY_S of wall time between them
     bound = round(1 / LINE_SHARE) + int(wall_s / LINE_EVERY_S)
     assert 1 <= len(lines) == progress.lines <= bound, lines
-    assert all(re.fullmatch(r"  \d+\.\d/6 s sim \(\d+ %\), \w+(, RTF \d+\.\d\d)?", line) for line in lines), lines
+    assert all(re.fullmatch(r"  \d+\.\d/6 s sim \(\d+ %\), \w+(, RTF \d+\.\d\d)?", line) for line in lines), (
+        lines
+    )
     if rtf == 1.7:  # 3.5 s of wall time: the tenths only, the last at 5.8 s of the 6 (the loop's last call)
         assert len(lines) == 9
 

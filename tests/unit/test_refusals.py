@@ -95,7 +95,11 @@ def test_paths(capfd, tmp_path):
     missing = tmp_path / "no-such.toml"
     _refused(capfd, ["run", "--scenario", str(missing), "--out", str(tmp_path / "run")], "--scenario")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]
-    _refused(capfd, ["plant", "--run", "r1", *SHORT[:2], "--listen", "tcp/127.0.0.1:1", "--out", str(a_file)], "--out")
+    _refused(
+        capfd,
+        ["plant", "--run", "r1", *SHORT[:2], "--listen", "tcp/127.0.0.1:1", "--out", str(a_file)],
+        "--out",
+    )
 
 
 def test_endpoints(capfd, out):
@@ -115,7 +119,11 @@ def test_endpoints(capfd, out):
         ("agent", ("--robot", "a465", "--connect", "tcp/"), "--connect"),
         ("dashboard", ("--zenoh-config", "/nonexistent/zenoh.json5"), "--zenoh-config"),
         ("agent", ("--robot", "a465"), "--connect"),  # no way to the bus at all
-        ("agent", ("--robot", "a465", "--connect", "tcp/127.0.0.1:1", "--startup-timeout", "nan"), "--startup-timeout"),
+        (
+            "agent",
+            ("--robot", "a465", "--connect", "tcp/127.0.0.1:1", "--startup-timeout", "nan"),
+            "--startup-timeout",
+        ),
         ("plant", ("--listen", "tcp/127.0.0.1:1", "--duration", "-1"), "--duration"),
     ],
 )
@@ -130,7 +138,19 @@ def test_the_command_refuses_a_negative_duration_without_starting(tmp_path, tran
     """The issue's case, as a user types it: one line on stderr, nothing on stdout, no folder."""
     out = tmp_path / "run"
     p = subprocess.run(
-        [sys.executable, "-m", "coop.cli", "run", *SHORT, "--transport", transport, "--duration", "-1", "--out", str(out)],
+        [
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            *SHORT,
+            "--transport",
+            transport,
+            "--duration",
+            "-1",
+            "--out",
+            str(out),
+        ],
         env=ENV,
         capture_output=True,
         text=True,
@@ -154,8 +174,15 @@ def test_a_child_that_refuses_stops_the_run_at_once_and_leaves_no_folder(tmp_pat
     out = tmp_path / "run"
     p = subprocess.run(
         [
-            sys.executable, "-m", "coop.cli", "run", *SHORT, "--out", str(out),
-            "--set", "robots[0].ik_seed_rad=[3.0, 1.5, 1.5]",
+            sys.executable,
+            "-m",
+            "coop.cli",
+            "run",
+            *SHORT,
+            "--out",
+            str(out),
+            "--set",
+            "robots[0].ik_seed_rad=[3.0, 1.5, 1.5]",
         ],
         env=ENV,
         capture_output=True,
@@ -164,6 +191,8 @@ def test_a_child_that_refuses_stops_the_run_at_once_and_leaves_no_folder(tmp_pat
     )
     assert p.returncode == 2, p.stderr
     lines = [line for line in p.stderr.splitlines() if line.strip()]
-    assert lines and all(line.startswith("coop: error: inverse kinematics failed") for line in lines), p.stderr
+    assert lines and all(line.startswith("coop: error: inverse kinematics failed") for line in lines), (
+        p.stderr
+    )
     assert "Unable to connect" not in p.stderr and p.stdout == ""
     assert not out.exists()

@@ -57,7 +57,9 @@ def test_the_launcher_hands_its_children_the_resolved_request():
     from coop.options import RunOptions
 
     def dma(**kw) -> set[str]:
-        cmds = role_commands(Path("s.toml"), Path("out"), "r1", "tcp/127.0.0.1:1", ("a465",), RunOptions(**kw))
+        cmds = role_commands(
+            Path("s.toml"), Path("out"), "r1", "tcp/127.0.0.1:1", ("a465",), RunOptions(**kw)
+        )
         return {argv[argv.index("--cpu-dma-latency") + 1] for n, argv in cmds.items() if n != "dashboard"}
 
     assert dma() == {"none"} and dma(mode="realtime") == {"0"} and dma(cpu_dma_latency=5) == {"5"}

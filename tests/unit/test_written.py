@@ -7,7 +7,11 @@ from coop.analysis.written import describe_written, snapshot, written_since
 
 
 def test_every_run_of_a_study_is_listed_by_its_runs_folder(tmp_path):
-    paths = [tmp_path / "velocity" / "runs" / f"r{i}" / n for i in range(3) for n in ("metrics.json", "scenario.toml")]
+    paths = [
+        tmp_path / "velocity" / "runs" / f"r{i}" / n
+        for i in range(3)
+        for n in ("metrics.json", "scenario.toml")
+    ]
     paths += [tmp_path / "velocity" / "runs" / "r1" / "error.txt", tmp_path / "velocity" / "table.md"]
     assert describe_written(sorted(paths)) == [
         str(tmp_path / "velocity" / "table.md"),
