@@ -10,7 +10,10 @@ The launcher
     which forwards SIGINT to its children and to nothing else (a SIGTERM to the launcher,
     as a service manager or ``timeout`` sends it, stops them the same way: exit 143);
   - shows the progress bar from the plant's TruthMsg (sim time, real-time factor, phase);
-  - waits for every child, and fails with one sentence if any of them failed;
+  - waits for every child, and fails with one sentence if any of them failed; a child that
+    refuses its input (exit 2) before the run starts stops the others at once, and the run
+    directory the launcher made for it is removed (:func:`_refused`);
+  - exits with the run's outcome (:mod:`coop.results.outcome`): 0 held, 3 lost, 1 a fault;
   - writes the children's real pids (``Popen.pid``) into metrics.json: "plant_pid", each
     robot's "pid", and "dashboard_pid".
 """
@@ -20,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -32,7 +36,7 @@ from coop.errors import CoopError
 from coop.launch.commands import LAUNCH_STARTUP_S, role_commands, secure_role_commands
 from coop.launch.progress import Progress, print_summary
 from coop.options import RunOptions
-from coop.results import rundir
+from coop.results import outcome, rundir
 from coop.results.faults import describe_fault
 from coop.results.summary import cpu_us_per_step
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
@@ -51,6 +55,8 @@ POLL_S = 0.1
 CONNECT_ATTEMPT_S = 0.5
 #: ... and how long it tries while the plant lives, as long as the roles wait for it [s].
 CONNECT_BOUND_S = LAUNCH_STARTUP_S
+#: The exit status of a child that refused its input (coop.cli.main: one sentence, exit 2).
+REFUSED = 2
 
 
 class ChildFailed(CoopError):
@@ -158,6 +164,22 @@ def _raise_terminated(signum, frame) -> None:
     raise _Terminated
 
 
+class _Refused(Exception):
+    """A child refused its input (exit :data:`REFUSED`) before the run started."""
+
+    def __init__(self, role: str):
+        super().__init__(role)
+        self.role = role
+
+
+def _raise_if_refused(procs: dict) -> None:
+    """_Refused for the first child that exited with :data:`REFUSED` (it printed its own
+    sentence). Called only before the run's first truth: a refusal is a start-up's."""
+    role = next((name for name, p in procs.items() if p.poll() == REFUSED), None)
+    if role is not None:
+        raise _Refused(role)
+
+
 def _failed_agents(procs: dict) -> list[str]:
     """The agents that have exited with a non-zero status."""
     return [n for n, p in procs.items() if n.startswith("agent ") and p.poll() not in (None, 0)]
@@ -167,20 +189,26 @@ def _open_while(
     plant: subprocess.Popen, zenoh_config, endpoint: str, scope: contextlib.ExitStack, procs=None
 ):
     """The launcher's session to the plant, or None if the plant ended before it could connect
-    (or, of ``procs``, an agent failed: the run will not start).
+    (or, of ``procs``, an agent failed: the run will not start); _Refused if one of ``procs``
+    refused its input (exit :data:`REFUSED`: it said why).
 
     The session only feeds the progress bar, so a run that ends before the launcher gets on
     the bus is no failure: on a host shared with another run's SCHED_FIFO roles, a 500-step
     run's plant was done in 0.17 s while the launcher still waited to connect, and the
     launcher reported the endpoint as dead (2026-12-24, c045272). So it tries in short
-    attempts, for as long as the plant lives, up to the roles' own start-up bound.
+    attempts, looking at the children in between, for as long as the plant lives, up to the
+    roles' own start-up bound.
     """
     deadline = time.monotonic() + CONNECT_BOUND_S
     while True:
+        if procs is not None:
+            _raise_if_refused(procs)
         try:
             conf = make_config(zenoh_config, connect=[endpoint], connect_timeout_s=CONNECT_ATTEMPT_S)
             return scope.enter_context(open_session(conf))
         except CoopError:
+            if procs is not None:
+                _raise_if_refused(procs)
             if plant.poll() is not None or (procs is not None and _failed_agents(procs)):
                 return None  # the run is over: metrics.json has everything the bar would show
             if time.monotonic() > deadline:
@@ -194,6 +222,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     """
     net = options.net.faults(options.mode)
     out = Path(out).resolve()
+    made_out = not out.exists()  # removed again if a child refuses its input before the start
     rundir.write_scenario(out, scenario)
     run = keys.new_run_id()
     endpoint = local_endpoint(options.port or free_port(), "tls" if options.tls else "tcp")
@@ -201,7 +230,7 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     cmds, access = secure_role_commands(cmds, scenario, run, options)  # --access-control, --tls
     procs = _spawn(cmds)
     progress = None
-    status, failed, killed = 0, [], []
+    status, failed, killed, refused = 0, [], [], None
     # Without a handler SIGTERM would end the launcher at once, skipping the finally below,
     # and its children would run on, orphaned.
     previous_term = signal.signal(signal.SIGTERM, _raise_terminated)
@@ -216,11 +245,15 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
         plant_done_at = None
         grace = GRACE_S + options.linger  # a web viewer asked to linger is not late
         while any(p.poll() is None for p in procs.values()):
+            if watcher is None or watcher.latest is None:  # not started yet: a refusal ends it
+                _raise_if_refused(procs)
             # Once the plant is done the bar stops: its real-time factor would fall while the
             # dashboard writes the recording of every step (a few seconds on the paper).
             if watcher is not None and watcher.latest is not None and plant_done_at is None:
                 if progress is None:  # start the RTF clock when the sim clock starts
-                    progress = Progress(scenario, enabled=not options.no_progress)
+                    progress = Progress(
+                        scenario, enabled=not options.no_progress, stop_after_s=options.duration
+                    )
                 k, t = watcher.latest
                 progress(k - k % progress.every, t)
             started = watcher is not None and watcher.latest is not None
@@ -246,6 +279,11 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
                     elif late > allowed:
                         _signal_all({name: p}, signal.SIGTERM)  # a role that missed the end
             time.sleep(POLL_S)
+        if watcher is None or watcher.latest is None:
+            _raise_if_refused(procs)
+    except _Refused as refusal:  # its sentence is said; the others have nothing to do
+        refused = refusal.role
+        _signal_all(procs, signal.SIGKILL)
     except (KeyboardInterrupt, _Terminated) as stop:
         killed = _stop_all(procs, signal.SIGINT)
         status = 143 if isinstance(stop, _Terminated) else 130
@@ -259,7 +297,13 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
         _wait_all(procs, GRACE_S)
         if access is not None:
             access.remove()  # the credentials were for this run only
-    failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode != 0]
+    if refused:
+        if made_out and not (out / rundir.METRICS).exists():
+            shutil.rmtree(out, ignore_errors=True)
+        return REFUSED
+    # A plant that lost the object exits OBJECT_LOST: the run itself completed.
+    ok = {name: (0, outcome.OBJECT_LOST) if name == "plant" else (0,) for name in procs}
+    failed = [f"{name} (status {p.returncode})" for name, p in procs.items() if p.returncode not in ok[name]]
     if status in (130, 143):
         how = "terminated" if status == 143 else "interrupted"
         if killed:
@@ -285,4 +329,6 @@ def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     metrics["launcher_pid"] = os.getpid()
     rundir.write_metrics(out, metrics)
     print_summary(metrics, out)
-    return 0
+    if outcome.object_lost(metrics):
+        print(outcome.lost_sentence(metrics, out), file=sys.stderr)
+    return outcome.status_of(metrics)
