@@ -8,10 +8,10 @@ only that robot, subscribes to that robot's state key and nothing else of any ro
 publishes that robot's torque and diagnostics. The other subscriptions are run-wide
 control keys: the end message and the plant's liveliness token.
 
-Order of declarations, which start-up relies on: pid queryable, publishers, subscribers,
-then the liveliness token. Zenoh keeps one session's declarations in order on its link, so
-when the plant sees the token, the state subscription is already routed and the first
-StateMsg is not lost.
+Order of declarations, which start-up relies on: pid, rejects and digest queryables,
+publishers, subscribers, then the liveliness token. Zenoh keeps one session's declarations
+in order on its link, so when the plant sees the token, the state subscription is already
+routed and the first StateMsg is not lost.
 
 Untrusted input: every payload is decoded and checked before it touches the node, and a
 rejected one is counted per kind (:class:`bus_schema.RejectCounter`, logged once per kind);
@@ -23,9 +23,14 @@ more than that gap ("future_seq"): the plant's end carries the seq of the last s
 published. A forged but well-formed state or end with a plausible seq cannot be told from
 the plant's own here; access control on the bus keeps strangers from publishing them.
 
-Exit status: 0 after an EndMsg "complete"; 1 after any other EndMsg, when the plant's
-token disappears after it was seen (within a few ms of the plant's death), or when the
-plant does not appear within ``--startup-timeout``; 130 on Ctrl-C.
+Before its loop the plant checks that the agent runs what it runs (its digest queryable,
+:mod:`coop.runtime.agreement`): if not, the agent stops with one sentence naming the first
+field that differs.
+
+Exit status: 0 after an EndMsg "complete"; 2 when the plant's check refused this agent, or
+after an EndMsg "refused" (another role differs, the run never started); 1 after any other
+EndMsg, when the plant's token disappears after it was seen (within a few ms of the plant's
+death), or when the plant does not appear within ``--startup-timeout``; 130 on Ctrl-C.
 """
 
 from __future__ import annotations
@@ -43,7 +48,7 @@ import zenoh
 from agents.node import AgentNode
 from bus_schema import BusSchemaError, EndMsg, RejectCounter, SequenceGuard, StateMsg, keys, topology
 from coop.options import AgentOptions
-from coop.runtime import cpu_latency, rt_priority
+from coop.runtime import agreement, cpu_latency, rt_priority
 from coop.runtime.liveliness import RunMember, sigterm_as_interrupt
 from coop.runtime.queries import serve_pid, serve_rejects
 from coop.runtime.session import open_session
@@ -122,6 +127,15 @@ class AgentProcess(RunMember):
         block = zenoh.CongestionControl.BLOCK
         self._pid = serve_pid(session, run, robot, os.getpid())
         self._rejects_q = serve_rejects(session, run, robot, self.rejects, self.loop_cpu)
+        # The plant's start-up check (coop.runtime.agreement): what this agent runs, its own part.
+        self._digest_q = agreement.serve(
+            session,
+            bus.serves[keys.DIGEST][robot],
+            agreement.agent_check(scenario, robot),
+            f"agent {robot}",
+            lambda sentence: self.finish(2, sentence),
+            self.rejects,
+        )
         self.tau_pub = session.declare_publisher(
             bus.publishes[keys.TORQUE][robot], congestion_control=block, express=True
         )
@@ -219,6 +233,8 @@ class AgentProcess(RunMember):
             return
         if end.reason == "complete":
             self.finish(0, f"end of run at t = {end.sim_time_s:.3f} s")
+        elif end.reason == "refused":  # the run never started: a role runs something else
+            self.finish(2, f"the plant refused the run: {end.detail}")
         else:
             self.finish(1, f"the plant ended the run ({end.reason}: {end.detail})")
 
@@ -249,6 +265,9 @@ def main(options: AgentOptions) -> int:
         except KeyboardInterrupt:
             print(f"coop agent {robot}: interrupted", file=sys.stderr)
             return 130
+    if status == 2:  # refused by the plant's start-up check: one sentence, no run
+        print(f"coop agent {robot}: error: {agent.message}", file=sys.stderr)
+        return 2
     rejected = agent.rejects.total
     kinds = ", ".join(f"{c} {k}" for k, c in agent.rejects.as_dict().items() if c)
     print(

@@ -10,6 +10,7 @@ same definitions without a session.
 - :mod:`bus_schema.codec`: safe msgpack unpacking and validating field readers.
 - :mod:`bus_schema.errors`: :class:`BusSchemaError` and its rejection kinds.
 - :mod:`bus_schema.replies`: the replies to the plant's queries (pid, rejection counts).
+- :mod:`bus_schema.digest`: what a role runs and its digest, the plant's start-up check.
 - :mod:`bus_schema.topology`: who publishes, subscribes to, queries and watches which key.
 - :mod:`bus_schema.guard`: :class:`SequenceGuard` and :class:`RejectCounter`.
 
@@ -35,6 +36,7 @@ from .messages import (
     MESSAGE_TYPES,
     SCHEMA_VERSION,
     DiagMsg,
+    DigestMsg,
     EndMsg,
     RobotTruth,
     StateMsg,
@@ -49,6 +51,7 @@ __all__ = [
     "ConfigError",
     "CoopError",
     "DiagMsg",
+    "DigestMsg",
     "END_REASONS",
     "EndMsg",
     "MAX_PAYLOAD_BYTES",

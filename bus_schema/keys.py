@@ -13,6 +13,8 @@ key                                         direction                message
 ``coop/<run>/end``                          plant -> everyone        EndMsg
 ``coop/<run>/<robot>/pid``                  plant asks agent         PidReply
 ``coop/<run>/<robot>/rejects``              plant asks agent         RejectsReply
+``coop/<run>/<robot>/digest``               plant asks agent         DigestMsg (both ways)
+``coop/<run>/digest``                       plant asks dashboard     DigestMsg (both ways)
 ``coop/<run>/alive/<role>``                 liveliness token         (none)
 ==========================================  =======================  ================
 
@@ -23,6 +25,11 @@ with their observers, and ``truth`` (the only key with velocities and contact fo
 goes to the dashboard, never to an agent.
 
 Roles of liveliness tokens are ``"plant"``, ``"dashboard"`` and ``"agent/<robot>"``.
+
+The two digest keys carry the start-up check (:mod:`bus_schema.digest`): the plant's query
+holds what it runs for that role, the reply what the role runs. An agent's is its robot's
+(it knows only its own part of the scenario); the dashboard's is run-wide (it draws every
+robot), and every dashboard of the run answers on it.
 """
 
 from __future__ import annotations
@@ -39,7 +46,8 @@ PREFIX = "coop"
 # Kinds returned by parse(); the per-robot ones map to their key suffix.
 STATE, TORQUE, DIAG, TRUTH, END, ALIVE = "state", "torque", "diag", "truth", "end", "alive"
 PID, REJECTS = "pid", "rejects"
-_ROBOT_SUFFIX = {STATE: "q", TORQUE: "tau", DIAG: "diag", PID: "pid", REJECTS: "rejects"}
+DIGEST, RUN_DIGEST = "digest", "run_digest"
+_ROBOT_SUFFIX = {STATE: "q", TORQUE: "tau", DIAG: "diag", PID: "pid", REJECTS: "rejects", DIGEST: "digest"}
 _SUFFIX_KIND = {suffix: kind for kind, suffix in _ROBOT_SUFFIX.items()}
 
 #: The run of a key expression that matches every run id (access rules for any run).
@@ -52,7 +60,7 @@ PLANT_ROLE, DASHBOARD_ROLE = "plant", "dashboard"
 # as a chunk separator or a wildcard, and nothing a file system would choke on either.
 _NAME_RE = re.compile(r"[A-Za-z0-9_-]{1,64}")
 # A robot called "alive" would put its keys inside the liveliness namespace.
-_RESERVED_ROBOT_NAMES = frozenset({ALIVE, TRUTH, END})
+_RESERVED_ROBOT_NAMES = frozenset({ALIVE, TRUTH, END, DIGEST})
 
 
 class BadNameError(ConfigError, ValueError):
@@ -141,6 +149,18 @@ def rejects(run: str, robot: str) -> str:
     return _robot_key(run, robot, REJECTS)
 
 
+def digest(run: str, robot: str) -> str:
+    """Queryable of the agent of ``robot``, comparing what it runs with the plant's:
+    ``coop/<run>/<robot>/digest`` (query payload and reply :class:`bus_schema.digest.DigestMsg`)."""
+    return _robot_key(run, robot, DIGEST)
+
+
+def run_digest(run: str) -> str:
+    """Queryable of every dashboard of the run, the same check on the whole scenario:
+    ``coop/<run>/digest``."""
+    return f"{_run(run)}/{DIGEST}"
+
+
 def truth(run: str) -> str:
     """Key of :class:`TruthMsg`, plant -> dashboard: ``coop/<run>/truth``."""
     return f"{_run(run)}/{TRUTH}"
@@ -209,7 +229,8 @@ def parse(run: str, key: str) -> tuple[str, str | None]:
 
     Returns:
         ``(kind, robot)`` with kind one of ``"state"``, ``"torque"``, ``"diag"``, ``"pid"``,
-        ``"rejects"``, ``"truth"``, ``"end"``, ``"alive"``; ``robot`` is ``None`` for run-wide keys and
+        ``"rejects"``, ``"digest"``, ``"run_digest"``, ``"truth"``, ``"end"``, ``"alive"``;
+        ``robot`` is ``None`` for run-wide keys and
         for liveliness keys of the plant or dashboard.
 
     Raises:
@@ -220,6 +241,8 @@ def parse(run: str, key: str) -> tuple[str, str | None]:
         return TRUTH, None
     if chunks == [END]:
         return END, None
+    if chunks == [DIGEST]:
+        return RUN_DIGEST, None
     if chunks[0] == ALIVE:
         role = role_from_alive_key(run, key)
         return ALIVE, role[len("agent/") :] if role.startswith("agent/") else None

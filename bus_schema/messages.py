@@ -1,7 +1,8 @@
 """Every message exchanged over the bus, as frozen dataclasses with a msgpack codec.
 
 This module holds the control-loop messages; the dashboard-bound DiagMsg and TruthMsg
-live in :mod:`bus_schema.monitoring` and are re-exported here.
+live in :mod:`bus_schema.monitoring`, and the start-up check's DigestMsg (what a role runs)
+in :mod:`bus_schema.digest`; both are re-exported here.
 
 Wire format: one msgpack map per message, with a ``"v"`` entry equal to
 :data:`SCHEMA_VERSION` and short string field names, listed in each class docstring.
@@ -26,19 +27,20 @@ import numpy as np
 
 from .base import SCHEMA_VERSION, Message
 from .codec import WIRE_ARRAYS, ArrayFormat, pack_map, read_float, read_seq, read_str, unpack_map
+from .digest import DigestMsg
 from .errors import BusSchemaError
 from .monitoring import DiagMsg, RobotTruth, TruthMsg
 
 __all__ = [
     "END_REASONS", "MESSAGE_TYPES", "SCHEMA_VERSION",
-    "DiagMsg", "EndMsg", "RobotTruth", "StateMsg", "TorqueMsg", "TruthMsg",
+    "DiagMsg", "DigestMsg", "EndMsg", "RobotTruth", "StateMsg", "TorqueMsg", "TruthMsg",
 ]  # fmt: skip
 
 #: Most samples of a TorqueMsg's horizon, and the longest stride between two [periods].
 MAX_AHEAD_SAMPLES = 64
 MAX_AHEAD_STRIDE = 100
 #: Allowed values of :attr:`EndMsg.reason`.
-END_REASONS = ("complete", "fault", "stopped")
+END_REASONS = ("complete", "fault", "stopped", "refused")
 
 
 @dataclass(frozen=True, eq=False, slots=True)
@@ -202,7 +204,9 @@ class EndMsg(Message):
         seq: last control step index k that was simulated (>= 0).
         sim_time_s: simulation time at the end [s].
         reason: ``"complete"`` (scenario finished), ``"fault"`` (an error stopped the
-            plant, see detail) or ``"stopped"`` (the user interrupted it).
+            plant, see detail), ``"stopped"`` (the user interrupted it) or ``"refused"``
+            (the run never started: a role runs another scenario, model file or version
+            than the plant, see detail and :mod:`bus_schema.digest`; seq 0).
         detail: one human sentence, may be empty.
 
     Wire map: ``{"v": 1, "k": seq, "t": sim_time_s, "why": reason, "msg": detail}``.

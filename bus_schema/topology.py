@@ -4,14 +4,17 @@
 role         publishes                       subscribes to         also
 ===========  ==============================  ====================  =====================
 plant        every robot's ``q``, ``truth``,  every robot's ``tau``  queries every robot's
-             ``end``                                                ``pid`` and ``rejects``;
-                                                                    watches every token
-agent <R>    ``<R>/tau``, ``<R>/diag``        ``<R>/q``, ``end``     serves ``<R>/pid`` and
-                                                                    ``<R>/rejects``; watches
+             ``end``                                                ``pid``, ``rejects`` and
+                                                                    ``digest``, and the run's
+                                                                    ``digest``; watches
+                                                                    every token
+agent <R>    ``<R>/tau``, ``<R>/diag``        ``<R>/q``, ``end``     serves ``<R>/pid``,
+                                                                    ``<R>/rejects`` and
+                                                                    ``<R>/digest``; watches
                                                                     the plant's token
-dashboard    nothing                          ``truth``, every       watches the plant's
-                                              robot's ``diag``,      token
-                                              ``end``
+dashboard    nothing                          ``truth``, every       serves the run's
+                                              robot's ``diag``,      ``digest``; watches the
+                                              ``end``                plant's token
 ===========  ==============================  ====================  =====================
 
 Each role also holds its own liveliness token (``alive/plant``, ``alive/agent/<R>``,
@@ -53,19 +56,25 @@ TOPOLOGY: dict[str, dict[str, tuple[Link, ...]]] = {
     PLANT: {
         "publishes": (Link(keys.STATE, EACH), Link(keys.TRUTH), Link(keys.END)),
         "subscribes": (Link(keys.TORQUE, EACH),),
-        "queries": (Link(keys.PID, EACH), Link(keys.REJECTS, EACH)),
+        "queries": (
+            Link(keys.PID, EACH),
+            Link(keys.REJECTS, EACH),
+            Link(keys.DIGEST, EACH),
+            Link(keys.RUN_DIGEST),
+        ),
         "watches": (Link(keys.ALIVE, ANY),),
         "holds": (Link(keys.ALIVE, PLANT),),
     },
     AGENT: {
         "publishes": (Link(keys.TORQUE, OWN), Link(keys.DIAG, OWN)),
         "subscribes": (Link(keys.STATE, OWN), Link(keys.END)),
-        "serves": (Link(keys.PID, OWN), Link(keys.REJECTS, OWN)),
+        "serves": (Link(keys.PID, OWN), Link(keys.REJECTS, OWN), Link(keys.DIGEST, OWN)),
         "watches": (Link(keys.ALIVE, PLANT),),
         "holds": (Link(keys.ALIVE, OWN),),
     },
     DASHBOARD: {
         "subscribes": (Link(keys.TRUTH), Link(keys.DIAG, EACH), Link(keys.END)),
+        "serves": (Link(keys.RUN_DIGEST),),
         "watches": (Link(keys.ALIVE, PLANT),),
         "holds": (Link(keys.ALIVE, DASHBOARD),),
     },
@@ -77,8 +86,9 @@ _ROBOT_KEYS = {
     keys.DIAG: keys.diag,
     keys.PID: keys.pid,
     keys.REJECTS: keys.rejects,
+    keys.DIGEST: keys.digest,
 }
-_RUN_KEYS = {keys.TRUTH: keys.truth, keys.END: keys.end}
+_RUN_KEYS = {keys.TRUTH: keys.truth, keys.END: keys.end, keys.RUN_DIGEST: keys.run_digest}
 
 
 @dataclass(frozen=True)
@@ -137,6 +147,8 @@ _PATTERNS = {
     keys.END: "end",
     keys.PID: "R/pid",
     keys.REJECTS: "R/rejects",
+    keys.DIGEST: "R/digest",
+    keys.RUN_DIGEST: "digest",
 }
 #: The verbs that carry data from a role to another: (sender's verb, receiver's verb, arrow).
 _FLOWS = (("publishes", "subscribes", "-->"), ("serves", "queries", "-.->"))

@@ -19,8 +19,12 @@ it cannot keep up with. At exit it writes ``DIR/dashboard.json`` (counters: "dro
 "live"; CPU [s] of every thread, :func:`cpu_stats`: "cpu_s", "loop_cpu_s", "finish_cpu_s"),
 which the launcher merges into metrics.json.
 
-Exit status: 0 after an EndMsg (whatever its reason: the dashboard itself did not fail);
-1 if no EndMsg arrives and the plant disappears, or no plant appears within
+Before the run, and when it joins a run under way, the plant checks that the dashboard
+runs what it runs (its digest queryable, :mod:`coop.runtime.agreement`).
+
+Exit status: 0 after an EndMsg (whatever its reason but "refused": the dashboard itself
+did not fail); 2 when the plant's check refused it, or after an EndMsg "refused"; 1 if no
+EndMsg arrives and the plant disappears, or no plant appears within
 ``--startup-timeout``; 130 on Ctrl-C.
 """
 
@@ -36,6 +40,7 @@ from typing import TYPE_CHECKING
 from bus_schema import BusSchemaError, EndMsg, keys, topology
 from coop.options import DashboardOptions
 from coop.results.rundir import default_out_dir
+from coop.runtime import agreement
 from coop.runtime.liveliness import RunMember, sigterm_as_interrupt
 from coop.runtime.session import open_session
 from coop.scenario.overrides import load_with_overrides
@@ -80,6 +85,15 @@ class DashboardProcess(RunMember):
         ]
         for r, key in subs[keys.DIAG].items():
             self.subs.append(session.declare_subscriber(key, live.diag_callback(str(r))))
+        # The plant's start-up check (coop.runtime.agreement), before the token: every robot.
+        self._digest_q = agreement.serve(
+            session,
+            bus.serves[keys.RUN_DIGEST][None],
+            agreement.dashboard_check(scenario),
+            "the dashboard",
+            lambda sentence: self.finish(2, sentence),
+            self.rejects,
+        )
         self._session, self._token_key = session, bus.holds[keys.ALIVE][None]
         self.token = None
         # This process's CPU at the first valid EndMsg [s]: where "loop_cpu_s" ends.
@@ -117,7 +131,10 @@ class DashboardProcess(RunMember):
             return
         if self.end_cpu_s is None:
             self.end_cpu_s = time.process_time()
-        self.finish(0, f"run ended ({end.reason}) at t = {end.sim_time_s:.3f} s")
+        if end.reason == "refused":  # the run never started: a role runs something else
+            self.finish(2, f"the plant refused the run: {end.detail}")
+        else:
+            self.finish(0, f"run ended ({end.reason}) at t = {end.sim_time_s:.3f} s")
 
 
 class Recording:
@@ -244,8 +261,10 @@ def main(options: DashboardOptions) -> int:
     for rec in (recording.file, recording.live_rec):
         if rec is not None:
             rec.disconnect()
-    if status == 130:
-        return 130
+    if status in (2, 130):
+        if status == 2:  # refused by the plant's start-up check: one sentence
+            print(f"coop dashboard: error: {dash.message}", file=sys.stderr)
+        return status
     counts = ", ".join(f"{v} {k}" for k, v in stats["received"].items())
     print(
         f"coop dashboard: {dash.message}; received {counts}; {stats['rejected']} payloads rejected, "

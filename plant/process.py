@@ -5,8 +5,12 @@ and parses no flag (the ``coop`` command does, :mod:`coop.cli`).
 Sequence:
   1. open the session (router, listening), declare the ``alive/plant`` token;
   2. wait until the agent of every robot of the scenario is alive (``--startup-timeout``),
-     and ask each for its pid (:mod:`coop.runtime.queries`) for metrics.json; with
-     ``--await-dashboard S``, wait up to S s more for a dashboard ready to record;
+     check that each runs what the plant runs (:mod:`coop.runtime.agreement`: the scenario's
+     values, the model files, the version; a difference refuses the run, below), and ask
+     each for its pid (:mod:`coop.runtime.queries`) for metrics.json; with
+     ``--await-dashboard S``, wait up to S s more for a dashboard ready to record, and check
+     the dashboard that is there the same way (one that joins later is checked when it
+     joins, and only it stops if it differs);
   3. run :class:`plant.loop.PlantLoop` with a :class:`plant.zenoh_exchange.ZenohExchange`;
      on a fault of the exchange (an agent went away, a reply timed out, deadlines missed),
      brake every arm for ``HOLD_S`` of simulated time (:func:`plant.brake.safe_stop`) and
@@ -19,7 +23,8 @@ Sequence:
 The plant writes the run directory because it alone holds the truth; the dashboard only
 watches. Exit status: 0 when the run completed; 1 on a fault (a reply timed out, an agent
 went away, the physics failed; the run directory still holds the rows simulated so far);
-130 on Ctrl-C.
+2 when the start-up check refused the run (an EndMsg "refused" tells the other roles, the
+loop never starts and no run directory is written); 130 on Ctrl-C.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from __future__ import annotations
 import gc
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -41,7 +47,7 @@ from coop.options import PlantOptions
 from coop.results.faults import fault_record
 from coop.results.rundir import default_out_dir
 from coop.results.summary import cpu_us_per_step, finish, stop_steps, summarize
-from coop.runtime import cpu_latency, rt_priority
+from coop.runtime import agreement, cpu_latency, rt_priority
 from coop.runtime.liveliness import Liveliness, sigterm_as_interrupt
 from coop.runtime.queries import query_pid, query_rejects
 from coop.runtime.session import open_session
@@ -69,6 +75,24 @@ def await_dashboard(live: Liveliness, timeout_s: float) -> bool:
         return True
     print(f"coop plant: no dashboard ready after {timeout_s:g} s; starting without it", file=sys.stderr)
     return False
+
+
+def refuse(session, run: str, live: Liveliness, sentence: str) -> int:
+    """The run does not start: tell every role why (EndMsg "refused", which they exit 2 on),
+    keep the router up until they left (at most LINGER_S), and return exit status 2."""
+    end = EndMsg(seq=0, sim_time_s=0.0, reason="refused", detail=sentence)
+    session.put(keys.end(run), end.encode(), congestion_control=zenoh.CongestionControl.BLOCK)
+    live.wait_for(lambda roles, seen: roles <= {keys.PLANT_ROLE}, LINGER_S)
+    print(f"coop plant: error: {sentence}", file=sys.stderr)
+    return 2
+
+
+def check_late_dashboard(session, run: str, scenario: Scenario) -> None:
+    """A dashboard that joined after the start: the same check, but a difference stops only
+    it (its queryable saw the plant's fields), never the run."""
+    refusal = agreement.check_dashboards(session, run, scenario)
+    if refusal is not None:
+        print(f"coop plant: warning: {refusal}; the run goes on without it", file=sys.stderr)
 
 
 def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str, np.ndarray]]) -> int:
@@ -108,11 +132,14 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
             net=net,
             plant_slip=options.plant_slip,
         )
-        running = [False]
+        running, checks_late = [False], [False]
 
         def on_change(role: str, alive: bool) -> None:
             if not alive and running[0] and role in agents:
                 exchange.agent_gone(agents[role])
+            if alive and checks_late[0] and role == keys.DASHBOARD_ROLE:  # off Zenoh's thread
+                args = (session, run, scenario)
+                threading.Thread(target=check_late_dashboard, args=args, daemon=True).start()
 
         live = Liveliness(session, run, on_change=on_change)
         token = session.liveliness().declare_token(keys.alive(run, keys.PLANT_ROLE))
@@ -126,8 +153,15 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
                     file=sys.stderr,
                 )
                 return 1
-            pids = {r: query_pid(session, run, r) for r in scenario.robot_names}
-            await_dashboard(live, options.await_dashboard)
+            refusal = agreement.check_agents(session, run, scenario)
+            if refusal is None:
+                pids = {r: query_pid(session, run, r) for r in scenario.robot_names}
+                await_dashboard(live, options.await_dashboard)
+                checks_late[0] = True  # from here on, a dashboard that joins is checked when it does
+                if keys.DASHBOARD_ROLE in live.roles:
+                    refusal = agreement.check_dashboards(session, run, scenario)
+            if refusal is not None:
+                return refuse(session, run, live, refusal)
         except KeyboardInterrupt:
             return 130
         running[0] = True
