@@ -64,11 +64,11 @@ def truth_differing_in_process(run_dir: Path, out: Path) -> list[str]:
     return [k for k in a if not np.array_equal(a[k], b[k])]
 
 
-def coop(*argv: str, **kw) -> subprocess.Popen:
+def coop(*argv: str, env: dict | None = None, **kw) -> subprocess.Popen:
     """``python -m coop.cli ARGV`` as a child process that runs on (pipes for its output)."""
     return subprocess.Popen(
         [sys.executable, "-m", "coop.cli", *argv],
-        env=ENV,
+        env=ENV if env is None else env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

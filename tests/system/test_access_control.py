@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bus_schema import StateMsg, TorqueMsg, keys
+from bus_schema import DigestMsg, StateMsg, TorqueMsg, keys
 from coop.errors import ConfigError
 from coop.results import rundir
 from coop.runtime.access import (
@@ -235,6 +235,59 @@ def test_agent_rules_name_exactly_the_keys_the_code_uses():
             keys.diag(run, robot),
             keys.pid(run, robot),
             keys.rejects(run, robot),
+            keys.digest(run, robot),
             keys.alive(run, keys.agent_role(robot)),
         }
         assert allowed == used
+
+
+def _answers(session, key: str) -> list[bytes]:
+    """Every answer to a digest query on ``key`` (no consolidation: one per queryable)."""
+    import zenoh
+
+    payload = DigestMsg("short", (("version", "0"),)).encode()
+    every = zenoh.ConsolidationMode.NONE
+    replies = session.get(key, payload=payload, timeout=1.0, consolidation=every)
+    return sorted(r.ok.payload.to_bytes() for r in replies if r.ok is not None)
+
+
+def test_only_the_plant_asks_for_digests_and_an_agent_answers_only_for_its_robot(bus):
+    """The start-up check (coop/runtime/agreement.py) over the generated rules: a session with
+    a255's or the dashboard's credentials that serves a465's digest is never asked, so it cannot
+    pass a465's check (nor be refused in its place), while a465's own answer reaches the plant;
+    and a client (a255's credentials) that asks a465's digest gets no answer and reaches no
+    queryable. The dashboard answers on the run's digest."""
+    run, files, ep, router = bus
+    key = keys.digest(run, "a465")
+    asked = {name: [] for name in ("a255", "dashboard", "a465", "run digest")}
+    sessions, queryables = [], []
+    for name, user, on in (
+        ("a255", agent_user("a255"), key),
+        ("dashboard", DASHBOARD_USER, key),
+        ("a465", agent_user("a465"), key),
+        ("run digest", DASHBOARD_USER, keys.run_digest(run)),
+    ):
+        s = open_client(files.config_of(user), ep)
+        assert s is not None, name
+        sessions.append(s)
+
+        def reply(query, name=name, on=on):
+            asked[name].append(query.payload.to_bytes())
+            query.reply(on, name.encode())
+
+        queryables.append(s.declare_queryable(on, reply))
+    time.sleep(0.3)
+    try:
+        assert _answers(router, key) == [b"a465"]  # the impostors were never asked
+        assert _answers(router, keys.run_digest(run)) == [b"run digest"]
+        assert (len(asked["a255"]), len(asked["dashboard"]), len(asked["a465"])) == (0, 0, 1)
+        nosy = open_client(files.config_of(agent_user("a255")), ep)
+        assert nosy is not None
+        try:
+            assert _answers(nosy, key) == [] and len(asked["a465"]) == 1
+        finally:
+            nosy.close()
+    finally:
+        del queryables
+        for s in sessions:
+            s.close()

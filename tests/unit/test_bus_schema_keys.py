@@ -14,7 +14,7 @@ from coop.errors import ConfigError, CoopError
 
 RUN = "run-01"
 names = st.text(alphabet=string.ascii_letters + string.digits + "_-", min_size=1, max_size=64)
-robot_names = names.filter(lambda s: s not in ("alive", "truth", "end"))
+robot_names = names.filter(lambda s: s not in ("alive", "truth", "end", "digest"))
 
 
 def test_key_formats():
@@ -40,6 +40,8 @@ def test_key_formats():
         (keys.alive(RUN, "plant"), ("alive", None)),
         (keys.alive(RUN, "dashboard"), ("alive", None)),
         (keys.alive(RUN, "agent/left"), ("alive", "left")),
+        (keys.digest(RUN, "left"), ("digest", "left")),
+        (keys.run_digest(RUN), ("run_digest", None)),
     ],
 )
 def test_parse(key, expected):
@@ -129,7 +131,7 @@ def test_check_name_rejects(kind, value):
     assert message.count(". ") == 0 and message.endswith(".")  # one sentence
 
 
-@pytest.mark.parametrize("value", ["alive", "truth", "end"])
+@pytest.mark.parametrize("value", ["alive", "truth", "end", "digest"])
 def test_reserved_robot_names(value):
     check_name("run", value)  # fine as a run id: it is not the third chunk
     with pytest.raises(BadNameError, match="reserved"):
@@ -168,3 +170,10 @@ def test_pid_key_is_per_robot_and_parses_back():
     assert key == "coop/r1/a465/pid"
     assert keys.parse(run, key) == (keys.PID, "a465")
     assert keys.pid(run, "a255") != key
+
+
+def test_digest_keys_are_per_robot_and_run_wide():
+    """An agent's check is its robot's (it knows no other), the dashboard's the run's."""
+    assert keys.digest("r1", "a465") == "coop/r1/a465/digest"
+    assert keys.run_digest("r1") == "coop/r1/digest"
+    assert keys.digest("r1", "a255") not in (keys.digest("r1", "a465"), keys.run_digest("r1"))

@@ -80,3 +80,21 @@ def test_the_readme_diagram_is_the_tables():
     assert block.group(1) == topology.diagram(), (
         "regenerate it: python -c 'from bus_schema import topology; print(topology.diagram())'"
     )
+
+
+def test_only_the_plant_asks_for_digests_and_each_role_answers_for_itself():
+    """The start-up check (coop/runtime/agreement.py): agent R may answer on R's digest key only,
+    the dashboard on the run's, and only the plant may ask; the rules say the same."""
+    for robot in ROBOTS:
+        agent = topology.role_keys(RUN, topology.AGENT, ROBOTS, robot)
+        assert agent.serves[keys.DIGEST] == {robot: keys.digest(RUN, robot)}
+        assert keys.RUN_DIGEST not in agent.serves and not agent.queries
+        serve = [r for r in user_rules(RUN, ROBOTS, agent_user(robot)) if r["id"].endswith(":serve-in")]
+        assert keys.digest(RUN, robot) in serve[0]["key_exprs"]
+        other = next(r for r in ROBOTS if r != robot)
+        assert keys.digest(RUN, other) not in serve[0]["key_exprs"]
+    dashboard = topology.role_keys(RUN, topology.DASHBOARD, ROBOTS)
+    assert dashboard.serves == {keys.RUN_DIGEST: {None: keys.run_digest(RUN)}} and not dashboard.queries
+    plant = topology.role_keys(RUN, topology.PLANT, ROBOTS)
+    assert plant.queries[keys.DIGEST] == {r: keys.digest(RUN, r) for r in ROBOTS}
+    assert plant.queries[keys.RUN_DIGEST] == {None: keys.run_digest(RUN)}
