@@ -90,7 +90,10 @@ def refuse(session, run: str, live: Liveliness, sentence: str) -> int:
 def check_late_dashboard(session, run: str, scenario: Scenario) -> None:
     """A dashboard that joined after the start: the same check, but a difference stops only
     it (its queryable saw the plant's fields), never the run."""
-    refusal = agreement.check_dashboards(session, run, scenario)
+    try:
+        refusal = agreement.check_dashboards(session, run, scenario)
+    except zenoh.ZError:
+        return  # the run ended, and the session closed, while this thread asked
     if refusal is not None:
         print(f"coop plant: warning: {refusal}; the run goes on without it", file=sys.stderr)
 

@@ -1,5 +1,6 @@
 """CHANGELOG.md (Keep a Changelog) and ``coop --version`` name the same version: its top entry is
-``## [X] - YYYY-MM-DD``, and X is pyproject.toml's version and the first line of ``coop --version``."""
+``## [X] - YYYY-MM-DD`` (under an optional ``## [Unreleased]``), and X is pyproject.toml's version
+and the first line of ``coop --version``."""
 
 from __future__ import annotations
 
@@ -15,12 +16,19 @@ REPO = Path(__file__).resolve().parents[2]
 ENTRY = re.compile(r"^## \[(?P<version>[^\]]+)\] - (?P<date>\d{4}-\d{2}-\d{2})$", re.M)
 
 
+#: Keep a Changelog's heading for what is merged but not yet released: only at the top.
+UNRELEASED = "## [Unreleased]"
+
+
 def top_entry() -> tuple[str, str]:
+    """The newest released entry: the first heading, or the second under ``## [Unreleased]``."""
     text = (REPO / "CHANGELOG.md").read_text()
-    first = re.search(r"^## .*$", text, re.M)
-    assert first is not None, "CHANGELOG.md has no entry"
-    match = ENTRY.match(first.group(0))
-    assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {first.group(0)!r}"
+    headings = re.findall(r"^## .*$", text, re.M)
+    assert headings, "CHANGELOG.md has no entry"
+    assert UNRELEASED not in headings[1:], "## [Unreleased] may only be the first heading"
+    first = headings[1] if headings[0] == UNRELEASED and len(headings) > 1 else headings[0]
+    match = ENTRY.match(first)
+    assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {first!r}"
     return match["version"], match["date"]
 
 
