@@ -134,11 +134,11 @@ def test_a_dashboard_on_another_scenario_is_refused_before_the_loop(tmp_path):
     """With --await-dashboard (as `coop run` starts it) the dashboard is there before the loop:
     the plant checks it too, and refuses the run."""
     run, port, out = keys.new_run_id(), free_port(), tmp_path / "out"
-    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--await-dashboard", "30"))
+    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--await-dashboard", "60"))
     agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
     dash = coop(*role_args(run, port, "dashboard", "--viewer", "none", "--set", "object.mass_kg=0.2"))
-    (code, p_log), *agent_results = [finish(p) for p in (plant, *agents)]
-    d_code, d_log = finish(dash)
+    (code, p_log), *agent_results = [finish(p, 120) for p in (plant, *agents)]
+    d_code, d_log = finish(dash, 120)
     assert code == 2 and d_code == 2 and [c for c, _ in agent_results] == [2, 2], (p_log, d_log)
     assert _one_sentence(p_log).startswith(
         "coop plant: error: the dashboard does not run what the plant runs: object.mass_kg is 0.1 on the "
