@@ -56,7 +56,11 @@ Optional, each used only if present
     called after a step, when the dashboard wants a sample (every few steps, not every step):
     named values [units in your names] that travel in the robot's DiagMsg and appear on the
     dashboard under ``diagnostics/<robot>/<name>``. At most :data:`MAX_DIAGNOSTICS` names of
-    [a-zA-Z0-9_] (up to 32 characters), each a float or a 1-D array of up to 64 floats.
+    [a-zA-Z0-9_] (up to 32 characters), each a finite float or a 1-D array of up to 64 of them
+    (a non-finite value makes the dashboard reject that sample, and count it). The names
+    q_hat, qdot_hat, z, s, r, q_d (n_i values each) and lambda_d are the paper's: they take
+    its DiagMsg entries, and a ``qdot_hat`` is drawn as the paper's is, against the true
+    velocity (``errors/<robot>/velocity``).
 
 ``recorded() -> (qdot_hat_rad_s | None, q_d_rad | None)``
     called after every step: the controller's joint velocity estimate and desired joint
@@ -101,6 +105,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from agents.robot_context import RobotContext, initial_pose
+from bus_schema.monitoring import MAX_NAMED
 
 __all__ = [
     "MAX_DIAGNOSTICS",
@@ -114,8 +119,8 @@ __all__ = [
 #: Sensor name (in a class's ``sensors``) -> the keyword its reading arrives as in ``step``.
 SENSORS: dict[str, str] = {"wrist_force": "wrist_force_N"}
 
-#: Most named diagnostics a controller may return (what one DiagMsg carries).
-MAX_DIAGNOSTICS = 16
+#: Most named diagnostics a controller may return beyond the paper's (what one DiagMsg carries).
+MAX_DIAGNOSTICS = MAX_NAMED
 
 
 @runtime_checkable

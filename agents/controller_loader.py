@@ -18,25 +18,20 @@ import hashlib
 import importlib
 import importlib.util
 import inspect
-import re
 import sys
 import traceback
-from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from agents.builtin_controllers import BUILT_IN
-from agents.controller_api import MAX_DIAGNOSTICS, SENSORS, initial_pose, step_keywords
+from agents.controller_api import SENSORS, initial_pose, step_keywords
+from bus_schema import DiagMsg
 from coop.errors import ConfigError
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
-
-_DIAG_NAME = re.compile(r"[A-Za-z0-9_]{1,32}")
-_MAX_DIAG_LEN = 64
-
 
 def own_part(scenario: Scenario, robot: str) -> Scenario:
     """The scenario with only ``robot`` in it: the agent must not know the other robots, only
@@ -152,12 +147,13 @@ def load_class(spec: str, robot: str, field: str) -> type:
     return cls
 
 
-def construct(cls: type, scenario: Scenario, robot: str, field: str, spec: str):
-    """``cls(scenario, robot, options)`` on the agent's own part of the scenario."""
+def construct(cls: type, scenario: Scenario, robot: str, field: str, spec: str, **extra: Any):
+    """``cls(scenario, robot, options)`` on the agent's own part of the scenario (``extra``:
+    keywords of a built-in, such as the paper's velocity source)."""
     mine = own_part(scenario, robot)
     options = dict(scenario.robot(robot).controller_options)
     try:
-        return cls(mine, robot, options)
+        return cls(mine, robot, options, **extra)
     except Exception as error:
         raise _Refusal(field, spec, robot)(
             f"{cls.__name__}(scenario, robot, options) raised {_first_line(error)}{_where(error, None)}",
@@ -175,24 +171,6 @@ def _torque(value: Any, n: int, what: str, refuse: _Refusal) -> np.ndarray:
     if not np.isfinite(tau).all():
         raise refuse(f"{what} returned {tau.tolist()}", "return finite torques")
     return tau
-
-
-def check_diagnostics(values: Any, n_max: int = MAX_DIAGNOSTICS) -> dict[str, np.ndarray]:
-    """diagnostics()'s dict as float64 arrays (a float: one entry); ValueError if it breaks the
-    contract of :mod:`agents.controller_api`."""
-    if not isinstance(values, Mapping):
-        raise ValueError(f"returned a {type(values).__name__}, not a dict")
-    if len(values) > n_max:
-        raise ValueError(f"returned {len(values)} names, more than {n_max}")
-    out = {}
-    for name, v in values.items():
-        if not (isinstance(name, str) and _DIAG_NAME.fullmatch(name)):
-            raise ValueError(f"name {name!r} is not 1-32 characters of [A-Za-z0-9_]")
-        a = np.atleast_1d(np.asarray(v, dtype=float))
-        if a.ndim != 1 or not 1 <= a.size <= _MAX_DIAG_LEN:
-            raise ValueError(f"{name!r} has shape {np.shape(v)}, not a float or up to {_MAX_DIAG_LEN} floats")
-        out[name] = a
-    return out
 
 
 def first_step(controller: Any, scenario: Scenario, robot: str, field: str, spec: str) -> None:
@@ -218,7 +196,7 @@ def first_step(controller: Any, scenario: Scenario, robot: str, field: str, spec
         try:
             got = getattr(controller, method)()
             if method == "diagnostics":
-                check_diagnostics(got)
+                DiagMsg.from_named(0, 0.0, got, 0.0)  # what the message refuses, refused now
             elif not (isinstance(got, tuple) and len(got) == 2) or any(
                 v is not None and np.shape(v) != (len(q0),) for v in got
             ):

@@ -3,51 +3,110 @@
 This is the part of an agent that both transports run: in process, the plant loop calls
 :meth:`AgentNode.on_state` directly; over Zenoh, the agent process calls it from its subscriber.
 So the numbers cannot depend on the transport.
+
+The node runs the robot's controller (``robots[i].controller``, :mod:`agents.controller_api`),
+the paper's :class:`agents.paper_controller.PaperController` unless the scenario names another,
+and uses of it what the class has: ``periods``, sensor readings, ``recorded()``,
+``diagnostics()``, ``prepare()`` and, in real time, ``feedforward()``.
 """
 
 from __future__ import annotations
 
+import inspect
 import time
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from agents.controller import ControllerObserver, initial_joint_positions
-from agents.feedforward import Horizon, feedforward_table
+from agents.controller import initial_joint_positions
+from agents.controller_api import step_keywords
+from agents.controller_loader import construct, field_of, load_class
+from agents.feedforward import Horizon
+from agents.paper_controller import PaperController
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
+from coop import models
+from coop.errors import ConfigError
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
 
 
 class AgentNode:
-    """Robot ``robot_name``'s controller-observer behind the bus messages."""
+    """Robot ``robot_name``'s controller behind the bus messages.
+
+    ``scenario`` is the whole scenario (for the field ``robots[i].controller`` of an error);
+    the controller is constructed on its own part only (:func:`agents.controller_loader.own_part`).
+    """
 
     def __init__(
         self, scenario: Scenario, robot_name: str, velocity: str | None = None, horizon: bool = False
     ):
-        """``horizon``: send with each torque the feedforward's change over the next periods
-        (:mod:`agents.feedforward`), for a plant that runs on the wall clock."""
+        """``velocity``: the paper's velocity source, if not the scenario's (in process:
+        ``oracle``). ``horizon``: send with each torque the feedforward's change over the next
+        periods (:mod:`agents.feedforward`), for a plant that runs on the wall clock."""
         self.name = robot_name
-        self.controller = ControllerObserver(scenario, robot_name, velocity)
-        self.n = self.controller.model.n
+        spec = scenario.robot(robot_name).controller
+        field = field_of(scenario, robot_name)
+        cls = load_class(spec, robot_name, field)
+        # The paper's velocity source may be the caller's (in process: the oracle, which only
+        # it can feed); other controllers read the scenario as they like.
+        extra = {"velocity": velocity} if cls is PaperController and velocity is not None else {}
+        c = self.controller = construct(cls, scenario, robot_name, field, spec, **extra)
+        self.n = models.joint_count(scenario.robot(robot_name).model)
+        self.period_s = float(scenario.control_period_s)
+        self._step = c.step
+        self._periods, sensor_kws = step_keywords(cls)
+        self._sensors = tuple(zip(getattr(cls, "sensors", ()) or (), sensor_kws))
+        self._truth = "qdot_true_rad_s" in inspect.signature(cls.step).parameters
+        self._recorded, self._diagnostics, self._prepare = (
+            m if callable(m := getattr(c, name, None)) else None for name in ("recorded", "diagnostics", "prepare")
+        )
         self.last_seq: int | None = None
-        self.horizon = Horizon(feedforward_table(self.controller)) if horizon else None
+        self.horizon = None
+        if horizon and callable(getattr(c, "feedforward", None)):
+            table = np.asarray(c.feedforward(), dtype=float)
+            if table.shape != (scenario.n_steps + 1, self.n):
+                raise ConfigError(
+                    field,
+                    spec,
+                    f"robot {robot_name}: {cls.__name__}.feedforward() returned shape {table.shape}; "
+                    f"return ({scenario.n_steps + 1}, {self.n}), the torque at every t_k = k T",
+                )
+            self.horizon = Horizon(table)
         self._horizon_seq: int | None = None  # seq of the last torque that carried one
 
     def on_state(
-        self, msg: StateMsg, qdot_true: np.ndarray | None = None, diag: bool = True, defer: bool = False
+        self,
+        msg: StateMsg,
+        qdot_true: np.ndarray | None = None,
+        diag: bool = True,
+        defer: bool = False,
+        readings: Mapping[str, np.ndarray] | None = None,
     ) -> tuple[TorqueMsg, DiagMsg | None]:
-        """One control period from a (validated) state message; ``qdot_true`` only for oracle.
+        """One control period from a (validated) state message; ``qdot_true`` only for the
+        paper's oracle, ``readings`` the sensor readings the controller asked for (by name).
 
-        The TorqueMsg carries qdot_hat and q_d, what the plant records of the agent; the full
+        The TorqueMsg carries what the plant records of the agent (``recorded()``); the
         DiagMsg is built only if ``diag`` (the dashboard takes one every few steps).
-        ``defer``: leave the observer's update to :meth:`prepare`, after the torque is sent.
+        ``defer``: unused, kept for callers (a controller's ``prepare`` is :meth:`prepare`).
         """
         start = time.perf_counter()
         periods = 1 if self.last_seq is None else max(1, msg.seq - self.last_seq)
         self.last_seq = msg.seq
-        out = self.controller.step(msg.sim_time_s, msg.q, qdot_true, periods, defer_update=defer)
+        if qdot_true is not None and self._truth:
+            tau = self._step(msg.sim_time_s, msg.q, periods=periods, qdot_true_rad_s=qdot_true)
+        elif self._sensors:
+            tau = self._step(msg.sim_time_s, msg.q, **self._sensor_kwargs(msg, readings, periods))
+        elif self._periods:
+            tau = self._step(msg.sim_time_s, msg.q, periods=periods)
+        else:
+            tau = self._step(msg.sim_time_s, msg.q)
+        if type(tau) is not np.ndarray or tau.dtype != np.float64:
+            tau = np.asarray(tau, dtype=np.float64)
+        if tau.shape != (self.n,):
+            raise ValueError(f"step {msg.seq}: the controller returned shape {tau.shape}, not ({self.n},)")
+        qdot_hat, q_d = self._recorded() if self._recorded is not None else (None, None)
         compute_s = time.perf_counter() - start
         # Our own arrays, fresh from the step: no need for __post_init__'s normalisation.
         ahead, stride = None, 0
@@ -56,28 +115,24 @@ class AgentNode:
             # Once a stride: the plant keeps the newest horizon, and the one of 9 steps ago
             # still reaches past its silence bound (agents.feedforward).
             ahead, stride, self._horizon_seq = h.ahead(msg.seq), h.stride, msg.seq
-        torque = TorqueMsg._trusted(msg.seq, out.tau, compute_s, out.qdot_hat, out.q_d, ahead, stride)
-        if not diag:
+        torque = TorqueMsg._trusted(msg.seq, tau, compute_s, qdot_hat, q_d, ahead, stride)
+        if not diag or self._diagnostics is None:
             return torque, None
-        return torque, DiagMsg(
-            seq=msg.seq,
-            sim_time_s=msg.sim_time_s,
-            q_hat=out.q_hat,
-            qdot_hat=out.qdot_hat,
-            z=out.z,
-            s=out.s_hat,
-            r=out.r_hat,
-            q_d=out.q_d,
-            lambda_d=out.lambda_d,
-            compute_s=compute_s,
-        )
+        return torque, DiagMsg.from_named(msg.seq, msg.sim_time_s, self._diagnostics(), compute_s)
+
+    def _sensor_kwargs(self, msg: StateMsg, readings, periods: int) -> dict:
+        kwargs: dict = {"periods": periods} if self._periods else {}
+        for name, kw in self._sensors:
+            if readings is None or name not in readings:
+                raise ValueError(f"step {msg.seq}: no {name} reading of robot {self.name} came with the state")
+            kwargs[kw] = readings[name]
+        return kwargs
 
     def prepare(self, seq: int) -> None:
-        """Precompute what step ``seq`` needs that depends on time alone (its desired
-        trajectory, and the observer's update of the step just answered), off the path from
-        state to torque."""
-        self.controller.complete()
-        self.controller.prepare(seq * self.controller.period_s)
+        """Let the controller do, off the path from state to torque, what step ``seq`` needs of
+        time alone (the paper: its observer's update, and the next step's desired trajectory)."""
+        if self._prepare is not None:
+            self._prepare(seq * self.period_s)
 
 
 def initial_poses(scenario: Scenario) -> dict[str, np.ndarray]:

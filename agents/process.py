@@ -1,10 +1,12 @@
-"""The agent process (``coop agent --robot NAME``): one robot's controller-observer over Zenoh.
+"""The agent process (``coop agent --robot NAME``): one robot's controller over Zenoh.
 
 :func:`main` is its entry point: it takes :class:`coop.options.AgentOptions` and parses no
 flag (the ``coop`` command does, :mod:`coop.cli`).
 
-It knows only its own robot: it builds its AgentNode from a copy of the scenario that holds
-only that robot, subscribes to that robot's state key and nothing else of any robot, and
+It knows only its own robot: its AgentNode constructs the robot's controller
+(``robots[i].controller``, :mod:`agents.controller_api`) on a copy of the scenario that holds
+only that robot (:func:`own_part`), after the start-up check of that choice
+(:mod:`agents.controller_loader`, before any session is opened); it subscribes to that robot's state key and nothing else of any robot, and
 publishes that robot's torque and diagnostics. The other subscriptions are run-wide
 control keys: the end message and the plant's liveliness token.
 
@@ -30,7 +32,6 @@ plant does not appear within ``--startup-timeout``; 130 on Ctrl-C.
 
 from __future__ import annotations
 
-import dataclasses
 import gc
 import os
 import sys
@@ -40,6 +41,8 @@ from typing import TYPE_CHECKING
 
 import zenoh
 
+from agents import controller_loader
+from agents.controller_loader import own_part as own_part  # re-exported: its old home
 from agents.node import AgentNode
 from bus_schema import BusSchemaError, EndMsg, RejectCounter, SequenceGuard, StateMsg, keys, topology
 from coop.options import AgentOptions
@@ -68,12 +71,6 @@ def agent_keys(run: str, robot: str) -> dict[str, list[str]]:
         "control": [key for by_robot in subs.values() for r, key in by_robot.items() if r is None],
         "liveliness": bus.keys_of("watches"),
     }
-
-
-def own_part(scenario: Scenario, robot: str) -> Scenario:
-    """The scenario with only ``robot`` in it: the agent must not know the other robots, only
-    how many fingers hold the object (l, for its share of the weight)."""
-    return dataclasses.replace(scenario, robots=(scenario.robot(robot),), fingers=scenario.finger_count)
 
 
 class AgentProcess(RunMember):
@@ -105,7 +102,8 @@ class AgentProcess(RunMember):
         super().__init__(run)
         self.robot = robot
         # Real time: the plant may have to go on without us for a while (agents.feedforward).
-        self.node = AgentNode(own_part(scenario, robot), robot, horizon=latest_only)
+        # The node hands the controller its own part of the scenario only (own_part).
+        self.node = AgentNode(scenario, robot, horizon=latest_only)
         self.n = self.node.n
         self.keys = agent_keys(run, robot)
         self.rejects = RejectCounter()
@@ -228,6 +226,7 @@ def main(options: AgentOptions) -> int:
     sigterm_as_interrupt()
     scenario = load_with_overrides(options.scenario)
     net = options.validate(scenario)  # every refusal before any session is opened
+    controller_loader.check(scenario, options.robot)
     run, robot = options.run, options.robot
     cpu_latency.hold(options.cpu_dma_latency, f"agent {robot}")
     # Before the session: its threads inherit the scheduling.

@@ -7,8 +7,9 @@ them.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Collection
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -21,47 +22,86 @@ from .keys import BadNameError, check_name
 _DIAG_ARRAYS = (
     ("q_hat", "q_h"), ("qdot_hat", "qdot_h"), ("z", "z"), ("s", "s"), ("r", "r"), ("q_d", "q_d")
 )  # fmt: skip
+#: The named values of a DiagMsg that have an entry of their own (the paper's), wire names.
+DIAG_FIELDS = {**dict(_DIAG_ARRAYS), "lambda_d": "lam_d"}
+#: A named diagnostic: 1 to 32 of [A-Za-z0-9_]; at most MAX_NAMED of them in one DiagMsg,
+#: each 1 to MAX_NAMED_LEN float64 values.
+DIAG_NAME = re.compile(r"[A-Za-z0-9_]{1,32}")
+MAX_NAMED = 16
+MAX_NAMED_LEN = 64
 
 
 @dataclass(frozen=True, eq=False, slots=True)
 class DiagMsg(Message):
-    """Observer and controller internals, agent -> dashboard, on ``keys.diag(run, robot)``.
+    """A controller's internals, agent -> dashboard, on ``keys.diag(run, robot)``.
+
+    Every value is optional: a controller sends what it has (agents.controller_api,
+    ``diagnostics()``). The paper's controller-observer sends the first seven, each in an entry
+    of its own; any other controller's values travel by name in ``named``.
 
     Attributes:
         seq: control step index k of the StateMsg it was computed from (>= 0).
         sim_time_s: simulation time of that StateMsg [s].
-        q_hat: observer estimate of the joint positions, float64[n] [rad].
-        qdot_hat: observer estimate of the joint velocities, float64[n] [rad/s].
-        z: observation error z = q - q_hat, float64[n] [rad].
-        s: the agent's estimate of s = qdot - qdot_r (6), float64[n] [rad/s].
-        r: the agent's estimate of r = qdot - qdot_o = zdot + Lambda z (9), float64[n] [rad/s].
-        q_d: desired joint positions, float64[n] [rad].
+        q_hat: observer estimate of the joint positions, float64[n] [rad], or None.
+        qdot_hat: observer estimate of the joint velocities, float64[n] [rad/s], or None.
+        z: observation error z = q - q_hat, float64[n] [rad], or None.
+        s: the agent's estimate of s = qdot - qdot_r (6), float64[n] [rad/s], or None.
+        r: the agent's estimate of r = qdot - qdot_o = zdot + Lambda z (9), float64[n] [rad/s],
+            or None.
+        q_d: desired joint positions, float64[n] [rad], or None.
         lambda_d: desired contact forces, float64[m], m >= 0 [N], in the convention
-            (frame and ordering) of the controller that computes them.
+            (frame and ordering) of the controller that computes them, or None.
         compute_s: wall-clock time the agent spent on this step [s].
+        named: any other named values, name -> float64[1 .. MAX_NAMED_LEN] (units: the
+            controller's, in its names); at most MAX_NAMED names matching DIAG_NAME.
 
     Wire map: ``{"v": 1, "k": seq, "t": sim_time_s, "q_h": bin<f8[n]>,
     "qdot_h": bin<f8[n]>, "z": bin<f8[n]>, "s": bin<f8[n]>, "r": bin<f8[n]>,
-    "q_d": bin<f8[n]>, "lam_d": bin<f8[m]>, "c": compute_s}``.
+    "q_d": bin<f8[n]>, "lam_d": bin<f8[m]>, "c": compute_s}``, each array entry only when
+    given (the joint arrays present all of one length n), plus ``"x": {name: bin<f8[k]>}`` when
+    ``named`` is not empty (so the paper's map is the one of older builds, byte for byte).
     """
 
     seq: int
     sim_time_s: float
-    q_hat: np.ndarray
-    qdot_hat: np.ndarray
-    z: np.ndarray
-    s: np.ndarray
-    r: np.ndarray
-    q_d: np.ndarray
-    lambda_d: np.ndarray
+    q_hat: np.ndarray | None
+    qdot_hat: np.ndarray | None
+    z: np.ndarray | None
+    s: np.ndarray | None
+    r: np.ndarray | None
+    q_d: np.ndarray | None
+    lambda_d: np.ndarray | None
     compute_s: float
+    named: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self._seq()
         self._float("sim_time_s")
-        self._same_n(tuple(name for name, _ in _DIAG_ARRAYS))
-        self._vec("lambda_d")
+        given = tuple(name for name, _ in _DIAG_ARRAYS if getattr(self, name) is not None)
+        if given:
+            self._same_n(given)
+        if self.lambda_d is not None:
+            self._vec("lambda_d")
         self._float("compute_s")
+        named = {}
+        if len(self.named) > MAX_NAMED:
+            raise ValueError(f"DiagMsg.named has {len(self.named)} names, more than {MAX_NAMED}")
+        for name, v in self.named.items():
+            a = np.atleast_1d(np.asarray(v, dtype=np.float64))
+            if not (isinstance(name, str) and DIAG_NAME.fullmatch(name)) or name in DIAG_FIELDS:
+                raise ValueError(f"DiagMsg.named: {name!r} is not a name of [A-Za-z0-9_]{{1,32}} of its own")
+            if a.ndim != 1 or not 1 <= a.size <= MAX_NAMED_LEN:
+                raise ValueError(f"DiagMsg.named[{name!r}] must have 1 to {MAX_NAMED_LEN} values, got {a.shape}")
+            named[name] = a
+        object.__setattr__(self, "named", named)
+
+    @classmethod
+    def from_named(cls, seq: int, sim_time_s: float, values: dict, compute_s: float) -> DiagMsg:
+        """The DiagMsg of a controller's ``diagnostics()``: the names of :data:`DIAG_FIELDS`
+        go to their own entries, the others to ``named``."""
+        rest = {k: v for k, v in values.items() if k not in DIAG_FIELDS}
+        own = (None if (v := values.get(k)) is None else np.atleast_1d(v) for k in DIAG_FIELDS)
+        return cls(seq, sim_time_s, *own, compute_s, rest)
 
     def encode(self) -> bytes:
         """Payload bytes of this message."""
@@ -69,17 +109,20 @@ class DiagMsg(Message):
 
     def _encode(self, arrays: ArrayFormat) -> bytes:
         pack = arrays.pack
-        return pack_map({
-            "v": SCHEMA_VERSION, "k": self.seq, "t": self.sim_time_s,
-            "q_h": pack(self.q_hat), "qdot_h": pack(self.qdot_hat), "z": pack(self.z),
-            "s": pack(self.s), "r": pack(self.r), "q_d": pack(self.q_d),
-            "lam_d": pack(self.lambda_d), "c": self.compute_s,
-        })  # fmt: skip
+        m: dict = {"v": SCHEMA_VERSION, "k": self.seq, "t": self.sim_time_s}
+        for name, wire in DIAG_FIELDS.items():
+            v = getattr(self, name)
+            if v is not None:
+                m[wire] = pack(v)
+        m["c"] = self.compute_s
+        if self.named:
+            m["x"] = {name: pack(v) for name, v in self.named.items()}
+        return pack_map(m)
 
     @classmethod
     def decode(cls, payload: bytes, *, key: str, n: int | None = None, m: int | None = None) -> DiagMsg:
         """Validate and decode; as :meth:`StateMsg.decode`, plus ``m``, the expected
-        length of ``lambda_d`` (None: any). With ``n=None`` the six joint arrays must
+        length of ``lambda_d`` (None: any). With ``n=None`` the joint arrays present must
         still agree in length."""
         return cls._decode(payload, key, n, WIRE_ARRAYS, m)
 
@@ -90,11 +133,33 @@ class DiagMsg(Message):
         d = unpack_map(payload, key, SCHEMA_VERSION)
         read = arrays.read
         seq, t = read_seq(d, key), read_float(d, key, "t", "sim_time_s")
-        q_hat = read(d, key, "q_h", "q_hat", n)
-        n = len(q_hat)  # the first array fixes n for the others
-        joint = [read(d, key, wire, name, n) for name, wire in _DIAG_ARRAYS[1:]]
-        lam = read(d, key, "lam_d", "lambda_d", m)
-        return cls._trusted(seq, t, q_hat, *joint, lam, read_float(d, key, "c", "compute_s"))
+        joint = []
+        for name, wire in _DIAG_ARRAYS:
+            a = read(d, key, wire, name, n) if wire in d else None
+            if a is not None:
+                n = len(a)  # the first array fixes n for the others
+            joint.append(a)
+        lam = read(d, key, "lam_d", "lambda_d", m) if "lam_d" in d else None
+        named = _read_named(d, key, arrays) if "x" in d else {}
+        return cls._trusted(seq, t, *joint, lam, read_float(d, key, "c", "compute_s"), named)
+
+
+def _read_named(d: dict, key: str, arrays: ArrayFormat) -> dict[str, np.ndarray]:
+    """The ``"x"`` map of a DiagMsg: names and arrays, checked as the message's own entries."""
+    x = read_map(d, key, "x", "named")
+    if len(x) > MAX_NAMED:
+        raise BusSchemaError(key, "shape", f"'x' (named) has {len(x)} names, more than {MAX_NAMED}")
+    out = {}
+    for name in x:
+        if type(name) is not str or not DIAG_NAME.fullmatch(name) or name in DIAG_FIELDS:
+            raise BusSchemaError(key, "bad_type", f"'x' (named) has the invalid name {name!r}")
+        a = arrays.read(x, key, name, f"named[{name!r}]", None)
+        if not 1 <= len(a) <= MAX_NAMED_LEN:
+            raise BusSchemaError(
+                key, "shape", f"'x' (named) {name!r} has {len(a)} values, expected 1 .. {MAX_NAMED_LEN}"
+            )
+        out[name] = a
+    return out
 
 
 @dataclass(frozen=True, eq=False, slots=True)

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from agents.controller_loader import check_all
 from agents.node import AgentNode, initial_poses
 from bus_schema import keys
 from coop.errors import SimulationError
@@ -34,7 +35,7 @@ if TYPE_CHECKING:
 
 
 class InprocExchange:
-    """Hands each StateMsg to its robot's AgentNode and returns its replies."""
+    """Hands each StateMsg to its robot's AgentNode (its controller) and returns its replies."""
 
     def __init__(self, scenario: Scenario, velocity: str | None = None, run: str = "inproc"):
         self.run = run
@@ -68,6 +69,7 @@ class InprocExchange:
 def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: float | None = None) -> dict:
     """The scenario with plant and agents in this process; returns metrics.json's dict."""
     steps = stop_steps(scenario, stop_after_s)
+    check_all(scenario)  # every robot's controller, before anything runs (agents.controller_loader)
     start = time.perf_counter()
     loop = PlantLoop(scenario, initial_poses(scenario))
     exchange = InprocExchange(scenario)

@@ -134,11 +134,24 @@ def _raise_terminated(signum, frame) -> None:
     raise _Terminated
 
 
+def check_controllers(scenario: Scenario) -> None:
+    """The start-up check of every robot's controller (:mod:`agents.controller_loader`), here,
+    before any process starts, so that a wrong choice fails at once (exit 2). A built-in's name
+    is all there is to check; for those, Pinocchio stays out of the launcher."""
+    from agents.builtin_controllers import BUILT_IN
+
+    if any(r.controller not in BUILT_IN for r in scenario.robots):
+        from agents.controller_loader import check_all  # heavy: the controllers' own imports
+
+        check_all(scenario)
+
+
 def run_distributed(scenario: Scenario, out: Path, options: RunOptions) -> int:
     """Run ``scenario`` as separate processes over Zenoh; returns the exit status.
 
     ``options`` were validated against ``scenario`` (:meth:`RunOptions.validate`).
     """
+    check_controllers(scenario)
     net = options.net.faults(options.mode)
     out = Path(out).resolve()
     rundir.write_scenario(out, scenario)

@@ -11,7 +11,16 @@ from dataclasses import fields, is_dataclass
 from typing import Any, get_type_hints
 
 from coop.errors import ConfigError
-from coop.scenario.spec import KNOWN_MODELS, OBJECT_SHAPES, VELOCITY_VARIANTS, JointVec, Range, Vec3
+from coop.scenario import controller_choice
+from coop.scenario.spec import (
+    KNOWN_MODELS,
+    OBJECT_SHAPES,
+    VELOCITY_VARIANTS,
+    ControllerOptions,
+    JointVec,
+    Range,
+    Vec3,
+)
 
 #: Field name -> (lower bound, strict): a number below (or at, if strict) it is rejected.
 LOWER = {
@@ -81,6 +90,12 @@ def value(t: Any, key: str, v: Any, field: str) -> Any:
         raise ConfigError(field, v, f"write an integer >= {lo or 0} (no decimal point)")
     if t is str and (not isinstance(v, str) or not v):
         raise ConfigError(field, v, "write a non-empty string")
+    if t is str and key == "controller":
+        return controller_choice.check_spec(v, field)
+    if t == ControllerOptions:  # free-form: what it means is the controller's business
+        if not isinstance(v, dict):
+            raise ConfigError(field, v, "write a TOML table of the controller's options")
+        return dict(v)
     if t is str and key in CHOICES and v not in CHOICES[key]:
         raise ConfigError(field, v, f"use one of {', '.join(CHOICES[key])}")
     if t is float:

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from coop.errors import ConfigError
+from coop.scenario.controller_choice import with_absolute_paths
 from coop.scenario.io import scenario_from_dict, with_overrides
 from coop.scenario.spec import Scenario
 from coop.scenarios import available, resolve_scenario_path
@@ -33,11 +34,14 @@ def load_scenario(path: str | Path, _seen: tuple[Path, ...] = ()) -> Scenario:
         "object.mass_kg" = 2.0
         "robots[0].gains.beta" = 5.0
 
-    The result is the base with those values changed, checked like any scenario.
+    The result is the base with those values changed, checked like any scenario. A robot's
+    controller file (``robots[i].controller = "file.py:Class"``) is relative to the folder of
+    the file that writes it, and absolute once loaded (:mod:`coop.scenario.controller_choice`).
     """
     d = _read_toml(path)
+    folder = Path(path).resolve().parent
     if "base" not in d:
-        return scenario_from_dict(d)
+        return with_absolute_paths(scenario_from_dict(d), folder)
     extra = sorted(set(d) - set(_DERIVED))
     if extra:
         raise ConfigError(
@@ -56,8 +60,9 @@ def load_scenario(path: str | Path, _seen: tuple[Path, ...] = ()) -> Scenario:
     changes = d.get("changes", {})
     if not isinstance(changes, dict):
         raise ConfigError("changes", changes, 'write [changes] as a table of "FIELD" = VALUE')
-    base = load_scenario(_base_path(d["base"], here), (*_seen, here))
-    return with_overrides(base, **{**changes, **({"name": d["name"]} if "name" in d else {})})
+    base = load_scenario(_base_path(d["base"], here), (*_seen, here))  # its own paths: absolute
+    derived = with_overrides(base, **{**changes, **({"name": d["name"]} if "name" in d else {})})
+    return with_absolute_paths(derived, folder)  # what is still relative came from [changes]
 
 
 def _base_path(base: Any, including: Path) -> Path:

@@ -24,6 +24,7 @@ from coop.scenario.spec import (
     OBJECT_SHAPES,
     TANGENTIAL_FORCES,
     ForceSegment,
+    DEFAULT_CONTROLLER,
     ModelError,
     ObjectSpec,
     PathSpec,
@@ -181,11 +182,16 @@ def _contacts(robots: tuple[RobotSpec, ...], obj: ObjectSpec) -> None:
             )
 
 
+#: Optional keys of a robot and their values if absent (model_error: each of its keys).
+_ROBOT_DEFAULTS: dict[str, Any] = {"controller": DEFAULT_CONTROLLER, "controller_options": {}}
+
+
 def _robots(v: Any) -> tuple[RobotSpec, ...]:
     out: list[RobotSpec] = []
     for i, r in enumerate(checks.array(v, "robots")):
         if isinstance(r, dict):  # [robots.model_error] and each of its keys are optional
             r = {
+                **_ROBOT_DEFAULTS,
                 **r,
                 "model_error": {**_plain(ModelError()), **r.get("model_error", {})}
                 if isinstance(r.get("model_error", {}), dict)
@@ -253,6 +259,8 @@ def scenario_from_dict(d: dict) -> Scenario:
 def _plain(x: Any) -> Any:
     if is_dataclass(x):
         return {f.name: _plain(getattr(x, f.name)) for f in fields(x)}
+    if isinstance(x, dict):  # controller_options: a copy, as with_overrides writes into it
+        return {k: _plain(v) for k, v in x.items()}
     return [_plain(v) for v in x] if isinstance(x, (tuple, list)) else x
 
 
@@ -271,6 +279,9 @@ def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
         for r in d["robots"]:
             if r["model_error"] == _plain(ModelError()):
                 del r["model_error"]
+            for key, default in _ROBOT_DEFAULTS.items():
+                if r[key] == default:
+                    del r[key]
         if d["robustness"] == _plain(Robustness()):
             del d["robustness"]
         for key, default in _PATH_DEFAULTS.items():

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass
+from pathlib import Path
 
 from coop.errors import ConfigError
+from coop.scenario.controller_choice import with_absolute_paths
 from coop.scenario.files import load_scenario
 from coop.scenario.io import with_overrides
 from coop.scenario.spec import Scenario
@@ -56,7 +58,8 @@ class ScenarioOptions:
 
 
 def load_with_overrides(options: ScenarioOptions) -> Scenario:
-    """The scenario named by ``options.scenario``, with the command line's overrides applied."""
+    """The scenario named by ``options.scenario``, with the command line's overrides applied
+    (a relative controller file of ``--set`` is relative to the current directory)."""
     scenario = load_scenario(resolve_scenario_path(options.scenario))
     changes = dict(parse_set(item) for item in options.set)
     changes.update(
@@ -69,7 +72,10 @@ def load_with_overrides(options: ScenarioOptions) -> Scenario:
     if options.control_period is not None and options.physics_substeps is None:
         # A new control period keeps the physics timestep: the contact model is tuned for it.
         changes["physics_substeps"] = max(1, round(options.control_period / scenario.physics_timestep_s))
-    return with_overrides(scenario, **changes) if changes else scenario
+    if not changes:
+        return scenario
+    # a controller file given on the command line is relative to where the command runs
+    return with_absolute_paths(with_overrides(scenario, **changes), Path.cwd())
 
 
 def parse_set(item: str) -> tuple[str, object]:

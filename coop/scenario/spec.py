@@ -16,7 +16,8 @@ on these frozen dataclasses too but skips every check, so do not use it for user
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -39,6 +40,10 @@ Vec3 = tuple[float, float, float]
 JointVec = tuple[float, ...]
 #: A closed interval [low, high], low <= high, in the field's unit.
 Range = tuple[float, float]
+#: ``robots[i].controller_options``: a TOML table, handed as a dict to the controller's constructor.
+ControllerOptions = dict[str, Any]
+#: ``robots[i].controller`` of a robot whose file names none: the paper's controller-observer.
+DEFAULT_CONTROLLER = "paper"
 
 
 @dataclass(frozen=True)
@@ -165,6 +170,12 @@ class RobotSpec:
     )
     gains: Gains
     model_error: ModelError = ModelError()  # the agent's model error; optional, default exact
+    # Optional: the robot's controller (agents.controller_api), a built-in name ("paper", the
+    # default), "package.module:Class" or "path/to/file.py:Class" (relative to the scenario
+    # file's folder when read, absolute once loaded: coop.scenario.controller_choice).
+    controller: str = DEFAULT_CONTROLLER
+    # Optional: the table handed to that controller's constructor (empty if absent).
+    controller_options: ControllerOptions = field(default_factory=dict)
 
     @property
     def R_world_base(self) -> np.ndarray:
