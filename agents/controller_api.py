@@ -137,7 +137,7 @@ def step_keywords(cls: type) -> tuple[bool, tuple[str, ...]]:
     import inspect
 
     try:
-        params = inspect.signature(cls.step).parameters
+        params = inspect.signature(cls.step).parameters  # type: ignore[attr-defined]  # checked by the loader
     except (TypeError, ValueError):  # a builtin or a C callable: no signature to read
         params = {}  # type: ignore[assignment]
     takes_periods = "periods" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())

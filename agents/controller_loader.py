@@ -33,6 +33,7 @@ from coop.errors import ConfigError
 if TYPE_CHECKING:
     from coop.scenario import Scenario
 
+
 def own_part(scenario: Scenario, robot: str) -> Scenario:
     """The scenario with only ``robot`` in it: the agent must not know the other robots, only
     how many fingers hold the object (l, for its share of the weight)."""
@@ -103,7 +104,9 @@ def _import_module(dotted: str, refuse: _Refusal):
                 f"there is no module {dotted!r} in this Python ({_first_line(error)})",
                 "install it, add its folder to PYTHONPATH, or give a file as 'path/to/file.py:Class'",
             ) from None
-        raise refuse(f"importing {dotted} failed: {_first_line(error)}{_where(error, None)}", "fix that module")
+        raise refuse(
+            f"importing {dotted} failed: {_first_line(error)}{_where(error, None)}", "fix that module"
+        ) from None
     except Exception as error:
         file = getattr(sys.modules.get(dotted), "__file__", None)
         raise refuse(

@@ -58,9 +58,10 @@ class AgentNode:
         self._step = c.step
         self._periods, sensor_kws = step_keywords(cls)
         self._sensors = tuple(zip(getattr(cls, "sensors", ()) or (), sensor_kws))
-        self._truth = "qdot_true_rad_s" in inspect.signature(cls.step).parameters
+        self._truth = "qdot_true_rad_s" in inspect.signature(c.step).parameters
         self._recorded, self._diagnostics, self._prepare = (
-            m if callable(m := getattr(c, name, None)) else None for name in ("recorded", "diagnostics", "prepare")
+            m if callable(m := getattr(c, name, None)) else None
+            for name in ("recorded", "diagnostics", "prepare")
         )
         self.last_seq: int | None = None
         self.horizon = None
@@ -124,7 +125,7 @@ class AgentNode:
         kwargs: dict = {"periods": periods} if self._periods else {}
         for name, kw in self._sensors:
             if readings is None or name not in readings:
-                raise ValueError(f"step {msg.seq}: no {name} reading of robot {self.name} came with the state")
+                raise ValueError(f"step {msg.seq}: no {name} reading of {self.name} came with the state")
             kwargs[kw] = readings[name]
         return kwargs
 

@@ -6,9 +6,10 @@ flag (the ``coop`` command does, :mod:`coop.cli`).
 It knows only its own robot: its AgentNode constructs the robot's controller
 (``robots[i].controller``, :mod:`agents.controller_api`) on a copy of the scenario that holds
 only that robot (:func:`own_part`), after the start-up check of that choice
-(:mod:`agents.controller_loader`, before any session is opened); it subscribes to that robot's state key and nothing else of any robot, and
-publishes that robot's torque and diagnostics. The other subscriptions are run-wide
-control keys: the end message and the plant's liveliness token.
+(:mod:`agents.controller_loader`, before any session is opened); it subscribes to that robot's
+state key and nothing else of any robot, and publishes that robot's torque and diagnostics.
+The other subscriptions are run-wide control keys: the end message and the plant's
+liveliness token.
 
 Order of declarations, which start-up relies on: pid queryable, publishers, subscribers,
 then the liveliness token. Zenoh keeps one session's declarations in order on its link, so

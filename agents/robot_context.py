@@ -15,6 +15,7 @@ import numpy as np
 from agents.controller import contact_face, initial_joint_positions
 from agents.desired import JointDesired
 from agents.robot_model import RobotModel
+from agents.timeline import Timeline
 from coop import models
 from coop.scenario.desired_force import DesiredForce
 from coop.scenario.tangential_force import TangentialForce
@@ -33,6 +34,10 @@ def initial_pose(scenario: Scenario, robot: str) -> np.ndarray:
 
 class RobotContext:
     """Robot ``robot`` of ``scenario``: its model, its desired path and force, its contact face.
+
+    Every function of time is tabulated at construction on the control grid t_k = k T (the
+    inverse kinematics of the whole run: about as long as the paper's agent takes to start),
+    and computed at other times.
 
     Attributes:
         name: the robot's name; spec: its :class:`coop.scenario.spec.RobotSpec`.
@@ -72,31 +77,45 @@ class RobotContext:
         self._tangential = TangentialForce(scenario, robot, self.task_path)
         self.q0_rad = initial_pose(scenario, robot)
         self._zero = np.zeros(self.n)
+        # Every grid time t_k = k T tabulated once, as the paper's agent does (agents.time_part):
+        # a step at t_k reads rows; any other time is computed when asked.
+        tl = self._timeline = Timeline(
+            scenario, self.task_path, self._force, self._joints.R_base_world, self._joints.base_pos
+        )
+        t = np.arange(tl.n_steps + 1) * tl.T
+        self._world = self.task_path.sample(t)
+        self._q = self._joints.tabulate(t, tl.x_d, tl.xdot_d, tl.xddot_d)
+        for a in (*self._world, *self._q, tl.x_d, tl.xdot_d, tl.xddot_d):
+            a.flags.writeable = False  # rows are handed out: nobody may change the table
 
     # --- the desired motion and force, functions of time t [s] ---------------------------------
     def desired_tip_world(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d, xdot_d, xddot_d) of the fingertip centre at t [s], world frame [m, m/s, m/s^2]."""
-        return self.task_path(t_s)
+        k = self._timeline.index(t_s)
+        return self.task_path(t_s) if k is None else (self._world[0][k], self._world[1][k], self._world[2][k])
 
     def desired_tip_base(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d, xdot_d, xddot_d) at t [s], base frame [m, m/s, m/s^2]."""
-        return self._joints.to_base(*self.task_path(t_s))
+        return self._timeline.path(t_s)
 
     def desired_joints(self, t_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(q_d, qdot_d, qddot_d) at t [s] [rad, rad/s, rad/s^2]: the inverse kinematics of
-        x_d(t) (:mod:`agents.desired`; Newton's method warm-started at the last call, so
-        calls in time order are cheapest)."""
+        x_d(t) (:mod:`agents.desired`), read off the table at a grid time k T, else solved
+        (Newton's method warm-started at the last call)."""
+        k = self._timeline.index(t_s)
+        if k is not None:
+            return self._q[0][k], self._q[1][k], self._q[2][k]
         d = self._joints(t_s)
         return d.q_d, d.qdot_d, d.qddot_d
 
     def desired_force_N(self, t_s: float) -> float:
         """lambda_d(t) [N]: the desired normal force along the push direction (0 outside the
         scenario's force segments)."""
-        return self._force(t_s)
+        return self._timeline.force(t_s)
 
     def in_contact(self, t_s: float) -> bool:
         """Whether t [s] is in a constrained phase of the scenario (the finger on the object)."""
-        return self.scenario.constrained_at(t_s)
+        return self._timeline.in_contact(t_s)
 
     def desired_tangential_force_world_N(self, t_s: float) -> np.ndarray:
         """f_td(t) [N], (3,), world frame: the scenario's desired tangential force of this

@@ -89,9 +89,9 @@ class DiagMsg(Message):
         for name, v in self.named.items():
             a = np.atleast_1d(np.asarray(v, dtype=np.float64))
             if not (isinstance(name, str) and DIAG_NAME.fullmatch(name)) or name in DIAG_FIELDS:
-                raise ValueError(f"DiagMsg.named: {name!r} is not a name of [A-Za-z0-9_]{{1,32}} of its own")
+                raise ValueError(f"DiagMsg.named: {name!r} is not 1-32 of [A-Za-z0-9_], nor the paper's")
             if a.ndim != 1 or not 1 <= a.size <= MAX_NAMED_LEN:
-                raise ValueError(f"DiagMsg.named[{name!r}] must have 1 to {MAX_NAMED_LEN} values, got {a.shape}")
+                raise ValueError(f"DiagMsg.named[{name!r}]: {a.shape}, not 1 to {MAX_NAMED_LEN} values")
             named[name] = a
         object.__setattr__(self, "named", named)
 
@@ -100,8 +100,8 @@ class DiagMsg(Message):
         """The DiagMsg of a controller's ``diagnostics()``: the names of :data:`DIAG_FIELDS`
         go to their own entries, the others to ``named``."""
         rest = {k: v for k, v in values.items() if k not in DIAG_FIELDS}
-        own = (None if (v := values.get(k)) is None else np.atleast_1d(v) for k in DIAG_FIELDS)
-        return cls(seq, sim_time_s, *own, compute_s, rest)
+        own = [None if (v := values.get(k)) is None else np.atleast_1d(v) for k in DIAG_FIELDS]
+        return cls(seq, sim_time_s, *own, compute_s, rest)  # type: ignore[arg-type, misc, call-arg]  # 7 arrays
 
     def encode(self) -> bytes:
         """Payload bytes of this message."""

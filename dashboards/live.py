@@ -4,7 +4,8 @@ The Zenoh callbacks only append ``(robot or None, payload bytes, arrival time)``
 bounded queue, so they never hold Zenoh's threads, and so never the control loop. A worker
 thread wakes every FLUSH_S (LIVE_FLUSH_S with a live viewer), decodes what came (every
 payload is untrusted: a BusSchemaError is counted and the payload dropped), pairs each
-TruthMsg with the DiagMsg of the same seq from every robot (for the observation error),
+TruthMsg with the DiagMsg of the same seq from every robot (for the observation error and a
+controller's named diagnostics),
 keeps every sample (:attr:`LiveDashboard.kept`: the recording's fallback when no truth.npz
 comes, :mod:`dashboards.truth_file`) and, if there is a live viewer, sends it a thinned
 view: the first sample of every 1 / LIVE_HZ of sim time, in columns, at each flush.
@@ -27,8 +28,6 @@ from __future__ import annotations
 import threading
 import time
 from collections import deque
-
-import numpy as np
 
 from bus_schema import SCHEMA_VERSION, BusSchemaError, DiagMsg, RejectCounter, TruthMsg, keys
 from bus_schema.codec import read_seq, unpack_map
@@ -83,7 +82,7 @@ class LiveDashboard:
         self.rejects = RejectCounter()
         self.counts = {"truth": 0, **{f"{r}.diag": 0 for r in self.robots}}
         self.pending: dict[int, tuple[float, Sample]] = {}  # seq -> (arrival wall time, sample)
-        self.diag: dict[str, dict[int, np.ndarray]] = {r: {} for r in self.robots}
+        self.diag: dict[str, dict[int, DiagMsg]] = {r: {} for r in self.robots}
         # Newest seq decoded per robot: an agent answers in seq order, so once it is past a
         # sample's seq, that sample's DiagMsg will never come (a real-time agent skipped the step).
         self.newest_diag = {r: -1 for r in self.robots}
@@ -138,7 +137,7 @@ class LiveDashboard:
             return
         if robot is not None:
             self.counts[f"{robot}.diag"] += 1
-            self.diag[robot][msg.seq] = msg.qdot_hat  # type: ignore[attr-defined]
+            self.diag[robot][msg.seq] = msg  # type: ignore[assignment]
             self.newest_diag[robot] = max(self.newest_diag[robot], msg.seq)
             return
         self.counts["truth"] += 1
@@ -178,9 +177,12 @@ class LiveDashboard:
         for seq in sorted(self.pending):
             arrived, s = self.pending[seq]
             for r in self.robots:
-                if r not in s.qdot_hat and seq in self.diag[r]:
-                    s.qdot_hat[r] = self.diag[r][seq]
-            missing = [r for r in self.robots if r not in s.qdot_hat]
+                if r not in s.named and seq in self.diag[r]:
+                    diag = self.diag[r][seq]
+                    s.named[r] = diag.named
+                    if diag.qdot_hat is not None:  # the paper's, or a controller's own estimate
+                        s.qdot_hat[r] = diag.qdot_hat
+            missing = [r for r in self.robots if r not in s.named]
             if (
                 missing
                 and not final

@@ -39,9 +39,10 @@ from coop.results.rundir import default_out_dir
 from coop.runtime.liveliness import RunMember, sigterm_as_interrupt
 from coop.runtime.session import open_session
 from coop.scenario.overrides import load_with_overrides
+from coop.scenario.spec import DEFAULT_CONTROLLER
 from dashboards.blueprint import build_blueprint
 from dashboards.live import LiveDashboard
-from dashboards.series import SeriesLogger
+from dashboards.series import SeriesLogger, named_columns
 from dashboards.truth_file import load_columns, wait_for_truth
 from dashboards.viewer import open_file, open_viewer
 
@@ -130,7 +131,8 @@ class Recording:
         from dashboards.scene3d import SceneGeometry
 
         self.scenario, self.out = scenario, out
-        blueprint = build_blueprint(scenario.robot_names)
+        others = [r.name for r in scenario.robots if r.controller != DEFAULT_CONTROLLER]
+        blueprint = build_blueprint(scenario.robot_names, diagnostics=others)
         self.geometry = SceneGeometry(scenario)
         self.n_joints = {r: len(a) for r, a in self.geometry.robot_qpos.items()}
         self.file = open_file(run, out, blueprint)
@@ -162,6 +164,8 @@ class Recording:
                 )
             else:
                 self.file_logger.send_columns(columns)
+                # truth.npz has no controller's named diagnostics: those that came live
+                self.file_logger.send_named(named_columns(kept, self.scenario.robot_names))
                 return "truth"
         self.file_logger.send(kept)
         return "live"

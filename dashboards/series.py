@@ -11,6 +11,11 @@ plant's truth.npz, every step (:mod:`dashboards.truth_file`, the recording). Ent
     errors/<R>/tracking_mm         || tip_pos - tip_pos_desired ||, fingertip centre [mm]
     errors/<R>/velocity            observation error qdot_hat - qdot, one series per joint [rad/s]
                                    (NaN where the DiagMsg of that seq never arrived)
+    diagnostics/<R>/<name>         a controller's named diagnostics (agents.controller_api's
+                                   diagnostics(), the DiagMsg's "named"), one series per entry,
+                                   at the sim times of the DiagMsgs that paired with a truth;
+                                   none for the paper's controller-observer, whose values
+                                   have their own entities
     torques/<R>                    applied joint torques, one series per joint [N m], at the start
                                    of the period they act over: truth.npz's row k at t_k; the
                                    TruthMsg of step k is published before torque k exists, so it
@@ -22,7 +27,7 @@ plant's truth.npz, every step (:mod:`dashboards.truth_file`, the recording). Ent
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -64,7 +69,8 @@ class Sample:
     """What the dashboard knows at one control step k (world frame, SI units).
 
     ``qdot_hat`` maps a robot to its velocity estimate from the DiagMsg of the same seq,
-    or is missing for a robot whose DiagMsg did not arrive.
+    or is missing for a robot whose DiagMsg did not arrive or carries none; ``named`` maps
+    each robot whose DiagMsg arrived to its named diagnostics (name -> float64[k], maybe none).
     """
 
     seq: int
@@ -78,6 +84,21 @@ class Sample:
     object_pos: np.ndarray
     object_quat: np.ndarray
     qdot_hat: dict
+    named: dict = field(default_factory=dict)
+
+
+def named_columns(batch: list[Sample], robots) -> dict:
+    """robot -> name -> (t (K,) [s], values (K, k)): each named diagnostic over the samples
+    that carry it with the length it first came with."""
+    out: dict = {r: {} for r in robots}
+    for s in batch:
+        for r, values in s.named.items():
+            for name, v in values.items():
+                rows = out[r].setdefault(name, ([], [], len(v)))
+                if len(v) == rows[2]:
+                    rows[0].append(s.t)
+                    rows[1].append(v)
+    return {r: {n: (np.array(t), np.array(v)) for n, (t, v, _) in d.items()} for r, d in out.items()}
 
 
 @dataclass
@@ -85,7 +106,8 @@ class Columns:
     """N control steps as arrays, in increasing time (world frame, SI units); per robot R:
     ``q``, ``qdot``, ``qdot_hat`` (NaN where unknown) (N, n) [rad, rad/s]; ``tau`` (M, n) [N m]
     at sim times ``tau_t`` (M,) [s]; ``force_world``, ``tip_pos`` (N, 3) [N, m]. ``t`` (N,) [s],
-    ``phase`` N names, ``object_pos`` (N, 3) [m], ``object_quat`` (N, 4) (w, x, y, z)."""
+    ``phase`` N names, ``object_pos`` (N, 3) [m], ``object_quat`` (N, 4) (w, x, y, z);
+    ``named``: robot -> name -> (t, values), the named diagnostics (:func:`named_columns`)."""
 
     t: np.ndarray
     phase: list
@@ -98,6 +120,7 @@ class Columns:
     tip_pos: dict
     object_pos: np.ndarray
     object_quat: np.ndarray
+    named: dict = field(default_factory=dict)
 
     @classmethod
     def from_samples(cls, batch: list[Sample], robots, control_period_s: float) -> Columns:
@@ -124,6 +147,7 @@ class Columns:
             tip_pos={r: stack("tip_pos", r) for r in robots},
             object_pos=np.array([s.object_pos for s in batch]),
             object_quat=np.array([s.object_quat for s in batch]),
+            named=named_columns(batch, robots),
         )
 
 
@@ -228,6 +252,7 @@ class SeriesLogger:
                     indexes=idx,
                     columns=columns.arrows(ARROW_M_PER_N * vec, tip),
                 )
+        self.send_named(c.named)
         if self.geometry is not None:
             self.geometry.send_poses(rec, t, c.q, c.object_pos, c.object_quat)
         for k, phase in enumerate(c.phase):
@@ -236,6 +261,17 @@ class SeriesLogger:
                 rec.log("phase", rr.TextLog(f"t = {t[k]:.2f} s: phase {phase}", level="INFO"))
                 self.last_phase = phase
         self.rows += len(t)
+
+    def send_named(self, named: dict) -> None:
+        """The named diagnostics of :func:`named_columns`: one send_columns per name."""
+        for r, by_name in named.items():
+            for name, (t, values) in by_name.items():
+                if len(t):
+                    self.rec.send_columns(
+                        f"diagnostics/{r}/{name}",
+                        indexes=[columns.TimeIndex(t)],
+                        columns=columns.scalars(values),
+                    )
 
     def log_arrow_styles(self) -> None:
         """Static colours of the force arrows (measured: robot colour, desired: dark)."""

@@ -84,14 +84,14 @@ def value(t: Any, key: str, v: Any, field: str) -> Any:
     lo, strict = LOWER.get(key, (None, False))
     if is_dataclass(t):
         return build(t, v, field)  # type: ignore[arg-type]
+    if t is str and key == "controller":
+        return controller_choice.check_spec(v, field)
     if t is bool and not isinstance(v, bool):
         raise ConfigError(field, v, "write true or false")
     if t is int and (isinstance(v, bool) or not isinstance(v, int) or v < (lo or 0)):
         raise ConfigError(field, v, f"write an integer >= {lo or 0} (no decimal point)")
     if t is str and (not isinstance(v, str) or not v):
         raise ConfigError(field, v, "write a non-empty string")
-    if t is str and key == "controller":
-        return controller_choice.check_spec(v, field)
     if t == ControllerOptions:  # free-form: what it means is the controller's business
         if not isinstance(v, dict):
             raise ConfigError(field, v, "write a TOML table of the controller's options")

@@ -20,11 +20,11 @@ from coop import models
 from coop.errors import ConfigError
 from coop.scenario import checks, object_geometry
 from coop.scenario.spec import (
+    DEFAULT_CONTROLLER,
     FORCE_KINDS,
     OBJECT_SHAPES,
     TANGENTIAL_FORCES,
     ForceSegment,
-    DEFAULT_CONTROLLER,
     ModelError,
     ObjectSpec,
     PathSpec,
