@@ -50,11 +50,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         from coop.launch import launcher  # heavy: the distributed runtime, zenoh
 
         return launcher.run_distributed(scenario, out, options)
-    from coop.launch.inproc import run_inproc  # heavy: MuJoCo and Pinocchio
+    from coop.launch.inproc import check_all, run_inproc  # heavy: MuJoCo and Pinocchio
 
+    check_all(scenario)  # every robot's controller, before the progress bar shows
     progress = Progress(scenario, enabled=not options.no_progress)
     try:
-        metrics = run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
+        metrics = run_inproc(scenario, out, progress=progress, stop_after_s=options.duration, checked=True)
     finally:
         progress.close()
     print_summary(metrics, out)

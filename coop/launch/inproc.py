@@ -66,10 +66,16 @@ class InprocExchange:
         return replies
 
 
-def run_inproc(scenario: Scenario, out_dir: Path, progress=None, stop_after_s: float | None = None) -> dict:
-    """The scenario with plant and agents in this process; returns metrics.json's dict."""
+def run_inproc(
+    scenario: Scenario, out_dir: Path, progress=None, stop_after_s: float | None = None, checked: bool = False
+) -> dict:
+    """The scenario with plant and agents in this process; returns metrics.json's dict.
+
+    First the start-up check of every robot's controller (agents.controller_loader), unless
+    the caller made it (``checked``)."""
     steps = stop_steps(scenario, stop_after_s)
-    check_all(scenario)  # every robot's controller, before anything runs (agents.controller_loader)
+    if not checked:
+        check_all(scenario)
     start = time.perf_counter()
     loop = PlantLoop(scenario, initial_poses(scenario))
     exchange = InprocExchange(scenario)
