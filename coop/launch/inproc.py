@@ -9,8 +9,8 @@ schema's checks are the bus's business, and tests/unit/test_bus_schema_messages.
 measurement an agent gets is read-only, as a decoded one is. Only the oracle velocity variant needs something
 the bus never carries (the true joint velocity), and it exists only here.
 
-A non-finite torque from an agent (a diverged closed loop) raises
-:class:`coop.errors.SimulationError`, so the run stops there like a MuJoCo instability.
+A non-finite torque from an agent (a diverged closed loop), or a controller's step that raises,
+raises :class:`coop.errors.SimulationError`, so the run stops there like a MuJoCo instability.
 """
 
 from __future__ import annotations
@@ -51,7 +51,13 @@ class InprocExchange:
             state.q.flags.writeable = False  # the plant records this array: the agent only reads it
             qdot_true = truths[name].qdot if self.velocity == "oracle" else None
             cpu = time.thread_time()
-            torque, diag = agent.on_state(state, qdot_true, diag=False)  # no dashboard in process
+            try:
+                torque, diag = agent.on_state(state, qdot_true, diag=False)  # no dashboard in process
+            except Exception as error:  # a controller's bug: the run stops there, in one sentence
+                raise SimulationError(
+                    state.sim_time_s,
+                    f"the controller of {name} failed at step {state.seq}: {type(error).__name__}: {error}",
+                ) from error
             self.cpu_s[name] += time.thread_time() - cpu
             if not np.isfinite(torque.tau).all():
                 # The bus would reject it (and a lockstep Zenoh run time out); in process the

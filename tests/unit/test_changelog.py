@@ -15,9 +15,13 @@ REPO = Path(__file__).resolve().parents[2]
 ENTRY = re.compile(r"^## \[(?P<version>[^\]]+)\] - (?P<date>\d{4}-\d{2}-\d{2})$", re.M)
 
 
+UNRELEASED = "## [Unreleased]"
+
+
 def top_entry() -> tuple[str, str]:
+    """The newest released entry (an "Unreleased" section above it holds what comes next)."""
     text = (REPO / "CHANGELOG.md").read_text()
-    first = re.search(r"^## .*$", text, re.M)
+    first = re.search(r"^## (?!\[Unreleased\]$).*$", text, re.M)
     assert first is not None, "CHANGELOG.md has no entry"
     match = ENTRY.match(first.group(0))
     assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {first.group(0)!r}"
@@ -35,6 +39,11 @@ def test_coop_version_prints_the_top_entry(capsys):
         main(["--version"])
     assert exit_.value.code == 0
     assert capsys.readouterr().out.splitlines()[0] == f"coop-control {version}"
+
+
+def test_unreleased_if_any_is_the_first_section():
+    headings = re.findall(r"^## .*$", (REPO / "CHANGELOG.md").read_text(), re.M)
+    assert UNRELEASED not in headings[1:]
 
 
 def test_entries_are_newest_first():

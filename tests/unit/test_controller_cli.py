@@ -33,3 +33,29 @@ def test_coop_agent_refuses_a_wrong_controller_at_its_start(capsys):
     code = main([*argv, "--connect", f"tcp/127.0.0.1:{port}", "--startup-timeout", "30", "--set", WRONG])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "robots[1].controller = 'pape' is invalid: robot a255:" in err, err
+
+
+def test_a_step_that_raises_during_the_run_stops_it_in_one_sentence(tmp_path, capsys):
+    (tmp_path / "late.py").write_text(
+        "import numpy as np\n\n"
+        "class Late:\n"
+        "    def __init__(self, scenario, robot, options):\n        pass\n"
+        "    def step(self, t_s, q_rad):\n"
+        "        if t_s >= 0.05:\n            raise RuntimeError('out of gains')\n"
+        "        return np.zeros(3)\n"
+    )
+    argv = [
+        "run",
+        "--scenario",
+        "short",
+        "--transport",
+        "inproc",
+        "--no-progress",
+        "--out",
+        str(tmp_path / "run"),
+    ]
+    code = main([*argv, "--set", f'robots[1].controller="{tmp_path / "late.py"}:Late"'])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "the controller of a255 failed at step 50: RuntimeError: out of gains" in err, err
+    assert (tmp_path / "run" / "metrics.json").exists()  # the rows up to the failure are kept

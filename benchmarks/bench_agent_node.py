@@ -1,0 +1,78 @@
+"""One agent's step through its node, hot, in process: what the agent process runs per state.
+
+    cd /tmp && PYTHONPATH=TREE .venv/bin/python TREE/benchmarks/bench_agent_node.py --scenario paper
+
+Per state, as :class:`agents.process.AgentProcess` does: ``AgentNode.on_state`` (the DiagMsg
+every 50th step, deferred observer update), then ``prepare`` of the next step; the states
+are the desired path of the circles phase (from t = 30 s), consecutive. For each robot:
+the median and min over WINDOWS windows of STEPS consecutive steps, in µs per step of wall
+time and of this thread's CPU time (which a loaded host inflates less), one JSON line per
+robot. The node's API is that of main before the controller interface too (the
+paper's ControllerObserver behind it), so the same script times both trees (each on
+PYTHONPATH, run from outside any checkout: a script's folder and the current directory come
+first on sys.path).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+
+import numpy as np
+
+from agents.node import AgentNode
+from bus_schema import StateMsg
+from coop.scenario import load_scenario
+from coop.scenarios import resolve_scenario_path
+
+STEPS = 2000
+WINDOWS = 9
+T0_S = 30.0
+DIAG_EVERY = 50  # coop run's --diag-every (its --truth-every)
+
+
+def bench(scenario, robot: str) -> dict:
+    node = AgentNode(scenario, robot)
+    c = getattr(node.controller, "observer", node.controller)  # the ControllerObserver
+    T = scenario.control_period_s
+    k0 = round(T0_S / T)
+    states = []
+    for k in range(k0, k0 + STEPS * WINDOWS):
+        q = np.array(c.time_parts.q_d[k])
+        q.flags.writeable = False  # as a decoded state's
+        states.append(StateMsg._trusted(k, k * T, q))
+    node.on_state(states[0], diag=False, defer=True)  # the first state: q_hat(0) = q
+    node.prepare(k0 + 1)
+    wall, cpu = [], []
+    for w in range(WINDOWS):
+        window = states[w * STEPS : (w + 1) * STEPS] if w else states[1:STEPS]
+        start, start_cpu = time.perf_counter(), time.thread_time()
+        for msg in window:
+            node.on_state(msg, diag=msg.seq % DIAG_EVERY == 0, defer=True)
+            node.prepare(msg.seq + 1)
+        cpu.append((time.thread_time() - start_cpu) / len(window) * 1e6)
+        wall.append((time.perf_counter() - start) / len(window) * 1e6)
+    return {
+        "scenario": scenario.name,
+        "robot": robot,
+        "us_per_step_median": round(statistics.median(wall), 2),
+        "us_per_step_min": round(min(wall), 2),
+        "cpu_us_per_step_median": round(statistics.median(cpu), 2),
+        "cpu_us_per_step_min": round(min(cpu), 2),
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", action="append", default=None, help="scenario name (repeatable)")
+    args = ap.parse_args()
+    for name in args.scenario or ["paper"]:
+        sc = load_scenario(resolve_scenario_path(name))
+        for robot in sc.robot_names:
+            print(json.dumps(bench(sc, robot)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
