@@ -28,6 +28,7 @@ import numpy as np
 from agents.builtin_controllers import BUILT_IN
 from agents.controller_api import SENSORS, initial_pose, step_keywords
 from bus_schema import DiagMsg
+from coop import models
 from coop.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -206,6 +207,27 @@ def first_step(controller: Any, scenario: Scenario, robot: str, field: str, spec
                 raise ValueError(f"returned {got!r}, not (qdot_hat or None, q_d or None) of {len(q0)} each")
         except Exception as error:
             raise refuse(f"{name}.{method}() after the first step: {_first_line(error)}", "fix it") from None
+    if callable(getattr(controller, "feedforward", None)):
+        check_feedforward(controller, scenario, robot, field, spec)
+
+
+def check_feedforward(controller: Any, scenario: Scenario, robot: str, field: str, spec: str) -> np.ndarray:
+    """``feedforward()``'s table, (n_steps + 1, n) finite torques [N m], or the refusal."""
+    refuse = _Refusal(field, spec, robot)
+    name, n = type(controller).__name__, models.joint_count(scenario.robot(robot).model)
+    try:
+        table = np.asarray(controller.feedforward(), dtype=float)
+    except Exception as error:
+        raise refuse(f"{name}.feedforward() raised {_first_line(error)}", "fix it") from None
+    want = (scenario.n_steps + 1, n)
+    if table.shape != want:
+        raise refuse(
+            f"{name}.feedforward() returned shape {table.shape}",
+            f"return {want}, the torque at every t_k = k T",
+        )
+    if not np.isfinite(table).all():
+        raise refuse(f"{name}.feedforward() returned non-finite torques", "return finite ones")
+    return table
 
 
 def check(scenario: Scenario, robot: str, built_in_too: bool = False) -> type:

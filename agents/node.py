@@ -21,12 +21,11 @@ import numpy as np
 
 from agents.controller import initial_joint_positions
 from agents.controller_api import step_keywords
-from agents.controller_loader import construct, field_of, load_class
+from agents.controller_loader import check_feedforward, construct, field_of, load_class
 from agents.feedforward import Horizon
 from agents.paper_controller import PaperController
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
 from coop import models
-from coop.errors import ConfigError
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
@@ -58,7 +57,7 @@ class AgentNode:
         self._step = c.step
         self._periods, sensor_kws = step_keywords(cls)
         self._sensors = tuple(zip(getattr(cls, "sensors", ()) or (), sensor_kws))
-        self._truth = "qdot_true_rad_s" in inspect.signature(c.step).parameters
+        self._truth = _takes(c.step, "qdot_true_rad_s")  # the paper's oracle, in process only
         self._recorded, self._diagnostics, self._prepare = (
             m if callable(m := getattr(c, name, None)) else None
             for name in ("recorded", "diagnostics", "prepare")
@@ -66,15 +65,7 @@ class AgentNode:
         self.last_seq: int | None = None
         self.horizon = None
         if horizon and callable(getattr(c, "feedforward", None)):
-            table = np.asarray(c.feedforward(), dtype=float)
-            if table.shape != (scenario.n_steps + 1, self.n):
-                raise ConfigError(
-                    field,
-                    spec,
-                    f"robot {robot_name}: {cls.__name__}.feedforward() returned shape {table.shape}; "
-                    f"return ({scenario.n_steps + 1}, {self.n}), the torque at every t_k = k T",
-                )
-            self.horizon = Horizon(table)
+            self.horizon = Horizon(check_feedforward(c, scenario, robot_name, field, spec))
         self._horizon_seq: int | None = None  # seq of the last torque that carried one
 
     def on_state(
@@ -134,6 +125,13 @@ class AgentNode:
         time alone (the paper: its observer's update, and the next step's desired trajectory)."""
         if self._prepare is not None:
             self._prepare(seq * self.period_s)
+
+
+def _takes(method, name: str) -> bool:
+    try:
+        return name in inspect.signature(method).parameters
+    except (TypeError, ValueError):  # no signature to read: a C callable
+        return False
 
 
 def initial_poses(scenario: Scenario) -> dict[str, np.ndarray]:

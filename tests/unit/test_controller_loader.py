@@ -220,3 +220,9 @@ def test_a_controller_is_built_on_its_own_robot_only(tmp_path):
         "x",
     )
     assert np.array_equal(controller.step(0.0, np.zeros(3)), np.zeros(3))
+
+
+def test_a_feedforward_of_the_wrong_shape_is_refused_at_start_up(tmp_path):
+    source = GOOD + "    def feedforward(self):\n        return np.zeros((10, self.n))\n"
+    message = refusal(choose(tmp_path, source))
+    assert "Zero.feedforward() returned shape (10, 3)" in message and "(6001, 3)" in message, message
