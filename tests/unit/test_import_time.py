@@ -14,6 +14,8 @@ import pytest
 #: modules' business (agents.process, plant.process, plant.zenoh_exchange).
 NO_ZENOH = [
     "agents.controller",
+    "agents.controller_api",
+    "agents.controller_loader",
     "agents.node",
     "agents.velocity",
     "plant.loop",
@@ -27,5 +29,20 @@ NO_ZENOH = [
 @pytest.mark.parametrize("module", NO_ZENOH)
 def test_importing_does_not_load_zenoh(module):
     code = f"import sys, {module}; assert 'zenoh' not in sys.modules, 'zenoh loaded by {module}'"
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+
+
+def test_the_launchers_check_of_built_in_controllers_loads_no_pinocchio():
+    """coop run over Zenoh checks every robot's controller before it spawns: for built-ins that
+    is a name, and the launcher stays as light as it was (the agents import the model)."""
+    code = (
+        "import sys\n"
+        "from coop.launch.launcher import check_controllers\n"
+        "from coop.scenario import load_scenario\n"
+        "from coop.scenarios import resolve_scenario_path\n"
+        "check_controllers(load_scenario(resolve_scenario_path('short')))\n"
+        "assert 'pinocchio' not in sys.modules and 'agents.controller' not in sys.modules\n"
+    )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
