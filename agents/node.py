@@ -108,9 +108,11 @@ class AgentNode:
             # still reaches past its silence bound (agents.feedforward).
             ahead, stride, self._horizon_seq = h.ahead(msg.seq), h.stride, msg.seq
         torque = TorqueMsg._trusted(msg.seq, tau, compute_s, qdot_hat, q_d, ahead, stride)
-        if not diag or self._diagnostics is None:
+        if not diag:
             return torque, None
-        return torque, DiagMsg.from_named(msg.seq, msg.sim_time_s, self._diagnostics(), compute_s)
+        # Without diagnostics() a DiagMsg all the same: the dashboard pairs each truth with one.
+        values = self._diagnostics() if self._diagnostics is not None else {}
+        return torque, DiagMsg.from_named(msg.seq, msg.sim_time_s, values, compute_s)
 
     def _sensor_kwargs(self, msg: StateMsg, readings, periods: int) -> dict:
         kwargs: dict = {"periods": periods} if self._periods else {}

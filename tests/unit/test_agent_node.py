@@ -94,7 +94,9 @@ def test_a_step_without_periods_gets_none_and_a_wrong_shape_stops_the_step(tmp_p
             return np.zeros(self.n)
     """
     node = _user(tmp_path, body)
-    node.on_state(StateMsg(0, 0.0, np.zeros(3)))
+    _, diag = node.on_state(StateMsg(0, 0.0, np.zeros(3)))
+    # no diagnostics(): an empty DiagMsg all the same, for the dashboard to pair with its truth
+    assert diag.seq == 0 and diag.named == {} and diag.qdot_hat is None
     node.on_state(StateMsg(5, 0.005, np.zeros(3)))  # a gap: step() has no periods to hear of it
     node.controller.n = 2
     with pytest.raises(ValueError, match=r"returned shape \(2,\), not \(3,\)"):
