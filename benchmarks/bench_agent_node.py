@@ -1,10 +1,11 @@
 """One agent's step through its node, hot, in process: what the agent process runs per state.
 
     cd /tmp && PYTHONPATH=TREE .venv/bin/python TREE/benchmarks/bench_agent_node.py --scenario paper
+    ... --scenario short --t0 2.0 --steps 300      (in contact from 2 s to 4.7 s; starts in 1 s)
 
 Per state, as :class:`agents.process.AgentProcess` does: ``AgentNode.on_state`` (the DiagMsg
 every 50th step, deferred observer update), then ``prepare`` of the next step; the states
-are the desired path of the circles phase (from t = 30 s), consecutive. For each robot:
+are the desired path from t0 (default 30 s: the paper's circles), consecutive. For each robot:
 the median and min over WINDOWS windows of STEPS consecutive steps, in µs per step of wall
 time and of this thread's CPU time (which a loaded host inflates less), one JSON line per
 robot. The node's API is that of main before the controller interface too (the
@@ -33,21 +34,21 @@ T0_S = 30.0
 DIAG_EVERY = 50  # coop run's --diag-every (its --truth-every)
 
 
-def bench(scenario, robot: str) -> dict:
+def bench(scenario, robot: str, t0_s: float = T0_S, steps: int = STEPS, windows: int = WINDOWS) -> dict:
     node = AgentNode(scenario, robot)
     c = getattr(node.controller, "observer", node.controller)  # the ControllerObserver
     T = scenario.control_period_s
-    k0 = round(T0_S / T)
+    k0 = round(t0_s / T)
     states = []
-    for k in range(k0, k0 + STEPS * WINDOWS):
+    for k in range(k0, k0 + steps * windows):
         q = np.array(c.time_parts.q_d[k])
         q.flags.writeable = False  # as a decoded state's
         states.append(StateMsg._trusted(k, k * T, q))
     node.on_state(states[0], diag=False, defer=True)  # the first state: q_hat(0) = q
     node.prepare(k0 + 1)
     wall, cpu = [], []
-    for w in range(WINDOWS):
-        window = states[w * STEPS : (w + 1) * STEPS] if w else states[1:STEPS]
+    for w in range(windows):
+        window = states[w * steps : (w + 1) * steps] if w else states[1:steps]
         start, start_cpu = time.perf_counter(), time.thread_time()
         for msg in window:
             node.on_state(msg, diag=msg.seq % DIAG_EVERY == 0, defer=True)
@@ -67,11 +68,16 @@ def bench(scenario, robot: str) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", action="append", default=None, help="scenario name (repeatable)")
+    ap.add_argument(
+        "--t0", type=float, default=T0_S, help=f"first state's sim time [s] (default {T0_S})"
+    )
+    ap.add_argument("--steps", type=int, default=STEPS, help=f"steps a window (default {STEPS})")
+    ap.add_argument("--windows", type=int, default=WINDOWS, help=f"windows (default {WINDOWS})")
     args = ap.parse_args()
     for name in args.scenario or ["paper"]:
         sc = load_scenario(resolve_scenario_path(name))
         for robot in sc.robot_names:
-            print(json.dumps(bench(sc, robot)), flush=True)
+            print(json.dumps(bench(sc, robot, args.t0, args.steps, args.windows)), flush=True)
 
 
 if __name__ == "__main__":
