@@ -53,6 +53,7 @@ class AgentNode:
         extra = {"velocity": velocity} if cls is PaperController and velocity is not None else {}
         c = self.controller = construct(cls, scenario, robot_name, field, spec, **extra)
         self.n = models.joint_count(scenario.robot(robot_name).model)
+        self._shape = (self.n,)
         self.period_s = float(scenario.control_period_s)
         self._step = c.step
         self._periods, sensor_kws = step_keywords(cls)
@@ -94,9 +95,9 @@ class AgentNode:
             tau = self._step(msg.sim_time_s, msg.q, periods=periods)
         else:
             tau = self._step(msg.sim_time_s, msg.q)
-        if type(tau) is not np.ndarray or tau.dtype != np.float64:
+        if type(tau) is not np.ndarray or tau.dtype.char != "d":  # a list, float32, ...
             tau = np.asarray(tau, dtype=np.float64)
-        if tau.shape != (self.n,):
+        if tau.shape != self._shape:
             raise ValueError(f"step {msg.seq}: the controller returned shape {tau.shape}, not ({self.n},)")
         qdot_hat, q_d = self._recorded() if self._recorded is not None else (None, None)
         compute_s = time.perf_counter() - start

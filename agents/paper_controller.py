@@ -50,8 +50,7 @@ class PaperController:
         self, t_s: float, q_rad: np.ndarray, periods: int = 1, qdot_true_rad_s: np.ndarray | None = None
     ) -> np.ndarray:
         """tau (11) [N m] at t [s] from q [rad]; ``qdot_true_rad_s`` feeds the oracle only."""
-        out = self.observer.step(t_s, q_rad, qdot_true_rad_s, periods, defer_update=True)
-        self._out = out
+        out = self._out = self.observer.step(t_s, q_rad, qdot_true_rad_s, periods, True)  # deferred update
         return out.tau
 
     def recorded(self) -> tuple[np.ndarray, np.ndarray]:

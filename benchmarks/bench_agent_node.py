@@ -68,9 +68,7 @@ def bench(scenario, robot: str, t0_s: float = T0_S, steps: int = STEPS, windows:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", action="append", default=None, help="scenario name (repeatable)")
-    ap.add_argument(
-        "--t0", type=float, default=T0_S, help=f"first state's sim time [s] (default {T0_S})"
-    )
+    ap.add_argument("--t0", type=float, default=T0_S, help=f"first state's sim time [s] (default {T0_S})")
     ap.add_argument("--steps", type=int, default=STEPS, help=f"steps a window (default {STEPS})")
     ap.add_argument("--windows", type=int, default=WINDOWS, help=f"windows (default {WINDOWS})")
     args = ap.parse_args()
