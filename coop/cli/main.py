@@ -56,9 +56,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         return launcher.run_distributed(scenario, out, options)
     from coop.launch import inproc  # heavy: MuJoCo and Pinocchio
 
+    inproc.check_all(scenario)  # every robot's controller, before the progress bar shows
     progress = Progress(scenario, enabled=not options.no_progress, stop_after_s=options.duration)
     try:
-        metrics = inproc.run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
+        metrics = inproc.run_inproc(
+            scenario, out, progress=progress, stop_after_s=options.duration, checked=True
+        )
     except SimulationError as error:  # a fault, as over Zenoh: metrics.json records it
         progress.close()
         if not options.no_dashboard:  # truth.npz holds the rows up to the failure: show them too
