@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import re
 
+import pytest
+
 from coop.results import rundir
 from coop.results.outcome import OBJECT_LOST
 from tests.processes import cli
@@ -53,3 +55,19 @@ def test_in_process_a_held_box_still_exits_0(tmp_path):
     p = cli("run", *SLIPPERY[:2], *SLIPPERY[4:], "--transport", "inproc", "--no-progress", "--out", str(out))
     assert p.returncode == 0, p.stderr[-3000:]
     assert rundir.read_metrics(out)["object_lost_s"] is None and "object was lost" not in p.stderr
+
+
+def test_a_study_takes_a_lost_box_as_a_row_not_an_error():
+    """A study's run is coop.launch.inproc.run_inproc, in a Dask task: no exit status. The
+    slippery box of the whole short scenario is a row with its metrics, object_held False."""
+    from coop.analysis.cluster import run_variant
+    from coop.analysis.study import Variant, table_rows
+    from coop.scenario import load_scenario
+    from coop.scenarios import bundled
+
+    short = load_scenario(bundled("short"))
+    variant = Variant("slippery", {"friction": 0.01}, {"object__friction": [0.01, 0.005, 0.0001]})
+    result = run_variant(short, variant)
+    assert result["error"] is None and result["metrics"]["object_lost_s"] == pytest.approx(2.8, abs=1e-9)
+    header, rows = table_rows(short, [variant], [result["metrics"]])
+    assert "error" not in header and rows[0][-1] == "False"

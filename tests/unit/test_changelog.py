@@ -1,5 +1,7 @@
-"""CHANGELOG.md (Keep a Changelog) and ``coop --version`` name the same version: its top entry is
-``## [X] - YYYY-MM-DD``, and X is pyproject.toml's version and the first line of ``coop --version``."""
+"""CHANGELOG.md (Keep a Changelog) and ``coop --version`` name the same version: its top released
+entry is ``## [X] - YYYY-MM-DD``, and X is pyproject.toml's version and the first line of
+``coop --version``. Above it there may be one ``## [Unreleased]`` section (Keep a Changelog's name
+for the changes not yet in a version), and nowhere else."""
 
 from __future__ import annotations
 
@@ -13,15 +15,23 @@ from coop.cli.main import main
 
 REPO = Path(__file__).resolve().parents[2]
 ENTRY = re.compile(r"^## \[(?P<version>[^\]]+)\] - (?P<date>\d{4}-\d{2}-\d{2})$", re.M)
+UNRELEASED = "## [Unreleased]"
+
+
+def headings() -> list[str]:
+    return re.findall(r"^## .*$", (REPO / "CHANGELOG.md").read_text(), re.M)
 
 
 def top_entry() -> tuple[str, str]:
-    text = (REPO / "CHANGELOG.md").read_text()
-    first = re.search(r"^## .*$", text, re.M)
-    assert first is not None, "CHANGELOG.md has no entry"
-    match = ENTRY.match(first.group(0))
-    assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {first.group(0)!r}"
+    released = [h for h in headings() if h != UNRELEASED]
+    assert released, "CHANGELOG.md has no entry"
+    match = ENTRY.match(released[0])
+    assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {released[0]!r}"
     return match["version"], match["date"]
+
+
+def test_unreleased_is_the_top_section_if_there_is_one():
+    assert UNRELEASED not in headings()[1:]
 
 
 def test_the_top_entry_is_pyprojects_version():
