@@ -130,11 +130,16 @@ def recompute_rows(specs: list[RowSpec]) -> list[Row]:
     from coop.analysis.gains_study import gains_rows
 
     runs: list[tuple[Scenario, dict]] = []
+    gains: list[tuple[Scenario, dict]] = []  # the gains study's rows by robot, per scenario
     out = []
     for spec in specs:
         if spec.variant is None:
-            header, rows, _ = gains_rows(spec.scenario)
-            out.append(Row({r[0]: dict(zip(header, r)) for r in rows}[spec.label], ("robot",)))
+            by_robot = next((g for s, g in gains if s == spec.scenario), None)
+            if by_robot is None:
+                header, rows, _ = gains_rows(spec.scenario)
+                by_robot = {r[0]: dict(zip(header, r)) for r in rows}
+                gains.append((spec.scenario, by_robot))
+            out.append(Row(by_robot[spec.label], ("robot",)))
             continue
         sc = spec.run_scenario()
         metrics = next((m for s, m in runs if s == sc), None)

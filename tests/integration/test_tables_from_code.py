@@ -50,9 +50,8 @@ def test_the_short_scenario_tables_are_what_the_code_computes():
     assert check(SHORT_ROWS) == {}, "rerun `coop study` for these tables (STUDIES.md has the commands)"
 
 
-@pytest.mark.parametrize("robot", ["a465", "a255"])
-def test_the_gains_table_is_what_the_code_computes(robot):
-    assert check([("gains", robot)]) == {}
+def test_the_gains_table_is_what_the_code_computes():
+    assert check([("gains", "a465"), ("gains", "a255")]) == {}  # one computation for both rows
 
 
 @pytest.mark.slow
