@@ -53,8 +53,12 @@ from plant.zenoh_exchange import ExchangeFault, ZenohExchange
 if TYPE_CHECKING:
     from coop.scenario import Scenario
 
-#: How long the plant keeps its router up after the end, for the others to leave [s].
-LINGER_S = 2.0
+#: How long, at most, the plant keeps its router up after the end, for the others to leave
+#: [s]: each drops its token once it has the end message, and the plant goes as soon as they
+#: all have. 2 s was too short on a host at load 40: the niced dashboard had not read the end
+#: yet, saw the plant's token go first, and failed the run ("the plant went away", 2026-12-24,
+#: benchmarks/stress). The launcher stops a role that missed the end after its own grace.
+LINGER_S = 60.0
 #: Braked hold after a fault of the exchange [s of simulated time].
 HOLD_S = 1.0
 

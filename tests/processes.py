@@ -147,9 +147,11 @@ def wait_while(alive: subprocess.Popen, done, failure: str, every_s: float = 0.1
         time.sleep(every_s)
 
 
-def _wait_for_seq(endpoint: str, key: str, seq_of, seq: int, zenoh_config, alive, failure: str):
-    """Block until a sample on ``key`` whose ``seq_of(payload)`` is ``seq`` or later arrives,
-    for as long as ``alive`` runs.
+@contextlib.contextmanager
+def _watching(endpoint: str, key: str, seq_of, zenoh_config, alive):
+    """A subscriber to ``key`` on ``endpoint``; yields ``wait(seq, failure)``, which blocks
+    until a sample whose ``seq_of(payload)`` is ``seq`` or later arrives, for as long as
+    ``alive`` runs.
 
     Only the newest sample is kept (a one-slot ring, polled): with a callback on every sample,
     a test process starved on a loaded host read a backlog, saw step 500 of a launched run
@@ -159,24 +161,41 @@ def _wait_for_seq(endpoint: str, key: str, seq_of, seq: int, zenoh_config, alive
     with contextlib.ExitStack() as scope:
         session = session_while(alive, endpoint, scope, zenoh_config)
         sub = session.declare_subscriber(key, zenoh.handlers.RingChannel(1))
+        latest = [-1]
 
-        def reached() -> bool:
-            sample = sub.try_recv()
-            return sample is not None and seq_of(sample.payload.to_bytes()) >= seq
+        def wait(seq: int, failure: str) -> None:
+            def reached() -> bool:
+                sample = sub.try_recv()
+                if sample is not None:
+                    latest[0] = max(latest[0], seq_of(sample.payload.to_bytes()))
+                return latest[0] >= seq
 
-        wait_while(alive, reached, failure, every_s=0.005)
+            wait_while(alive, reached, failure, every_s=0.005)
+
+        yield wait
         sub.undeclare()
+
+
+def _a465_state_seq(run: str):
+    key = keys.state(run, "a465")
+    return key, lambda payload: StateMsg.decode(payload, key=key).seq
+
+
+@contextlib.contextmanager
+def watching_steps(port: int, run: str, plant: subprocess.Popen):
+    """On the bus before the agents start (the plant steps only once they are all there),
+    so that a quick run cannot be over before the test looks; yields ``wait(k)``, which
+    blocks until the plant published state k of a465, as long as ``plant`` runs."""
+    key, seq_of = _a465_state_seq(run)
+    with _watching(local_endpoint(port), key, seq_of, None, plant) as wait:
+        yield lambda k: wait(k, f"no state {k} of a465")
 
 
 def wait_for_steps(port: int, run: str, k: int, plant: subprocess.Popen) -> None:
     """Block until the plant published state k of a465 (the run is under way), as long as
     ``plant`` runs."""
-    key = keys.state(run, "a465")
-
-    def seq_of(payload: bytes) -> int:
-        return StateMsg.decode(payload, key=key).seq
-
-    _wait_for_seq(local_endpoint(port), key, seq_of, k, None, plant, f"no state {k} of a465")
+    with watching_steps(port, run, plant) as wait:
+        wait(k)
 
 
 def wait_for_truth(
@@ -191,7 +210,8 @@ def wait_for_truth(
     def seq_of(payload: bytes) -> int:
         return TruthMsg.decode(payload, key=key, robots=ROBOTS).seq
 
-    _wait_for_seq(endpoint, key, seq_of, seq, zenoh_config, alive, f"no truth of step {seq}")
+    with _watching(endpoint, key, seq_of, zenoh_config, alive) as wait:
+        wait(seq, f"no truth of step {seq}")
 
 
 def children_of(pid: int) -> list[int]:

@@ -15,7 +15,7 @@ import numpy as np
 from bus_schema import keys
 from coop.results import rundir
 from coop.runtime.session import free_port
-from tests.processes import ROBOTS, coop, finish, role_args, wait_for_steps
+from tests.processes import ROBOTS, coop, finish, role_args, watching_steps
 
 
 def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path):
@@ -41,10 +41,13 @@ def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path
     run, port = keys.new_run_id(), free_port()
     noise = ["--seed", "3", "--noise", "1e-4"]
     plant = coop(*role_args(run, port, "plant", *noise, "--out", str(second)))
-    agents = [coop(*role_args(run, port, "agent", "--robot", r, *noise)) for r in ROBOTS]
-    dash = coop(*role_args(run, port, "dashboard", *noise))
-    wait_for_steps(port, run, 2000, plant)
-    dash.send_signal(signal.SIGKILL)
+    # Watching before the agents start: on a loaded host this 6 s run was over before a test
+    # that began to look after them had connected.
+    with watching_steps(port, run, plant) as wait_for_step:
+        agents = [coop(*role_args(run, port, "agent", "--robot", r, *noise)) for r in ROBOTS]
+        dash = coop(*role_args(run, port, "dashboard", *noise))
+        wait_for_step(2000)
+        dash.send_signal(signal.SIGKILL)
     results = [finish(p, 120) for p in (plant, *agents)]
     finish(dash)
     assert [c for c, _ in results] == [0, 0, 0], results

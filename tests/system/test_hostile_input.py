@@ -127,7 +127,7 @@ def test_ten_thousand_hostile_messages_change_nothing(tmp_path):
     assert "connected" in fuzzer.stderr.readline()  # blocks until the fuzzer's session is open
     agents = [coop(*role_args(run, port, "agent", "--robot", r, *NORMAL_SCHEDULING)) for r in ROBOTS]
     results = {
-        name: finish(p, 180)
+        name: finish(p)
         for name, p in [
             ("plant", plant),
             *(("agent " + r, a) for r, a in zip(ROBOTS, agents)),
