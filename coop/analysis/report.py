@@ -23,7 +23,7 @@ import numpy as np
 from coop.errors import ConfigError
 from coop.results import rundir
 from coop.scenario import load_scenario
-from coop.scenario.tangential_force import TangentialForce
+from coop.scenario.tangential_force import desired_force_world
 
 FIGURE = "figure1.png"
 REPORT = "report.md"
@@ -71,10 +71,8 @@ def plot_figure1(scenario, truth: dict, path: Path) -> dict[str, tuple[int, int,
     grid = fig.add_gridspec(len(robots) + 2, cols, hspace=0.55, wspace=0.6 * len(AXES) / cols)
     per_axis, half = cols // len(AXES), cols // len(robots)
     for i, r in enumerate(robots):
-        n = np.asarray(scenario.robot(r).push_direction_in_world, float)
         # desired: lambda_d n plus f_td, the desired tangential force (zero in the paper's law)
-        f_td = TangentialForce(scenario, r).values(t)
-        f, fd = truth[f"{r}.force_world"], truth[f"{r}.force_desired"][:, None] * n + f_td
+        f, fd = truth[f"{r}.force_world"], desired_force_world(scenario, r, t, truth[f"{r}.force_desired"])
         for j, a in enumerate(AXES):
             ax = fig.add_subplot(grid[i, per_axis * j : per_axis * (j + 1)])
             ax.plot(t, f[:, j], lw=0.9, color=f"C{i}", label="measured")

@@ -140,3 +140,12 @@ class TangentialForce:
     def __call__(self, t: float) -> np.ndarray:
         """f_t(t) [N], shape (3,), world frame."""
         return self.values(np.array([float(t)]))[0]
+
+
+def desired_force_world(scenario: Scenario, robot_name: str, t: ArrayLike, lambda_d_N: ArrayLike) -> np.ndarray:
+    """The desired force of robot ``robot_name`` on the object, f_d = lambda_d n + f_td [N], world
+    frame, shape (len(t), 3): the desired pushing force lambda_d(t) (truth.npz's
+    "R.force_desired") along the robot's push direction n, plus the desired tangential force
+    f_td(t) of force.tangential (zero in the paper's law)."""
+    n = np.asarray(scenario.robot(robot_name).push_direction_in_world, dtype=float)
+    return np.asarray(lambda_d_N, dtype=float)[:, None] * n + TangentialForce(scenario, robot_name).values(t)
