@@ -38,11 +38,12 @@ CONNECT_TIMEOUT_S = 10.0
 DASHBOARD_ADDRESS = "127.0.0.1:0"
 
 
-def run_variant(scenario, variant, keep_truth: bool = False) -> dict:
-    """Task: run one variant; returns {"label", "metrics", "scenario_toml", "truth", "error",
-    "worker"}. metrics is None and error a sentence if the run could not be made at all; a run
+def run_variant(scenario, variant, keep_truth: bool = False, keep_rosbag: bool = False) -> dict:
+    """Task: run one variant; returns {"label", "metrics", "scenario_toml", "truth", "rosbag",
+    "error", "worker"}. metrics is None and error a sentence if the run could not be made at all; a run
     that stopped (SimulationError, e.g. a MuJoCo instability) still has its metrics, with
-    run_complete False, as run_inproc writes them."""
+    run_complete False, as run_inproc writes them. ``keep_rosbag``: "rosbag" is the run's bag
+    (:mod:`coop.analysis.export`, every step), {file name: bytes}, written on the worker."""
     from coop.launch.inproc import run_inproc
     from coop.results import rundir
     from coop.scenario import with_overrides
@@ -63,6 +64,11 @@ def run_variant(scenario, variant, keep_truth: bool = False) -> dict:
         out["scenario_toml"] = (run_dir / rundir.SCENARIO).read_text()
         if keep_truth and (run_dir / rundir.TRUTH).is_file():
             out["truth"] = (run_dir / rundir.TRUTH).read_bytes()
+        if keep_rosbag and (run_dir / rundir.TRUTH).is_file():
+            from coop.analysis.export import export_run
+
+            bag = export_run(run_dir).path
+            out["rosbag"] = {f.name: f.read_bytes() for f in sorted(bag.iterdir())}
     return out
 
 
@@ -74,6 +80,7 @@ def _result(label: str, worker: str | None = None, error: str | None = None) -> 
         "metrics": None,
         "scenario_toml": None,
         "truth": None,
+        "rosbag": None,
         "error": error,
         "worker": worker,
     }
@@ -90,6 +97,12 @@ def write_run(run_dir: Path, result: dict) -> None:
         (run_dir / rundir.SCENARIO).write_text(result["scenario_toml"])
     if result["truth"] is not None:
         (run_dir / rundir.TRUTH).write_bytes(result["truth"])
+    if result.get("rosbag") is not None:
+        from coop.results.rosbag import BAG_DIR
+
+        (run_dir / BAG_DIR).mkdir(exist_ok=True)
+        for name, data in result["rosbag"].items():
+            (run_dir / BAG_DIR / name).write_bytes(data)
     if result["error"] is not None:
         (run_dir / "error.txt").write_text(result["error"] + "\n")
 
@@ -144,7 +157,13 @@ def study_client(
 
 
 def run_on(
-    client, scenario, variants, out_dir: Path, keep_truth: bool, on_result: Callable[[dict], None]
+    client,
+    scenario,
+    variants,
+    out_dir: Path,
+    keep_truth: bool,
+    on_result: Callable[[dict], None],
+    keep_rosbag: bool = False,
 ) -> dict:
     """Submit every variant as a task; call ``on_result`` with each result as it arrives
     (its files already written under ``out_dir/runs/LABEL``). Returns {label: result}."""
@@ -153,7 +172,7 @@ def run_on(
     token = uuid.uuid4().hex[:8]  # keys unique on a shared scheduler, across studies
     futures = {
         client.submit(
-            run_variant, scenario, v, keep_truth, key=f"coop-{token}-{v.label}", pure=False
+            run_variant, scenario, v, keep_truth, keep_rosbag, key=f"coop-{token}-{v.label}", pure=False
         ): v.label
         for v in variants
     }

@@ -12,8 +12,9 @@ run_inproc` (lockstep, bit-identical to a Zenoh run) as one Dask task (:mod:`coo
 ``jobs`` local worker processes, or a cluster's workers with ``--scheduler``), into
 ``OUT/NAME/runs/LABEL/`` (``OUT/NAME-SCENARIO/`` for a scenario other than paper and short,
 :func:`study_key`; metrics.json and scenario.toml; truth.npz is deleted once measured
-unless ``keep_truth``). Every figure of the table is one of metrics.json, computed from the
-recorded truth by :mod:`coop.results.metrics`. The study writes ``OUT/NAME/table.md``, ``table.csv``,
+unless ``keep_truth``; ``keep_rosbag`` adds the run's rosbag2 bag, ``rosbag2/``). Every figure
+of the table is one of metrics.json, computed from the recorded truth by
+:mod:`coop.results.metrics`. The study writes ``OUT/NAME/table.md``, ``table.csv``,
 ``figure.png``, and replaces its section of STUDIES.md (next to OUT) with the command and table,
 and the README's tables copied from it (:mod:`coop.analysis.readme_tables`).
 A variant whose simulation fails (:class:`coop.errors.SimulationError`: a MuJoCo instability, or
@@ -57,10 +58,12 @@ def run_variants(
     keep_truth: bool = False,
     progress: bool = True,
     scheduler: str | None = None,
+    keep_rosbag: bool = False,
 ) -> list[dict]:
     """Run every variant as a Dask task (:mod:`coop.analysis.cluster`: ``jobs`` local worker
     processes, or the cluster at ``scheduler``), a tqdm bar over the runs; metrics in variant
-    order. A run that could not be made at all is ``{"error": sentence}``."""
+    order. A run that could not be made at all is ``{"error": sentence}``. ``keep_rosbag``:
+    each run's folder also gets its rosbag2 bag (``rosbag2/``, :mod:`coop.analysis.export`)."""
     from coop.analysis import cluster
 
     labels = [v.label for v in variants]
@@ -70,7 +73,9 @@ def run_variants(
     with cluster.study_client(min(jobs, len(variants)), scheduler, say=say) as client:
         # the bar starts once the cluster answers: a wrong address prints no empty bar
         with tqdm(total=len(variants), unit="run", desc=Path(out_dir).name, disable=not progress) as bar:
-            results = cluster.run_on(client, scenario, variants, out_dir, keep_truth, lambda _: bar.update())
+            results = cluster.run_on(
+                client, scenario, variants, out_dir, keep_truth, lambda _: bar.update(), keep_rosbag
+            )
     return [
         results[v.label]["metrics"]
         if results[v.label]["metrics"] is not None
@@ -212,6 +217,7 @@ def run_study(
     progress: bool = True,
     studies_md: Path | None = None,
     scheduler: str | None = None,
+    keep_rosbag: bool = False,
 ) -> dict:
     """Run study ``name`` (or the given ``variants``) and write its files; returns a summary
     {"dir", "header", "rows", "metrics"}. STUDIES.md defaults to next to ``out``."""
@@ -239,6 +245,7 @@ def run_study(
         keep_truth=keep_truth,
         progress=progress,
         scheduler=scheduler,
+        keep_rosbag=keep_rosbag,
     )
     return write_study_files(name, scenario, variants, metrics, out, command, studies_md)
 
@@ -254,6 +261,7 @@ def run_robustness(
     scheduler: str | None = None,
     progress: bool = True,
     studies_md: Path | None = None,
+    keep_rosbag: bool = False,
 ) -> dict:
     """``coop study robustness`` (:mod:`coop.analysis.robustness`): N seeded draws, their
     summary in STUDIES.md; returns {"dir", "summary", "metrics", "variants"}."""
@@ -267,7 +275,15 @@ def run_robustness(
     variants = robustness.robustness_variants(scenario, draws, seed)
     if study_dir.exists():
         shutil.rmtree(study_dir / "runs", ignore_errors=True)
-    metrics = run_variants(scenario, variants, study_dir, jobs=jobs, progress=progress, scheduler=scheduler)
+    metrics = run_variants(
+        scenario,
+        variants,
+        study_dir,
+        jobs=jobs,
+        progress=progress,
+        scheduler=scheduler,
+        keep_rosbag=keep_rosbag,
+    )
     s, md = robustness.write_files(study_dir, scenario, scenario_arg, variants, metrics)
     body = (
         f"```bash\n{command}\n```\n\nScenario `{scenario.name}`, {draws} seeded draws in process "

@@ -4,6 +4,7 @@
     coop plant --run RUN_ID --scenario S --out DIR --listen tcp/0.0.0.0:7447 [--mode realtime]
     coop agent --run RUN_ID --scenario S --robot a465 --connect tcp/PLANT_HOST:7447
     coop dashboard --run RUN_ID --scenario S --connect tcp/PLANT_HOST:7447
+    coop export RUN_DIR [--out PATH] [--every N] [--force]     (a rosbag2 bag, MCAP)
     coop --version          (also ``python -m coop ...``, see coop/__main__.py)
 
 ``coop run --transport zenoh`` (the default) starts the three roles as processes on this
@@ -22,6 +23,7 @@ import argparse
 import logging
 import os
 import sys
+import time
 from pathlib import Path
 
 from coop.analysis.study_variants import NUMERIC_STUDIES, ROBUSTNESS, STUDIES
@@ -31,7 +33,8 @@ from coop.cli.versions import version_text
 from coop.errors import ConfigError, CoopError
 from coop.launch.progress import Progress, print_summary
 from coop.options import RUN_TRUTH_EVERY, TRUTH_EVERY
-from coop.results.rundir import default_out_dir
+from coop.results.rosbag import BAG_DIR
+from coop.results.rundir import TRUTH, default_out_dir
 from coop.scenario import load_scenario
 from coop.scenario.overrides import load_with_overrides
 from coop.scenarios import resolve_scenario_path
@@ -46,18 +49,40 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_with_overrides(options.scenario)
     out = Path(options.out) if options.out else default_out_dir(scenario.name)
     options.validate(scenario)
+    if args.rosbag and (out / BAG_DIR).exists():  # refused before the run, not after it
+        raise ConfigError("--rosbag", str(out / BAG_DIR), "a bag is there already: give another --out")
     if options.transport != "inproc":
         from coop.launch import launcher  # heavy: the distributed runtime, zenoh
 
-        return launcher.run_distributed(scenario, out, options)
-    from coop.launch.inproc import run_inproc  # heavy: MuJoCo and Pinocchio
+        status = launcher.run_distributed(scenario, out, options)
+    else:
+        from coop.launch.inproc import run_inproc  # heavy: MuJoCo and Pinocchio
 
-    progress = Progress(scenario, enabled=not options.no_progress)
-    try:
-        metrics = run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
-    finally:
-        progress.close()
-    print_summary(metrics, out)
+        progress = Progress(scenario, enabled=not options.no_progress)
+        try:
+            metrics = run_inproc(scenario, out, progress=progress, stop_after_s=options.duration)
+        finally:
+            progress.close()
+        print_summary(metrics, out)
+        status = 0
+    if args.rosbag and (out / TRUTH).is_file():  # a run that failed still has its truth to look at
+        _export(out, None, every=1, force=False)
+    return status
+
+
+def _export(run_dir: Path, out: Path | None, every: int, force: bool) -> None:
+    from coop.analysis.export import export_run  # heavy: rosbags, MuJoCo and Rerun
+
+    start = time.perf_counter()
+    bag = export_run(run_dir, out, every=every, force=force)
+    print(
+        f"wrote the bag {bag.path} ({bag.messages} messages, {bag.rows} rows, "
+        f"{bag.size_bytes / 1e6:.1f} MB) in {time.perf_counter() - start:.1f} s"
+    )
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    _export(Path(args.dir), Path(args.out) if args.out else None, every=args.every, force=args.force)
     return 0
 
 
@@ -105,7 +130,15 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.name == ROBUSTNESS:
         command = command.replace(" --out", f" --draws {args.draws} --seed {args.seed} --out")
         res = study.run_robustness(
-            scenario, scenario_arg, Path(args.out), args.draws, args.seed, args.jobs, command, args.scheduler
+            scenario,
+            scenario_arg,
+            Path(args.out),
+            args.draws,
+            args.seed,
+            args.jobs,
+            command,
+            args.scheduler,
+            keep_rosbag=args.keep_rosbag,
         )
     else:
         res = study.run_study(
@@ -115,6 +148,7 @@ def cmd_study(args: argparse.Namespace) -> int:
             jobs=args.jobs,
             command=command,
             keep_truth=args.keep_truth,
+            keep_rosbag=args.keep_rosbag,
             scheduler=args.scheduler,
         )
     print(f"wrote {res['dir']}/table.md")
@@ -178,6 +212,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="--viewer web: keep serving the web viewer S s after the end of the run, for a "
         "browser opened late (default 0)",
     )
+    run.add_argument(
+        "--rosbag",
+        action="store_true",
+        help=f"at the end of the run, write its rosbag2 bag (MCAP) to DIR/{BAG_DIR}, as `coop export` does",
+    )
     run.set_defaults(func=cmd_run)
     add_role_parsers(sub)
     add_security_parsers(sub)  # `coop access`, run's --access-control, the --net-* flags
@@ -239,6 +278,21 @@ def add_role_parsers(sub) -> None:
     report.add_argument("dir", metavar="DIR", help="run directory (with truth.npz and metrics.json)")
     report.set_defaults(func=cmd_report)
 
+    export = sub.add_parser("export", help="a run directory as a rosbag2 bag (MCAP) for ROS 2 tools")
+    export.add_argument(
+        "dir", metavar="RUN_DIR", help="run directory (with truth.npz, metrics.json, scenario.toml)"
+    )
+    export.add_argument("--out", metavar="PATH", help=f"the bag folder (default: RUN_DIR/{BAG_DIR})")
+    export.add_argument(
+        "--every",
+        type=int,
+        default=1,
+        metavar="N",
+        help="keep every N-th control step (default 1: every step)",
+    )
+    export.add_argument("--force", action="store_true", help="replace a bag that is there already")
+    export.set_defaults(func=cmd_export)
+
     study = sub.add_parser("study", help="run a named grid of scenario variants; tables and figure")
     study.add_argument("name", help=f"one of {sorted(STUDIES) + list(NUMERIC_STUDIES) + [ROBUSTNESS]}")
     study.add_argument(
@@ -258,6 +312,11 @@ def add_role_parsers(sub) -> None:
     )
     study.add_argument("--out", default="studies", help="directory of the studies (default: studies)")
     study.add_argument("--keep-truth", action="store_true", help="keep each run's truth.npz")
+    study.add_argument(
+        "--keep-rosbag",
+        action="store_true",
+        help=f"keep each run's rosbag2 bag (RUNS/LABEL/{BAG_DIR}, every step)",
+    )
     study.add_argument(
         "--draws", type=int, default=200, help="robustness: how many seeded draws (default: 200)"
     )

@@ -44,7 +44,9 @@ def joint_count(name: str) -> int:
 def joint_names(name: str) -> tuple[str, ...]:
     """The names of robot model ``name``'s joints, in file order (the order of q, as MuJoCo
     and Pinocchio read the file), e.g. ``("waist", "shoulder", "elbow")`` for the a465."""
-    return tuple(j.get("name", f"joint{i}") for i, j in enumerate(ET.parse(model_path(name)).getroot().iter("joint")))
+    return tuple(
+        j.get("name", f"joint{i}") for i, j in enumerate(ET.parse(model_path(name)).getroot().iter("joint"))
+    )
 
 
 @cache

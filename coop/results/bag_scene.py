@@ -88,7 +88,11 @@ def markers(scene: BagScene, typestore, stamp) -> object:
     namespace = the shape's frame, lifetime 0 (forever), frame_locked."""
     t = typestore.types
     Marker, Header = t["visualization_msgs/msg/Marker"], t["std_msgs/msg/Header"]
-    Pose, Point, Quat = t["geometry_msgs/msg/Pose"], t["geometry_msgs/msg/Point"], t["geometry_msgs/msg/Quaternion"]
+    Pose, Point, Quat = (
+        t["geometry_msgs/msg/Pose"],
+        t["geometry_msgs/msg/Point"],
+        t["geometry_msgs/msg/Quaternion"],
+    )
     Vector3, Color = t["geometry_msgs/msg/Vector3"], t["std_msgs/msg/ColorRGBA"]
     Duration, Image = t["builtin_interfaces/msg/Duration"], t["sensor_msgs/msg/CompressedImage"]
     MeshFile = t["visualization_msgs/msg/MeshFile"]

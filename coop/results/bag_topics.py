@@ -82,9 +82,15 @@ class TopicBuilder:
         self.Vector3, self.Point = t["geometry_msgs/msg/Vector3"], t["geometry_msgs/msg/Point"]
         self.Quat, self.Pose = t["geometry_msgs/msg/Quaternion"], t["geometry_msgs/msg/Pose"]
         self.Wrench, self.WrenchStamped = t["geometry_msgs/msg/Wrench"], t["geometry_msgs/msg/WrenchStamped"]
-        self.PointStamped, self.PoseStamped = t["geometry_msgs/msg/PointStamped"], t["geometry_msgs/msg/PoseStamped"]
+        self.PointStamped, self.PoseStamped = (
+            t["geometry_msgs/msg/PointStamped"],
+            t["geometry_msgs/msg/PoseStamped"],
+        )
         self.Vector3Stamped, self.String = t["geometry_msgs/msg/Vector3Stamped"], t["std_msgs/msg/String"]
-        self.Transform, self.TransformStamped = t["geometry_msgs/msg/Transform"], t["geometry_msgs/msg/TransformStamped"]
+        self.Transform, self.TransformStamped = (
+            t["geometry_msgs/msg/Transform"],
+            t["geometry_msgs/msg/TransformStamped"],
+        )
         self.TFMessage = t["tf2_msgs/msg/TFMessage"]
         self.zero = self.Vector3(x=0.0, y=0.0, z=0.0)
 
@@ -124,7 +130,9 @@ class TopicBuilder:
 
     def _joint_states(self, names: list[str], position, velocity, effort) -> Callable[[int, object], object]:
         empty = np.zeros(0)
-        msg = self.JointState(header=self.header(None, ""), name=names, position=empty, velocity=empty, effort=empty)
+        msg = self.JointState(
+            header=self.header(None, ""), name=names, position=empty, velocity=empty, effort=empty
+        )
         header = msg.header
 
         def build(i, stamp):
@@ -167,7 +175,11 @@ class TopicBuilder:
                     "sensor_msgs/msg/JointState",
                     self._joint_states(names, tr[f"{R}.q_measured"], tr[f"{R}.qdot_est"], None),
                 ),
-                Topic(f"/{R}/contact_force", "geometry_msgs/msg/WrenchStamped", self._wrenches(tr[f"{R}.force_world"])),
+                Topic(
+                    f"/{R}/contact_force",
+                    "geometry_msgs/msg/WrenchStamped",
+                    self._wrenches(tr[f"{R}.force_world"]),
+                ),
                 Topic(f"/{R}/contact_force_desired", "geometry_msgs/msg/WrenchStamped", self._wrenches(fd)),
                 Topic(
                     f"/{R}/tip",
@@ -182,7 +194,9 @@ class TopicBuilder:
                 Topic(
                     f"/{R}/tip_error",
                     "geometry_msgs/msg/Vector3Stamped",
-                    self._vectors(tr[f"{R}.tip_pos"] - tr[f"{R}.tip_pos_desired"], self.Vector3Stamped, "vector"),
+                    self._vectors(
+                        tr[f"{R}.tip_pos"] - tr[f"{R}.tip_pos_desired"], self.Vector3Stamped, "vector"
+                    ),
                 ),
             ]
         topics += [
@@ -219,7 +233,9 @@ class TopicBuilder:
         transforms = [self.transform(None, child, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)) for child in frames]
         for ts in transforms:
             ts.header = header
-        columns = [(ts.transform.translation, ts.transform.rotation, p, q) for ts, p, q in zip(transforms, pos, quat)]
+        columns = [
+            (ts.transform.translation, ts.transform.rotation, p, q) for ts, p, q in zip(transforms, pos, quat)
+        ]
         msg = self.TFMessage(transforms=transforms)
 
         def build(i, stamp):
@@ -237,7 +253,14 @@ class TopicBuilder:
         out = []
         for spec in self.scenario.robots:
             half = math.radians(spec.base_yaw_deg) / 2
-            out.append(self.transform(stamp, base_frame(spec.name), spec.base_pos_in_world_m, (0.0, 0.0, math.sin(half), math.cos(half))))
+            out.append(
+                self.transform(
+                    stamp,
+                    base_frame(spec.name),
+                    spec.base_pos_in_world_m,
+                    (0.0, 0.0, math.sin(half), math.cos(half)),
+                )
+            )
         if self.scene is not None:
             for frame, (p, q) in self.scene.static_frames.items():
                 out.append(self.transform(stamp, frame, p, q))

@@ -30,6 +30,7 @@ import shutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -43,7 +44,7 @@ from coop.scenario import load_scenario
 BAG_DIR = "rosbag2"
 #: rosbag2 metadata version: 8 is Iron's and is read by Iron, Jazzy, Kilted and later (9, which
 #: rosbags writes by default, changed the QoS format, and Iron cannot read it).
-BAG_VERSION = 8
+BAG_VERSION: Literal[8] = 8
 
 #: (scenario, truth cut to the exported rows) -> the scene drawn in the bag, or None.
 SceneFactory = Callable[[object, dict[str, np.ndarray]], BagScene | None]
@@ -66,11 +67,15 @@ def stamps_ns(t_s: np.ndarray) -> np.ndarray:
 
 def _check_run(run_dir: Path) -> None:
     if not run_dir.is_dir():
-        raise ConfigError("RUN_DIR", str(run_dir), "give a run directory written by `coop run` (this is not a folder)")
+        raise ConfigError(
+            "RUN_DIR", str(run_dir), "give a run directory written by `coop run` (this is not a folder)"
+        )
     for name in (rundir.SCENARIO, rundir.METRICS):
         if not (run_dir / name).is_file():
             raise ConfigError(
-                "RUN_DIR", str(run_dir), f"give a run directory written by `coop run` (this folder has no {name})"
+                "RUN_DIR",
+                str(run_dir),
+                f"give a run directory written by `coop run` (this folder has no {name})",
             )
     if not (run_dir / rundir.TRUTH).is_file():
         raise ConfigError(
@@ -83,14 +88,20 @@ def _check_run(run_dir: Path) -> None:
 
 def _check_out(out: Path, force: bool) -> None:
     if out.exists() and not force:
-        raise ConfigError("--out", str(out), "it exists already: give --force to replace it, or another --out")
+        raise ConfigError(
+            "--out", str(out), "it exists already: give --force to replace it, or another --out"
+        )
     if out.exists() and not out.is_dir():
         raise ConfigError("--out", str(out), "it is a file, not a bag: remove it or give another --out")
     parent = out.parent
     if not parent.is_dir():
-        raise ConfigError("--out", str(out), f"its folder {parent} does not exist: create it or give another --out")
+        raise ConfigError(
+            "--out", str(out), f"its folder {parent} does not exist: create it or give another --out"
+        )
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise ConfigError("--out", str(out), f"its folder {parent} is not writable: give an --out you can write to")
+        raise ConfigError(
+            "--out", str(out), f"its folder {parent} is not writable: give an --out you can write to"
+        )
 
 
 def export_bag(
@@ -125,7 +136,9 @@ def export_bag(
             tmp.mkdir()
         except OSError as error:
             raise ConfigError(
-                "--out", str(out), f"cannot write beside it ({error.strerror}): give an --out you can write to"
+                "--out",
+                str(out),
+                f"cannot write beside it ({error.strerror}): give an --out you can write to",
             ) from None
         messages = _write(tmp / out.name, scenario, truth, built, custom)
         _replace(tmp / out.name, out)
@@ -172,9 +185,13 @@ def _write(path: Path, scenario, truth: dict[str, np.ndarray], scene: BagScene |
     try:
         once = [("/tf_static", "tf2_msgs/msg/TFMessage", builder.tf_static(stamps[0]))]
         if scene is not None:
-            once.append(("/scene/markers", "visualization_msgs/msg/MarkerArray", markers(scene, typestore, stamps[0])))
+            once.append(
+                ("/scene/markers", "visualization_msgs/msg/MarkerArray", markers(scene, typestore, stamps[0]))
+            )
         for topic, msgtype, message in once:
-            conn = writer.add_connection(topic, msgtype, typestore=typestore, offered_qos_profiles=[latched_qos])
+            conn = writer.add_connection(
+                topic, msgtype, typestore=typestore, offered_qos_profiles=[latched_qos]
+            )
             writer.write(conn, ns[0], serialize(message, msgtype))
             count += 1
         streams = [

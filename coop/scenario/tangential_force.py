@@ -142,7 +142,9 @@ class TangentialForce:
         return self.values(np.array([float(t)]))[0]
 
 
-def desired_force_world(scenario: Scenario, robot_name: str, t: ArrayLike, lambda_d_N: ArrayLike) -> np.ndarray:
+def desired_force_world(
+    scenario: Scenario, robot_name: str, t: ArrayLike, lambda_d_N: ArrayLike
+) -> np.ndarray:
     """The desired force of robot ``robot_name`` on the object, f_d = lambda_d n + f_td [N], world
     frame, shape (len(t), 3): the desired pushing force lambda_d(t) (truth.npz's
     "R.force_desired") along the robot's push direction n, plus the desired tangential force
