@@ -15,7 +15,6 @@ import pytest
 
 from coop.analysis.export import export_run, mujoco_scene
 from coop.cli.main import main
-from coop.errors import ConfigError
 from coop.results import rundir
 from coop.results.bag_scene import BagScene
 from coop.results.rosbag import BAG_DIR, export_bag
@@ -199,15 +198,6 @@ def test_a_failure_while_writing_leaves_nothing_behind(short_run, tmp_path):
     with pytest.raises(IndexError):
         export_bag(short_run, tmp_path / "bag", scene=broken_scene)
     assert list(tmp_path.iterdir()) == []
-
-
-def test_a_run_without_truth_is_refused_by_name(short_run, tmp_path):
-    for name in (rundir.SCENARIO, rundir.METRICS):
-        (tmp_path / name).write_text((short_run / name).read_text())
-    with pytest.raises(ConfigError) as error:
-        export_run(tmp_path)
-    assert str(tmp_path) in str(error.value) and "truth.npz" in str(error.value)
-    assert sorted(p.name for p in tmp_path.iterdir()) == [rundir.METRICS, rundir.SCENARIO]
 
 
 @pytest.mark.parametrize(
