@@ -72,6 +72,8 @@ def mujoco_scene(scenario, truth: dict[str, np.ndarray]) -> BagScene:
     )
 
 
-def export_run(run_dir: Path, out: Path | None = None, every: int = 1, force: bool = False) -> BagSummary:
+def export_run(
+    run_dir: Path, out: Path | None = None, every: int = 1, force: bool = False, workers: int | None = None
+) -> BagSummary:
     """The bag of ``run_dir`` with its MuJoCo scene (coop.results.rosbag.export_bag)."""
-    return export_bag(Path(run_dir), out, every=every, force=force, scene=mujoco_scene)
+    return export_bag(Path(run_dir), out, every=every, force=force, scene=mujoco_scene, workers=workers)

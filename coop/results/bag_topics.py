@@ -76,7 +76,7 @@ class TopicBuilder:
     """
 
     def __init__(self, scenario, truth: dict[str, np.ndarray], scene: BagScene | None, typestore):
-        self.scenario, self.truth, self.scene = scenario, truth, scene
+        self.scenario, self.truth, self.scene, self.typestore = scenario, truth, scene, typestore
         t = typestore.types
         self.Header, self.JointState = t["std_msgs/msg/Header"], t["sensor_msgs/msg/JointState"]
         self.Vector3, self.Point = t["geometry_msgs/msg/Vector3"], t["geometry_msgs/msg/Point"]

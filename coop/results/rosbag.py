@@ -35,7 +35,7 @@ from typing import Literal
 import numpy as np
 
 from coop.errors import ConfigError
-from coop.results import rundir
+from coop.results import bag_serialize, rundir
 from coop.results.bag_scene import BagScene, markers
 from coop.results.bag_topics import TopicBuilder
 from coop.scenario import load_scenario
@@ -110,8 +110,11 @@ def export_bag(
     every: int = 1,
     force: bool = False,
     scene: SceneFactory | None = None,
+    workers: int | None = None,
 ) -> BagSummary:
-    """Write the bag of ``run_dir`` to ``out`` (default ``run_dir/rosbag2``); module docstring."""
+    """Write the bag of ``run_dir`` to ``out`` (default ``run_dir/rosbag2``); module docstring.
+    ``workers``: processes that serialize the messages (:mod:`coop.results.bag_serialize`;
+    None: one fewer than the cores, 0: none beside this one)."""
     run_dir = Path(run_dir)
     out = Path(out) if out is not None else run_dir / BAG_DIR
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
@@ -140,7 +143,7 @@ def export_bag(
                 str(out),
                 f"cannot write beside it ({error.strerror}): give an --out you can write to",
             ) from None
-        messages = _write(tmp / out.name, scenario, truth, built, custom)
+        messages = _write(tmp / out.name, scenario, truth, built, custom, workers)
         _replace(tmp / out.name, out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -159,18 +162,23 @@ def _replace(new: Path, out: Path) -> None:
         os.replace(new, out)
 
 
-def _write(path: Path, scenario, truth: dict[str, np.ndarray], scene: BagScene | None, custom: dict) -> int:
+def _write(
+    path: Path,
+    scenario,
+    truth: dict[str, np.ndarray],
+    scene: BagScene | None,
+    custom: dict,
+    workers: int | None,
+) -> int:
     """Write the bag folder ``path`` (which must not exist); returns its message count."""
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
-    from rosbags.typesys import Stores, get_typestore
 
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    Time = typestore.types["builtin_interfaces/msg/Time"]
-    builder = TopicBuilder(scenario, truth, scene, typestore)
+    store = bag_serialize.typestore()
+    builder = TopicBuilder(scenario, truth, scene, store)
     ns = stamps_ns(truth["t"]).tolist()
-    stamps = [Time(sec=v // 1_000_000_000, nanosec=v % 1_000_000_000) for v in ns]
+    first = bag_serialize.stamp_of(store, ns[0])
     forever = QosTime(2**31 - 1, 2**32 - 1)  # rosbag2's "infinite" duration
     latched_qos = Qos(
         QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL,
@@ -180,35 +188,30 @@ def _write(path: Path, scenario, truth: dict[str, np.ndarray], scene: BagScene |
     writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     for key, value in custom.items():
         writer.set_custom_data(key, value)
-    serialize, count = typestore.serialize_cdr, 0
+    serialize, count = store.serialize_cdr, 0
     writer.open()
     try:
-        once = [("/tf_static", "tf2_msgs/msg/TFMessage", builder.tf_static(stamps[0]))]
+        once = [("/tf_static", "tf2_msgs/msg/TFMessage", builder.tf_static(first))]
         if scene is not None:
             once.append(
-                ("/scene/markers", "visualization_msgs/msg/MarkerArray", markers(scene, typestore, stamps[0]))
+                ("/scene/markers", "visualization_msgs/msg/MarkerArray", markers(scene, store, first))
             )
         for topic, msgtype, message in once:
-            conn = writer.add_connection(
-                topic, msgtype, typestore=typestore, offered_qos_profiles=[latched_qos]
-            )
+            conn = writer.add_connection(topic, msgtype, typestore=store, offered_qos_profiles=[latched_qos])
             writer.write(conn, ns[0], serialize(message, msgtype))
             count += 1
-        streams = [
-            (writer.add_connection(t.name, t.msgtype, typestore=typestore), t.msgtype, t.build)
-            for t in builder.row_topics()
-        ]
+        conns = [writer.add_connection(t.name, t.msgtype, typestore=store) for t in builder.row_topics()]
         phases = dict(builder.phase_changes())
-        phase_conn = writer.add_connection("/phase", "std_msgs/msg/String", typestore=typestore)
-        String, write = typestore.types["std_msgs/msg/String"], writer.write
-        for i, stamp in enumerate(stamps):
+        phase_conn = writer.add_connection("/phase", "std_msgs/msg/String", typestore=store)
+        String, write = store.types["std_msgs/msg/String"], writer.write
+        for i, messages in bag_serialize.serialized_rows(builder, ns, workers):
             t_ns = ns[i]
             if i in phases:
                 write(phase_conn, t_ns, serialize(String(data=phases[i]), "std_msgs/msg/String"))
                 count += 1
-            for conn, msgtype, build in streams:
-                write(conn, t_ns, serialize(build(i, stamp), msgtype))
-            count += len(streams)
+            for conn, data in zip(conns, messages):
+                write(conn, t_ns, data)
+            count += len(messages)
         writer.close()
     except BaseException:
         writer.abort()  # closes the file; the caller removes the folder

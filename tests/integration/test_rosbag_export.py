@@ -163,6 +163,19 @@ def test_the_markers_sit_on_frames_of_tf_and_the_fingertips_on_the_tips(short_ru
         assert np.abs(xyz - truth[f"{r}.tip_pos"]).max() < 1.6e-5  # measured 1.25e-5 m (2026-12-24)
 
 
+def test_worker_processes_write_the_bag_a_single_process_writes(short_run, tmp_path, monkeypatch):
+    from coop.results import bag_serialize
+
+    monkeypatch.setattr(bag_serialize, "BLOCK_ROWS", 64)  # 8 blocks of the 500 rows, not one
+    export_run(short_run, tmp_path / "one" / "bag", workers=0)
+    export_run(short_run, tmp_path / "two" / "bag", workers=2)
+    for name in ("bag.mcap", "metadata.yaml"):
+        assert (tmp_path / "one" / "bag" / name).read_bytes() == (
+            tmp_path / "two" / "bag" / name
+        ).read_bytes()
+    check_bag(short_run, tmp_path / "two" / "bag")
+
+
 def test_an_existing_bag_is_refused_and_replaced_with_force(short_run, capsys):
     bag = short_run / BAG_DIR
     before = (bag / "metadata.yaml").stat().st_mtime_ns

@@ -1,5 +1,6 @@
-"""CHANGELOG.md (Keep a Changelog) and ``coop --version`` name the same version: its top entry is
-``## [X] - YYYY-MM-DD``, and X is pyproject.toml's version and the first line of ``coop --version``."""
+"""CHANGELOG.md (Keep a Changelog) and ``coop --version`` name the same version: its top entry
+(after an ``## [Unreleased]`` section, if there is one) is ``## [X] - YYYY-MM-DD``, and X is
+pyproject.toml's version and the first line of ``coop --version``."""
 
 from __future__ import annotations
 
@@ -13,11 +14,13 @@ from coop.cli.main import main
 
 REPO = Path(__file__).resolve().parents[2]
 ENTRY = re.compile(r"^## \[(?P<version>[^\]]+)\] - (?P<date>\d{4}-\d{2}-\d{2})$", re.M)
+#: Keep a Changelog's section of the changes not yet in a release: above the top entry.
+UNRELEASED = "## [Unreleased]"
 
 
 def top_entry() -> tuple[str, str]:
     text = (REPO / "CHANGELOG.md").read_text()
-    first = re.search(r"^## .*$", text, re.M)
+    first = next((m for m in re.finditer(r"^## .*$", text, re.M) if m.group(0) != UNRELEASED), None)
     assert first is not None, "CHANGELOG.md has no entry"
     match = ENTRY.match(first.group(0))
     assert match is not None, f"CHANGELOG.md's top entry is not '## [X] - YYYY-MM-DD': {first.group(0)!r}"
