@@ -17,7 +17,7 @@ import multiprocessing
 import os
 from collections import deque
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 
 from coop.results.bag_topics import TopicBuilder
 
@@ -88,19 +88,19 @@ def serialized_rows(
     per_row = len(builder.row_topics())
     if workers == 0 or len(starts) <= 1:
         for a in starts:
-            yield from _rows(a, *serialize_block(builder, a, ns[a : a + block_rows]), per_row)
+            blob, lengths = serialize_block(builder, a, ns[a : a + block_rows])
+            yield from _rows(a, blob, lengths, per_row)
         return
     args = (builder.scenario, builder.truth, builder.scene)
     with ProcessPoolExecutor(workers, initializer=_init, initargs=args) as pool:
-        pending: deque = deque()
-        for a in starts:  # at most two blocks a worker in flight: memory stays bounded
+        pending: deque[tuple[int, Future[tuple[bytes, list[int]]]]] = deque()
+        for a in starts:
             pending.append((a, pool.submit(_block, a, ns[a : a + block_rows])))
-            if len(pending) >= 2 * workers:
+            # at most two blocks a worker in flight: memory stays bounded, workers stay busy
+            while len(pending) >= 2 * workers or (a == starts[-1] and pending):
                 b, future = pending.popleft()
-                yield from _rows(b, *future.result(), per_row)
-        while pending:
-            b, future = pending.popleft()
-            yield from _rows(b, *future.result(), per_row)
+                blob, lengths = future.result()
+                yield from _rows(b, blob, lengths, per_row)
 
 
 def _rows(

@@ -93,6 +93,7 @@ class TopicBuilder:
         )
         self.TFMessage = t["tf2_msgs/msg/TFMessage"]
         self.zero = self.Vector3(x=0.0, y=0.0, z=0.0)
+        self._topics: list[Topic] | None = None
 
     # --- one message of each kind ---
     # Each topic's builder fills one message object row after row: the write serializes it at
@@ -157,7 +158,13 @@ class TopicBuilder:
     # --- the topics ---
 
     def row_topics(self) -> list[Topic]:
-        """Every topic with one message a row, in the order each row writes them."""
+        """Every topic with one message a row, in the order each row writes them (made once:
+        each topic's builder holds its message and its rows as Python floats)."""
+        if self._topics is None:
+            self._topics = self._row_topics()
+        return self._topics
+
+    def _row_topics(self) -> list[Topic]:
         sc, tr = self.scenario, self.truth
         topics = []
         for spec in sc.robots:

@@ -52,6 +52,12 @@ def short_run(tmp_path_factory):
     return _run(tmp_path_factory, "short", "0.5", "--rosbag")
 
 
+@pytest.fixture(scope="module")
+def short_bag(short_run):
+    """(scenario, truth, bag read back) of the short run's bag, checked by check_bag."""
+    return check_bag(short_run, short_run / BAG_DIR)
+
+
 def expected_topics(robots) -> dict[str, str]:
     return {f"/{r}/{k}": v for r in robots for k, v in PER_ROBOT.items()} | WORLD
 
@@ -98,14 +104,14 @@ def check_bag(run_dir, bag_dir, every: int = 1):
     return scenario, truth, bag
 
 
-def test_run_rosbag_writes_a_bag_of_every_topic_and_the_truth_bit_for_bit(short_run):
-    scenario, truth, bag = check_bag(short_run, short_run / BAG_DIR)
+def test_run_rosbag_writes_a_bag_of_every_topic_and_the_truth_bit_for_bit(short_bag):
+    scenario, truth, bag = short_bag
     assert len(truth["t"]) == 500  # 0.5 s at 1 kHz
     assert bag.metadata["custom_data"]["coop.every"] == "1"
 
 
-def test_metadata_yaml_names_every_topic_with_its_type_and_count(short_run):
-    bag = read_bag(short_run / BAG_DIR)
+def test_metadata_yaml_names_every_topic_with_its_type_and_count(short_run, short_bag):
+    _, _, bag = short_bag
     listed = {
         t["topic_metadata"]["name"]: (t["topic_metadata"]["type"], t["message_count"])
         for t in bag.metadata["topics_with_message_count"]
@@ -127,8 +133,8 @@ def test_every_n_keeps_every_nth_step_and_says_so(short_run, tmp_path):
     assert bag.metadata["custom_data"]["coop.every"] == "7"
 
 
-def test_desired_force_phase_and_tracking_error(short_run):
-    scenario, truth, bag = check_bag(short_run, short_run / BAG_DIR)
+def test_desired_force_phase_and_tracking_error(short_bag):
+    scenario, truth, bag = short_bag
     for spec in scenario.robots:
         R, n = spec.name, np.asarray(spec.push_direction_in_world)
         desired = [
@@ -142,8 +148,8 @@ def test_desired_force_phase_and_tracking_error(short_run):
     assert [(t, m.data) for t, m in bag.messages["/phase"]] == [(0, "approach")]  # 0.5 s: one phase
 
 
-def test_the_markers_sit_on_frames_of_tf_and_the_fingertips_on_the_tips(short_run):
-    scenario, truth, bag = check_bag(short_run, short_run / BAG_DIR)
+def test_the_markers_sit_on_frames_of_tf_and_the_fingertips_on_the_tips(short_bag):
+    scenario, truth, bag = short_bag
     (array,) = bag.msgs("/scene/markers")
     (static,) = bag.msgs("/tf_static")
     moving = bag.msgs("/tf")
@@ -167,6 +173,7 @@ def test_worker_processes_write_the_bag_a_single_process_writes(short_run, tmp_p
     from coop.results import bag_serialize
 
     monkeypatch.setattr(bag_serialize, "BLOCK_ROWS", 64)  # 8 blocks of the 500 rows, not one
+    (tmp_path / "one").mkdir(), (tmp_path / "two").mkdir()
     export_run(short_run, tmp_path / "one" / "bag", workers=0)
     export_run(short_run, tmp_path / "two" / "bag", workers=2)
     for name in ("bag.mcap", "metadata.yaml"):
@@ -176,7 +183,7 @@ def test_worker_processes_write_the_bag_a_single_process_writes(short_run, tmp_p
     check_bag(short_run, tmp_path / "two" / "bag")
 
 
-def test_an_existing_bag_is_refused_and_replaced_with_force(short_run, capsys):
+def test_an_existing_bag_is_refused_and_replaced_with_force(short_run, short_bag, capsys):
     bag = short_run / BAG_DIR
     before = (bag / "metadata.yaml").stat().st_mtime_ns
     assert main(["export", str(short_run)]) == 2
@@ -186,7 +193,6 @@ def test_an_existing_bag_is_refused_and_replaced_with_force(short_run, capsys):
     assert main(["export", str(short_run), "--force", "--every", "50"]) == 0
     assert read_bag(bag).metadata["custom_data"]["coop.every"] == "50"
     assert sorted(p.name for p in short_run.iterdir() if p.name.startswith(".")) == []
-    export_run(short_run, force=True)  # every step again, for the other tests
 
 
 def test_an_unwritable_output_is_refused_and_nothing_is_left(short_run, tmp_path, capsys):
