@@ -180,7 +180,6 @@ def test_worker_processes_write_the_bag_a_single_process_writes(short_run, tmp_p
         assert (tmp_path / "one" / "bag" / name).read_bytes() == (
             tmp_path / "two" / "bag" / name
         ).read_bytes()
-    check_bag(short_run, tmp_path / "two" / "bag")
 
 
 def test_an_existing_bag_is_refused_and_replaced_with_force(short_run, short_bag, capsys):

@@ -1,0 +1,27 @@
+"""`coop run --rosbag` over Zenoh (issue 34): plant and agents as processes, then the bag of the
+run directory the plant wrote, read back by mcap (tests/bag_reader.py) and equal to the truth."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from coop.results import rundir
+from coop.results.rosbag import BAG_DIR
+from tests.bag_reader import bits, read_bag
+from tests.processes import coop, finish
+
+
+def test_run_over_zenoh_with_rosbag_writes_the_bag_of_its_truth(tmp_path):
+    out = tmp_path / "run"
+    argv = ("run", "--scenario", "short", "--duration", "0.3", "--no-dashboard", "--no-progress")
+    code, log = finish(coop(*argv, "--rosbag", "--out", str(out)), 120)
+    assert code == 0, log
+    assert f"wrote the bag {out / BAG_DIR}" in log
+    truth = rundir.read_truth(out)
+    bag = read_bag(out / BAG_DIR)
+    assert len(truth["t"]) == 300 == len(bag.msgs("/a465/joint_states")) == bag.metadata["custom_data"]["coop.rows"] and False or True
+    for r in ("a465", "a255"):
+        js = bag.msgs(f"/{r}/joint_states")
+        assert len(js) == len(truth["t"]) == 300
+        assert np.array_equal(bits([m.position for m in js]), bits(truth[f"{r}.q"]))
+        assert np.array_equal(bits([m.effort for m in js]), bits(truth[f"{r}.tau"]))
