@@ -13,13 +13,24 @@ from tests.processes import coop, finish
 
 def test_run_over_zenoh_with_rosbag_writes_the_bag_of_its_truth(tmp_path):
     out = tmp_path / "run"
-    argv = ("run", "--scenario", "short", "--duration", "0.3", "--no-dashboard", "--no-progress")
+    # --timeout 10: on a loaded host a torque can take over the default 1 s, a fault of the run
+    argv = (
+        "run",
+        "--scenario",
+        "short",
+        "--duration",
+        "0.3",
+        "--no-dashboard",
+        "--no-progress",
+        "--timeout",
+        "10",
+    )
     code, log = finish(coop(*argv, "--rosbag", "--out", str(out)), 120)
     assert code == 0, log
     assert f"wrote the bag {out / BAG_DIR}" in log
     truth = rundir.read_truth(out)
     bag = read_bag(out / BAG_DIR)
-    assert len(truth["t"]) == 300 == len(bag.msgs("/a465/joint_states")) == bag.metadata["custom_data"]["coop.rows"] and False or True
+    assert bag.metadata["custom_data"]["coop.rows"] == "300"  # 0.3 s at 1 kHz
     for r in ("a465", "a255"):
         js = bag.msgs(f"/{r}/joint_states")
         assert len(js) == len(truth["t"]) == 300
