@@ -104,6 +104,36 @@ def _check_out(out: Path, force: bool) -> None:
         )
 
 
+#: The arrays of truth.npz a bag is made of (coop.results.recording), per robot and of the object.
+ROBOT_ARRAYS = (
+    "q",
+    "qdot",
+    "tau",
+    "q_measured",
+    "qdot_est",
+    "force_world",
+    "force_desired",
+    "tip_pos",
+    "tip_pos_desired",
+)
+OBJECT_ARRAYS = ("t", "object.pos", "object.quat")
+
+
+def _check_truth(run_dir: Path, scenario, truth: dict[str, np.ndarray]) -> None:
+    needed = list(OBJECT_ARRAYS) + [f"{r}.{a}" for r in scenario.robot_names for a in ROBOT_ARRAYS]
+    missing = [k for k in needed if k not in truth]
+    if missing:
+        raise ConfigError(
+            "RUN_DIR",
+            str(run_dir),
+            f"its {rundir.TRUTH} has no array {missing[0]!r}: run it again with this version",
+        )
+    if len(truth["t"]) == 0:
+        raise ConfigError(
+            "RUN_DIR", str(run_dir), f"its {rundir.TRUTH} has no rows: run it for at least one step"
+        )
+
+
 def export_bag(
     run_dir: Path,
     out: Path | None = None,
@@ -123,6 +153,7 @@ def export_bag(
     _check_out(out, force)
     scenario = load_scenario(run_dir / rundir.SCENARIO)
     truth = {k: v[::every] for k, v in rundir.read_truth(run_dir).items()}
+    _check_truth(run_dir, scenario, truth)
     built = scene(scenario, truth) if scene is not None else None
     custom = {
         "coop.every": str(every),

@@ -152,3 +152,10 @@ def test_the_foxglove_layout_plots_only_topics_and_fields_of_the_paper_bag(types
         assert _field_type(typestore, topics[topic], fields) in ("float", "str"), path
     shown = layout["configById"]["3D!scene"]["topics"]
     assert shown["/scene/markers"]["visible"] and set(shown) <= set(topics) | {"/scene/markers"}
+
+
+def test_a_truth_without_an_array_of_the_bag_is_refused(tmp_path, capsys):
+    rundir.write_scenario(tmp_path, load_scenario(bundled("short")))
+    rundir.write_metrics(tmp_path, {"scenario": "short"})
+    rundir.write_truth(tmp_path, {"t": np.arange(3) * 1e-3})  # a truth.npz of another version
+    _assert_refused(tmp_path, tmp_path / "bag", capsys, str(tmp_path), "'object.pos'")
