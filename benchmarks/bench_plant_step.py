@@ -73,7 +73,7 @@ def main() -> None:
     plant, rec, names = loop.plant, loop.recorder, loop.plant.robot_names
     truths = plant.robot_truths()
     q_meas = {n: loop.encoders[n].measure(truths[n].q) for n in names}
-    states = {n: StateMsg._trusted(k0, k0 * sc.control_period_s, q_meas[n]) for n in names}
+    states = {n: StateMsg._trusted(k0, k0 * sc.control_period_s, q_meas[n], None) for n in names}
     torques = {n: replies[n][0] for n in names}
     payloads = {n: TorqueMsg(seq=k0, tau=torques[n].tau, compute_s=0.0).encode() for n in names}
     n_joints = {n: len(plant.idx.robot_dof[n]) for n in names}
@@ -81,7 +81,7 @@ def main() -> None:
 
     def measure_and_state():
         for n in names:
-            StateMsg._trusted(k, 0.0, loop.encoders[n].measure(truths[n].q))
+            StateMsg._trusted(k, 0.0, loop.encoders[n].measure(truths[n].q), None)
 
     def record():
         for n in names:

@@ -43,34 +43,53 @@ END_REASONS = ("complete", "fault", "stopped")
 
 @dataclass(frozen=True, eq=False, slots=True)
 class StateMsg(Message):
-    """Measured joint positions, plant -> agent, on ``keys.state(run, robot)``.
+    """Measured joint positions, plant -> agent, on ``keys.state(run, robot)``, and the wrist
+    force reading of a robot that has a wrist force sensor.
 
-    Positions only: velocities and forces are what the agent's observer estimates.
+    Joint positions are all that most agents get: the paper's controller-observer estimates
+    velocities and uses no force. A robot whose scenario says ``robots[i].force_sensor = true``
+    also gets its own wrist sensor's reading, on its own state key (so, with access control, no
+    other agent and not the dashboard may read it: :mod:`bus_schema.topology`).
 
     Attributes:
         seq: control step index k (>= 0); the agent answers with a TorqueMsg of same seq.
         sim_time_s: simulation time of the measurement [s].
         q: joint positions, float64[n] [rad].
+        wrist_force_N: the wrist force sensor's reading, float64[3] [N], WORLD frame, or None
+            (the robot has no sensor). It is the force the arm's flange applies on the tool
+            (sensor, shaft and fingertip): in contact, the force the fingertip applies ON the
+            object (the sign of the desired force lambda_d n) plus the tool's weight
+            m_tool g e_z and inertia m_tool a_tool; out of contact, at rest, m_tool g e_z
+            (+4.9 N up for the 0.5 kg tool). Ideal: no noise, bias or filter. It is MuJoCo's
+            ``ft_force`` (sensor frame, :mod:`plant.plant`) rotated to the world, as computed
+            at the last physics substep before this state's q.
 
-    Wire map: ``{"v": 1, "k": seq, "t": sim_time_s, "q": bin<f8[n]>}``.
+    Wire map: ``{"v": 1, "k": seq, "t": sim_time_s, "q": bin<f8[n]>}``, plus
+    ``"f": bin<f8[3]>`` when there is a wrist force reading (an optional entry: a state
+    without it is byte for byte what it was before the field existed).
     """
 
     seq: int
     sim_time_s: float
     q: np.ndarray
+    wrist_force_N: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self._seq()
         self._float("sim_time_s")
         self._vec("q")
+        if self.wrist_force_N is not None:
+            self._vec("wrist_force_N", 3)
 
     def encode(self) -> bytes:
         """Payload bytes of this message."""
         return self._encode(WIRE_ARRAYS)
 
     def _encode(self, arrays: ArrayFormat) -> bytes:
-        q = arrays.pack(self.q)
-        return pack_map({"v": SCHEMA_VERSION, "k": self.seq, "t": self.sim_time_s, "q": q})
+        m = {"v": SCHEMA_VERSION, "k": self.seq, "t": self.sim_time_s, "q": arrays.pack(self.q)}
+        if self.wrist_force_N is not None:
+            m["f"] = arrays.pack(self.wrist_force_N)
+        return pack_map(m)
 
     @classmethod
     def decode(cls, payload: bytes, *, key: str, n: int | None = None) -> StateMsg:
@@ -93,6 +112,7 @@ class StateMsg(Message):
             read_seq(m, key),
             read_float(m, key, "t", "sim_time_s"),
             arrays.read(m, key, "q", "q", n),
+            arrays.read(m, key, "f", "wrist_force_N", 3) if "f" in m else None,
         )
 
 

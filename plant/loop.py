@@ -1,7 +1,8 @@
 """The plant's control loop, independent of the transport.
 
 Each control period k, at t_k = k T:
-  1. read every robot's joint positions through its encoders and send them (StateMsg k);
+  1. read every robot's joint positions through its encoders and send them (StateMsg k),
+     with its wrist force sensor's reading for a robot that has one (``robots[i].force_sensor``);
   2. get each robot's torque for k (TorqueMsg k) and its diagnostics, from the exchange;
   3. record the truth of row k, apply the torques and step the physics.
 
@@ -70,6 +71,7 @@ class PlantLoop:
         overlap = takes_during(exchange)
         T = scenario.control_period_s
         names = plant.robot_names
+        sensing = {r.name for r in scenario.robots if r.force_sensor}
         N = scenario.n_steps if steps is None else steps
         start = time.perf_counter()
         for k in range(N):
@@ -81,7 +83,9 @@ class PlantLoop:
                 q_meas[name] = self.encoders[name].measure(truths[name].q)
                 # Our own values (an int, a float, the encoders' fresh float64 array): the
                 # constructor's normalisation has nothing to do (as agents.node's TorqueMsg).
-                states[name] = StateMsg._trusted(k, t, q_meas[name])
+                # the wrist force reading goes to a robot with a sensor, in its own state only
+                wrist = plant.wrist_force_world(name) if name in sensing else None
+                states[name] = StateMsg._trusted(k, t, q_meas[name], wrist)
 
             def record_row(k=k, truths=truths, q_meas=q_meas) -> None:
                 for name in names:

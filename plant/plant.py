@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from coop import models
 from coop.errors import SimulationError
 from plant import scene
 
@@ -104,6 +105,10 @@ class Plant:
                 d.site_xpos[self.idx.tip_site[n]],
                 d.sensordata[tip_force : tip_force + 3],
             )
+        # the wrist sensor sites' orientations (3 x 3 views), for wrist_force_world
+        self._site_mats = {
+            n: d.site_xmat[self.model.site(f"{n}/{models.FT_SENSOR_SITE}").id].reshape(3, 3) for n in self.robot_names
+        }
         a = self.idx.object_qpos
         self._object_views = (d.qpos[a : a + 3], d.qpos[a + 3 : a + 7])
 
@@ -177,6 +182,16 @@ class Plant:
         its :data:`plant.scene.TIP_FORCE_SENSOR`, which MuJoCo computed at the last step's (or
         ``mj_forward``'s) contacts, the fingertip-object pairs only."""
         return self._views[name][4].copy()
+
+    def wrist_force_world(self, name: str) -> np.ndarray:
+        """Robot ``name``'s wrist force sensor reading rotated to the world frame [N]: the force
+        its flange applies on the tool, i.e. the force the fingertip applies on the object plus
+        the tool's weight and inertia (:class:`bus_schema.StateMsg`'s ``wrist_force_N``).
+
+        MuJoCo's ``ft_force`` is the force the parent body (the forearm) applies on the tool,
+        in the sensor site's frame, computed at the last step's (or ``mj_forward``'s) state."""
+        R_world_site = self._site_mats[name]
+        return R_world_site @ self._views[name][2]
 
     def fingertip_forces_world(self) -> dict[str, np.ndarray]:
         """:meth:`fingertip_force_world` of every robot [N], world."""

@@ -181,11 +181,16 @@ def _contacts(robots: tuple[RobotSpec, ...], obj: ObjectSpec) -> None:
             )
 
 
+#: Optional keys of a [[robots]] table and their values if absent.
+_ROBOT_DEFAULTS: dict[str, Any] = {"force_sensor": False}
+
+
 def _robots(v: Any) -> tuple[RobotSpec, ...]:
     out: list[RobotSpec] = []
     for i, r in enumerate(checks.array(v, "robots")):
         if isinstance(r, dict):  # [robots.model_error] and each of its keys are optional
             r = {
+                **_ROBOT_DEFAULTS,
                 **r,
                 "model_error": {**_plain(ModelError()), **r.get("model_error", {})}
                 if isinstance(r.get("model_error", {}), dict)
@@ -259,8 +264,8 @@ def _plain(x: Any) -> Any:
 def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     """Plain dict in the TOML layout (tomli_w.dumps-able); scenario_from_dict inverts it.
 
-    The optional fields (torque_delay_periods, robots[i].model_error, force.tangential,
-    path.put_down_clearance_m) are left out where they have their default value, as a
+    The optional fields (torque_delay_periods, robots[i].model_error, robots[i].force_sensor,
+    force.tangential, path.put_down_clearance_m) are left out where they have their default value, as a
     hand-written file has, unless ``full``."""
     d = _plain(s)
     d.pop("fingers")  # not a file field: see Scenario.fingers
@@ -271,6 +276,9 @@ def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
         for r in d["robots"]:
             if r["model_error"] == _plain(ModelError()):
                 del r["model_error"]
+            for key, default in _ROBOT_DEFAULTS.items():
+                if r[key] == default:
+                    del r[key]
         if d["robustness"] == _plain(Robustness()):
             del d["robustness"]
         for key, default in _PATH_DEFAULTS.items():

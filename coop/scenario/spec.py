@@ -165,6 +165,10 @@ class RobotSpec:
     )
     gains: Gains
     model_error: ModelError = ModelError()  # the agent's model error; optional, default exact
+    # Optional, default false: the robot has a wrist force sensor, whose reading the plant sends
+    # to this robot's agent alone, in its StateMsg (bus_schema.StateMsg.wrist_force_N); false:
+    # its agent gets joint positions only, as in the paper.
+    force_sensor: bool = False
 
     @property
     def R_world_base(self) -> np.ndarray:

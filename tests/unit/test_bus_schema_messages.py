@@ -53,6 +53,7 @@ def sample_messages() -> list:
     return [
         StateMsg(0, 0.0, odd),
         StateMsg(2**63, 90.0, f64(0.1, 0.2, 0.3)),
+        StateMsg(1, 0.001, f64(0.1, 0.2, 0.3), odd),  # with a wrist force reading
         TorqueMsg(17, f64(1.5, -2.25, 1e-300), 3.2e-5),
         DiagMsg(5, 0.005, *(odd + i for i in range(6)), f64(4.0, -4.0), 1e-4),
         DiagMsg(6, 0.006, *(f64(1.0, 2.0, 3.0) for _ in range(6)), f64(), 0.0),  # m = 0
@@ -107,11 +108,13 @@ def test_wire_map_is_documented():
     assert SCHEMA_VERSION == 1
     state = msgpack.unpackb(StateMsg(3, 0.5, f64(1, 2)).encode())
     assert state == {"v": 1, "k": 3, "t": 0.5, "q": le(1, 2)}
+    sensed = msgpack.unpackb(StateMsg(3, 0.5, f64(1, 2), f64(4, 5, 6)).encode())
+    assert sensed == {"v": 1, "k": 3, "t": 0.5, "q": le(1, 2), "f": le(4, 5, 6)}
     torque = msgpack.unpackb(TorqueMsg(3, f64(1, 2), 1e-5).encode())
     assert torque == {"v": 1, "k": 3, "tau": le(1, 2), "c": 1e-5}
-    diag = msgpack.unpackb(sample_messages()[3].encode())
+    diag = msgpack.unpackb(sample_messages()[4].encode())
     assert list(diag) == ["v", "k", "t", "q_h", "qdot_h", "z", "s", "r", "q_d", "lam_d", "c"]
-    truth = msgpack.unpackb(sample_messages()[5].encode())
+    truth = msgpack.unpackb(sample_messages()[6].encode())
     assert list(truth) == ["v", "k", "t", "ph", "rob", "obj_p", "obj_q"]
     assert list(truth["rob"]["left"]) == ["q", "qdot", "tau", "f", "tip"]
     end = msgpack.unpackb(EndMsg(1, 2.0, "fault", "x").encode())
@@ -136,6 +139,8 @@ def test_constructors_catch_sender_bugs():
         StateMsg(True, 0.0, f64(1))
     with pytest.raises(ValueError):
         StateMsg(0, 0.0, np.zeros((2, 2)))
+    with pytest.raises(ValueError):
+        StateMsg(0, 0.0, f64(1), f64(1, 2))  # a wrist force has 3 components
     with pytest.raises(ValueError):
         DiagMsg(0, 0.0, f64(1, 2), *(f64(1) for _ in range(5)), f64(), 0.0)
     with pytest.raises(ValueError):
@@ -163,7 +168,7 @@ def state_payload(**changes) -> bytes:
 
 
 def truth_payload(**robot_changes) -> bytes:
-    fields = msgpack.unpackb(sample_messages()[5].encode())
+    fields = msgpack.unpackb(sample_messages()[6].encode())
     fields["rob"]["left"].update(robot_changes)
     return msgpack.packb(fields)
 
@@ -198,6 +203,9 @@ CRAFTED = [
     ("bad_type", EndMsg, msgpack.packb({"v": 1, "k": 0, "t": 0.0, "why": "fault", "msg": 3}), {}),
     ("shape", StateMsg, state_payload(), {"n": 4}),
     ("shape", StateMsg, state_payload(q=b""), {"n": 3}),
+    ("shape", StateMsg, state_payload(f=le(1, 2)), {"n": 3}),  # wrist_force_N needs 3
+    ("bad_type", StateMsg, state_payload(f=[1.0, 2.0, 3.0]), {}),
+    ("non_finite", StateMsg, state_payload(f=le(0, math.nan, 0)), {}),
     ("shape", TruthMsg, truth_payload(f=le(1, 2)), {}),  # force_world needs 3
     ("shape", TruthMsg, truth_payload(qdot=le(1, 2)), {}),  # qdot shorter than q
     ("shape", TruthMsg, truth_payload(), {"robots": {"left"}}),
@@ -252,6 +260,9 @@ def test_valid_crafted_payload_is_accepted():
     """The crafted payloads above differ from a good one only where intended."""
     assert StateMsg.decode(state_payload(), key=KEY, n=3) == StateMsg(7, 0.5, f64(0.1, 0.2, 0.3))
     assert StateMsg.decode(memoryview(state_payload()), key=KEY).seq == 7
+    assert StateMsg.decode(state_payload(), key=KEY).wrist_force_N is None
+    sensed = StateMsg.decode(state_payload(f=le(1, -2, 3)), key=KEY, n=3).wrist_force_N
+    assert sensed is not None and sensed.tolist() == [1, -2, 3] and not sensed.flags.writeable
     assert StateMsg.decode(state_payload(extra="ignored"), key=KEY).seq == 7
     TruthMsg.decode(truth_payload(), key=KEY, n=3, robots=["left", "right"])
 
@@ -346,7 +357,7 @@ def test_fuzz_valid_maps_with_one_entry_replaced(data, index):
 @FUZZ
 @given(st.binary(min_size=1, max_size=300), st.integers(0, 299))
 def test_fuzz_corrupted_valid_payloads(noise, at):
-    payload = bytearray(sample_messages()[5].encode())
+    payload = bytearray(sample_messages()[6].encode())
     at %= len(payload)
     payload[at : at + len(noise)] = noise
     decode_all(bytes(payload))

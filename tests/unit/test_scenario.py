@@ -215,6 +215,7 @@ BAD = [  # (mutation, field the error must name, words the fix must contain)
     (_set("object.half_size_m", [0.1, 0.04]), "object.half_size_m", "exactly 3"),
     (_set("object.friction", [1.0, -0.005, 0.0]), "object.friction[1]", ">= 0"),
     (_set("object", 3), "object", "table"),
+    (_set("robots[1].force_sensor", "yes"), "robots[1].force_sensor", "true or false"),
 ]
 
 
@@ -310,3 +311,15 @@ def test_a_wrong_base_file_is_one_sentence(tmp_path, text, field, fix):
     with pytest.raises(ConfigError, match=fix) as e:
         load_scenario(path)
     assert e.value.field == field
+
+
+def test_force_sensor_is_optional_and_written_only_where_set(paper):
+    """robots[i].force_sensor: absent means false (the paper's arms sense no force), and a
+    scenario without one writes the same file as before the field existed."""
+    assert [r.force_sensor for r in paper.robots] == [False, False]
+    assert all("force_sensor" not in r for r in scenario_to_dict(paper)["robots"])
+    sensed = with_overrides(paper, **{"robots[1].force_sensor": True})
+    assert [r.force_sensor for r in sensed.robots] == [False, True]
+    d = scenario_to_dict(sensed)
+    assert ["force_sensor" in r for r in d["robots"]] == [False, True]
+    assert scenario_from_dict(tomllib.loads(tomli_w.dumps(d))) == sensed
