@@ -107,7 +107,8 @@ class Plant:
             )
         # the wrist sensor sites' orientations (3 x 3 views), for wrist_force_world
         self._site_mats = {
-            n: d.site_xmat[self.model.site(f"{n}/{models.FT_SENSOR_SITE}").id].reshape(3, 3) for n in self.robot_names
+            n: d.site_xmat[self.model.site(f"{n}/{models.FT_SENSOR_SITE}").id].reshape(3, 3)
+            for n in self.robot_names
         }
         a = self.idx.object_qpos
         self._object_views = (d.qpos[a : a + 3], d.qpos[a + 3 : a + 7])
