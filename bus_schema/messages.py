@@ -56,13 +56,12 @@ class StateMsg(Message):
         sim_time_s: simulation time of the measurement [s].
         q: joint positions, float64[n] [rad].
         wrist_force_N: the wrist force sensor's reading, float64[3] [N], WORLD frame, or None
-            (the robot has no sensor). It is the force the arm's flange applies on the tool
-            (sensor, shaft and fingertip): in contact, the force the fingertip applies ON the
-            object (the sign of the desired force lambda_d n) plus the tool's weight
-            m_tool g e_z and inertia m_tool a_tool; out of contact, at rest, m_tool g e_z
-            (+4.9 N up for the 0.5 kg tool). Ideal: no noise, bias or filter. It is MuJoCo's
-            ``ft_force`` (sensor frame, :mod:`plant.plant`) rotated to the world, as computed
-            at the last physics substep before this state's q.
+            (the robot has no sensor): the force the fingertip applies ON the object (the sign
+            of the desired force lambda_d n, as truth.npz's ``R.force_world``), as measured at
+            the wrist: compensated for the tool's weight, and so carrying the tool's inertia
+            m_tool a_tool (0.01 N along the push direction on ``short``). Ideal otherwise: no
+            noise, bias or filter. :meth:`plant.plant.Plant.wrist_force_world` makes it from
+            MuJoCo's ``ft_force``, as computed at the last physics substep before this q.
 
     Wire map: ``{"v": 1, "k": seq, "t": sim_time_s, "q": bin<f8[n]>}``, plus
     ``"f": bin<f8[3]>`` when there is a wrist force reading (an optional entry: a state

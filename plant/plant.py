@@ -105,11 +105,13 @@ class Plant:
                 d.site_xpos[self.idx.tip_site[n]],
                 d.sensordata[tip_force : tip_force + 3],
             )
-        # the wrist sensor sites' orientations (3 x 3 views), for wrist_force_world
-        self._site_mats = {
-            n: d.site_xmat[self.model.site(f"{n}/{models.FT_SENSOR_SITE}").id].reshape(3, 3)
-            for n in self.robot_names
-        }
+        # The wrist sensor sites' orientations (3 x 3 views), and the weight of what hangs
+        # below each sensor (its tool), m_tool g [N], world: for wrist_force_world.
+        self._site_mats, self._tool_weight = {}, {}
+        for n in self.robot_names:
+            site = self.model.site(f"{n}/{models.FT_SENSOR_SITE}")
+            self._site_mats[n] = d.site_xmat[site.id].reshape(3, 3)
+            self._tool_weight[n] = float(self.model.body_subtreemass[site.bodyid[0]]) * self.model.opt.gravity
         a = self.idx.object_qpos
         self._object_views = (d.qpos[a : a + 3], d.qpos[a + 3 : a + 7])
 
@@ -185,14 +187,17 @@ class Plant:
         return self._views[name][4].copy()
 
     def wrist_force_world(self, name: str) -> np.ndarray:
-        """Robot ``name``'s wrist force sensor reading rotated to the world frame [N]: the force
-        its flange applies on the tool, i.e. the force the fingertip applies on the object plus
-        the tool's weight and inertia (:class:`bus_schema.StateMsg`'s ``wrist_force_N``).
+        """Robot ``name``'s wrist force sensor reading, world frame, its tool's weight removed
+        [N] (:class:`bus_schema.StateMsg`'s ``wrist_force_N``): the force the fingertip applies
+        on the object (truth's ``force_world``, the sign of lambda_d n), as the wrist sees it,
+        i.e. plus the tool's inertia m_tool a_tool.
 
         MuJoCo's ``ft_force`` is the force the parent body (the forearm) applies on the tool,
-        in the sensor site's frame, computed at the last step's (or ``mj_forward``'s) state."""
-        R_world_site = self._site_mats[name]
-        return R_world_site @ self._views[name][2]
+        in the sensor site's frame, at the last step's (or ``mj_forward``'s) state:
+        f_site = R^T (f_tip + m_tool (a_tool - g)), g = (0, 0, -9.81) m/s^2. So
+        R f_site + m_tool g = f_tip + m_tool a_tool: a sensor compensated for its tool's
+        gravity, as one is in practice."""
+        return self._site_mats[name] @ self._views[name][2] + self._tool_weight[name]
 
     def fingertip_forces_world(self) -> dict[str, np.ndarray]:
         """:meth:`fingertip_force_world` of every robot [N], world."""

@@ -19,7 +19,6 @@ from plant.loop import PlantLoop
 SHORT = load_scenario(bundled("short"))
 #: 2.6 s of short: the approach, the contact at 2 s and most of the lift.
 STEPS = 2600
-TOOL_MASS_KG, G = 0.5, 9.81  # the CRS tools' mass (coop/models/a465.xml), MuJoCo's gravity
 
 
 class Watching:
@@ -60,20 +59,19 @@ def test_the_sensor_changes_no_number_of_the_run(runs):
     assert [k for k in a if not np.array_equal(a[k], b[k])] == []
 
 
-def test_the_reading_is_the_contact_force_plus_the_tools_weight_and_inertia(runs):
-    """World frame, the force the flange applies on the tool: at rest out of contact the tool's
-    weight, up; in contact, along the push direction, the force the fingertip applies on the
-    object (the truth's force_world, the sign of lambda_d n) to within the tool's inertia."""
+def test_the_reading_is_the_contact_force_seen_at_the_wrist(runs):
+    """World frame, the tool's weight removed: at rest out of contact zero; in contact the
+    force the fingertip applies on the object (the truth's force_world, the sign of lambda_d n)
+    to within the tool's inertia."""
     _, (truth, readings) = runs
     w = np.array(readings["a465"])
     t = truth["t"]
-    np.testing.assert_allclose(w[1], [0.0, 0.0, TOOL_MASS_KG * G], atol=1e-12)  # at rest at step 1
+    np.testing.assert_allclose(w[1], 0.0, atol=1e-12)  # at rest, out of contact, at step 1
     n = np.array(SHORT.robot("a465").push_direction_in_world)
     contact = (t >= 2.2) & (t < 2.6)
-    normal = truth["a465.force_world"][contact] @ n
-    assert normal.min() > 3.0  # pushing (measured 3.59 N at 2.2 s, on the 15 N/s ramp)
+    f = truth["a465.force_world"][contact]
+    assert (f @ n).min() > 3.0  # pushing (measured 3.59 N at 2.2 s, on the 15 N/s ramp)
     # measured 0.0101 N (max over 2.2-2.6 s: m_tool times the tool's acceleration along n)
-    assert np.abs(w[contact] @ n - normal).max() < 0.0125
-    # z: the contact's z (friction carries the box) plus the weight, within the tool's inertia
-    dz = w[contact, 2] - truth["a465.force_world"][contact, 2] - TOOL_MASS_KG * G
-    assert np.abs(dz).max() < 0.15  # measured 0.119 N (the lift's acceleration)
+    assert np.abs(w[contact] @ n - f @ n).max() < 0.0125
+    # z: friction carries the box; the lift's acceleration of the 0.5 kg tool (measured 0.119 N)
+    assert np.abs(w[contact, 2] - f[:, 2]).max() < 0.15
