@@ -24,6 +24,7 @@ from coop.scenario.spec import (
     OBJECT_SHAPES,
     TANGENTIAL_FORCES,
     ForceSegment,
+    DEFAULT_CONTROLLER,
     ModelError,
     ObjectSpec,
     PathSpec,
@@ -181,8 +182,12 @@ def _contacts(robots: tuple[RobotSpec, ...], obj: ObjectSpec) -> None:
             )
 
 
-#: Optional keys of a [[robots]] table and their values if absent.
-_ROBOT_DEFAULTS: dict[str, Any] = {"force_sensor": False}
+#: Optional keys of a robot and their values if absent (model_error: each of its keys).
+_ROBOT_DEFAULTS: dict[str, Any] = {
+    "controller": DEFAULT_CONTROLLER,
+    "controller_options": {},
+    "force_sensor": False,
+}
 
 
 def _robots(v: Any) -> tuple[RobotSpec, ...]:
@@ -258,6 +263,8 @@ def scenario_from_dict(d: dict) -> Scenario:
 def _plain(x: Any) -> Any:
     if is_dataclass(x):
         return {f.name: _plain(getattr(x, f.name)) for f in fields(x)}
+    if isinstance(x, dict):  # controller_options: a copy, as with_overrides writes into it
+        return {k: _plain(v) for k, v in x.items()}
     return [_plain(v) for v in x] if isinstance(x, (tuple, list)) else x
 
 
