@@ -10,6 +10,8 @@ from __future__ import annotations
 #: name -> "module:Class". "paper" is the default of every robot.
 BUILT_IN: dict[str, str] = {
     "paper": "agents.paper_controller:PaperController",
+    "impedance": "agents.impedance:ImpedanceController",
+    "force_feedback": "agents.force_feedback:ForceFeedbackController",
 }
 
 #: The controller of a robot whose scenario names none.

@@ -6,7 +6,9 @@ A robot's ``controller`` is a built-in name (:mod:`agents.builtin_controllers`),
 choice raises :class:`coop.errors.ConfigError` on the field ``robots[i].controller`` with one
 sentence naming the robot and the fix: an unknown name, a module or file not found, an import
 error (with the module's own first error line), no such class, a constructor that fails, or a
-first ``step`` on the initial pose that returns the wrong shape, a non-finite value, or raises.
+first ``step`` on the initial pose that returns the wrong shape, a non-finite value, or raises;
+and a class that asks for a sensor reading the robot has no sensor for (:func:`check_sensors`,
+on the field ``robots[i].force_sensor``).
 
 Loading a module or a file runs its code with the agent's rights (SAFETY.md).
 """
@@ -205,6 +207,26 @@ def first_step(controller: Any, scenario: Scenario, robot: str, field: str, spec
             raise refuse(f"{name}.{method}() after the first step: {_first_line(error)}", "fix it") from None
 
 
+#: Sensor name (a class's ``sensors``) -> the robot's field that says it has that sensor.
+SENSOR_FIELDS = {"wrist_force": "force_sensor"}
+
+
+def check_sensors(cls: type, scenario: Scenario, robot: str) -> None:
+    """Refuse a class that asks for a reading this robot's scenario gives it no sensor for."""
+    i = scenario.robot_names.index(robot)
+    spec = scenario.robot(robot)
+    for sensor in getattr(cls, "sensors", ()) or ():
+        name = SENSOR_FIELDS[sensor]
+        if not getattr(spec, name):
+            raise ConfigError(
+                f"robots[{i}].{name}",
+                getattr(spec, name),
+                f"robot {robot}: its controller {spec.controller!r} reads the {sensor} sensor, which this "
+                f"robot does not have; set robots[{i}].{name} = true (--set 'robots[{i}].{name}=true'), "
+                "or choose a controller that needs no sensor",
+            )
+
+
 def check(scenario: Scenario, robot: str, built_in_too: bool = False) -> type:
     """The start-up check of ``robot``'s choice (module docstring); returns its class.
 
@@ -214,6 +236,7 @@ def check(scenario: Scenario, robot: str, built_in_too: bool = False) -> type:
     spec = scenario.robot(robot).controller
     field = field_of(scenario, robot)
     cls = load_class(spec, robot, field)
+    check_sensors(cls, scenario, robot)
     if spec in BUILT_IN and not built_in_too:
         return cls
     first_step(construct(cls, scenario, robot, field, spec), scenario, robot, field, spec)

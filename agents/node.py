@@ -123,9 +123,14 @@ class AgentNode:
     def _sensor_kwargs(self, msg: StateMsg, readings, periods: int) -> dict:
         kwargs: dict = {"periods": periods} if self._periods else {}
         for name, kw in self._sensors:
-            if readings is None or name not in readings:
-                raise ValueError(f"step {msg.seq}: no {name} reading of robot {self.name} came with the state")
-            kwargs[kw] = readings[name]
+            # the plant's reading rides in this robot's own state (bus_schema.StateMsg's field of
+            # the keyword's name); ``readings`` may stand in for it
+            value = readings.get(name) if readings is not None else getattr(msg, kw, None)
+            if value is None:
+                raise ValueError(
+                    f"step {msg.seq}: no {name} reading of robot {self.name} came with the state"
+                )
+            kwargs[kw] = value
         return kwargs
 
     def prepare(self, seq: int) -> None:

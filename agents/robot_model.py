@@ -59,6 +59,15 @@ class RobotModel:
         J = pin.getFrameJacobian(self.model, self.data, self.tip_frame, _LWA)[:3]
         return self.data.oMf[self.tip_frame].translation.copy(), J
 
+    def tip_jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Fingertip centre p [m], its position Jacobian J [m/rad] and the tool's angular
+        Jacobian J_w [rad/rad] (omega = J_w qdot), base frame: :meth:`tip_jacobian_and_rate`'s
+        with ``angular`` but without dJ/dt."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        J6 = pin.getFrameJacobian(self.model, self.data, self.tip_frame, _LWA)
+        return self.data.oMf[self.tip_frame].translation.copy(), J6[:3], J6[3:]
+
     def tip_jacobian_and_rate(self, q: np.ndarray, v: np.ndarray, angular: bool = False):
         """Fingertip centre p [m], J [m/rad] and dJ/dt along velocity v [m/(rad s)], base frame;
         with ``angular``, also the tool's angular Jacobian J_w [rad/rad] (omega = J_w qdot).

@@ -15,6 +15,12 @@ columns its table shows. A study is a function ``scenario -> list[Variant]``.
   13): how far the weight, carried by friction, leaks into the normal force without the
   weight-share feedforward, and what the feedforward leaves. The scenario's friction and
   desired normal force are kept.
+- ``baselines``: every robot's controller in BASELINE_CONTROLLERS (the paper's
+  controller-observer, the ``impedance`` and ``force_feedback`` baselines, agents/) x
+  BASELINE_CONDITIONS: ideal encoders; 200 counts/deg plus 1e-4 rad of noise; a torque delay
+  of 2 periods; the agents' link masses -10 %; a 1 kg box with the ``heavy`` scenario's
+  settings (its [changes], the mass made 1 kg). force_feedback's robots have their wrist
+  force sensor (``robots[i].force_sensor``); the others have none, as in the paper.
 """
 
 from __future__ import annotations
@@ -195,6 +201,61 @@ def mass_variants(scenario) -> list[Variant]:
     ]
 
 
+#: The controllers and the conditions of the baselines study (each robot alike).
+BASELINE_CONTROLLERS = ("paper", "impedance", "force_feedback")
+#: (condition, its overrides; "{i}" stands for every robot's index).
+BASELINE_CONDITIONS: tuple[tuple[str, dict], ...] = (
+    ("ideal encoders", {"sensing__encoder_counts_per_deg": 0.0, "sensing__noise_std_rad": 0.0}),
+    (
+        "200 counts/deg + 1e-4 rad noise",
+        {"sensing__encoder_counts_per_deg": 200.0, "sensing__noise_std_rad": 1e-4, "sensing__seed": 0},
+    ),
+    ("torque delay 2 periods", {"torque_delay_periods": 2}),
+    ("link masses -10 %", {"robots[{i}].model_error.mass_scale": 0.9}),
+    ("1 kg box (heavy settings)", {"heavy": 1.0}),
+)
+BASELINE_COLUMNS = ROBUSTNESS_COLUMNS[:4]
+
+
+def heavy_changes(scenario, mass_kg: float) -> dict:
+    """The ``heavy`` scenario's [changes] (coop/scenarios/heavy.toml) with the box's mass made
+    ``mass_kg``; a change of ``robots[j]`` is made for every robot of ``scenario``."""
+    import tomllib
+
+    from coop.scenarios import bundled
+
+    with open(bundled("heavy"), "rb") as fh:
+        changes = tomllib.load(fh)["changes"]
+    out: dict = {}
+    for key, value in changes.items():
+        m = re.fullmatch(r"robots\[\d+\]\.(.+)", key)
+        for i in range(len(scenario.robots)) if m else (None,):
+            out[f"robots[{i}].{m.group(1)}" if m else key] = value
+    out["object.mass_kg"] = mass_kg
+    return out
+
+
+def baselines_variants(scenario) -> list[Variant]:
+    """BASELINE_CONTROLLERS x BASELINE_CONDITIONS (module docstring)."""
+    out = []
+    for controller in BASELINE_CONTROLLERS:
+        for condition, changes in BASELINE_CONDITIONS:
+            ov: dict = {}
+            for key, value in changes.items():
+                if key == "heavy":
+                    ov.update(heavy_changes(scenario, value))
+                elif "{i}" in key:
+                    ov.update({key.format(i=i): value for i in range(len(scenario.robots))})
+                else:
+                    ov[key] = value
+            for i in range(len(scenario.robots)):
+                ov[f"robots[{i}].controller"] = controller
+                ov[f"robots[{i}].force_sensor"] = controller == "force_feedback"
+            label = re.sub(r"[^A-Za-z0-9]+", "-", f"{controller}-{condition}").strip("-").lower()
+            out.append(Variant(label, {"controller": controller, "condition": condition}, ov))
+    return out
+
+
 #: Robot and object columns of the mass study.
 MASS_ROBOT_COLUMNS = ROBUSTNESS_COLUMNS[:3]
 MASS_OBJECT_COLUMNS = LOSS_COLUMNS[:3]
@@ -212,6 +273,7 @@ STUDIES = {
     "delay-gains": delay_gains_variants,
     "mismatch": mismatch_variants,
     "mass": mass_variants,
+    "baselines": baselines_variants,
 }
 #: Table columns of a study, (robot columns, object columns); ROBOT_COLUMNS and none otherwise.
 COLUMNS = {
@@ -219,4 +281,5 @@ COLUMNS = {
     "delay-gains": (DELAY_ROBOT_COLUMNS, LOSS_COLUMNS),
     "mismatch": (ROBUSTNESS_COLUMNS, LOSS_COLUMNS),
     "mass": (MASS_ROBOT_COLUMNS, MASS_OBJECT_COLUMNS),
+    "baselines": (BASELINE_COLUMNS, ()),
 }

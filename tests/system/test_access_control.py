@@ -238,3 +238,63 @@ def test_agent_rules_name_exactly_the_keys_the_code_uses():
             keys.alive(run, keys.agent_role(robot)),
         }
         assert allowed == used
+
+
+def test_an_agent_cannot_read_the_other_robots_wrist_force(tmp_path):
+    """A run whose A465 has a wrist force sensor and runs force_feedback, every role started
+    as a deployment starts it (coop plant / coop agent with its own --zenoh-config). The
+    sensor's reading rides in the A465's state only: with the A255's or the dashboard's
+    credentials a subscriber to that state (or to every key of the run) gets nothing, while
+    one with the A465's credentials gets every state, each with its reading; and the A465's
+    agent, which refuses a state without one, completes the run."""
+    import zenoh
+
+    from tests.processes import coop, finish
+
+    sets = ("--set", 'robots[0].controller="force_feedback"', "--set", "robots[0].force_sensor=true")
+    run, ep = keys.new_run_id(), local_endpoint(free_port())
+    scenario = load_scenario(resolve_scenario_path("short"))
+    files = write_access_files(scenario, tmp_path / "access", run)
+    common = ("--run", run, "--scenario", "short", *sets, "--duration", "2.5", "--startup-timeout", "60")
+    out = tmp_path / "run"
+    plant_config = str(files.config_of(PLANT_USER))
+    plant = coop("plant", *common, "--zenoh-config", plant_config, "--listen", ep, "--out", str(out))
+    sessions, subs = [], []
+    counters = {name: SampleCounter() for name in ("a255", "a255 wild", "dashboard", "a465")}
+    sensed: list[bool] = []
+    key = keys.state(run, "a465")
+
+    def genuine(sample) -> None:
+        counters["a465"](sample)
+        sensed.append(StateMsg.decode(sample.payload.to_bytes(), key=key).wrist_force_N is not None)
+
+    try:
+        for user, expr, name, callback in (
+            (agent_user("a255"), key, "a255", None),
+            (agent_user("a255"), f"coop/{run}/**", "a255 wild", None),
+            (DASHBOARD_USER, key, "dashboard", None),
+            (agent_user("a465"), key, "a465", genuine),
+        ):
+            deadline = time.monotonic() + 30  # the plant's router may still be starting
+            while (s := open_client(files.config_of(user), ep)) is None and time.monotonic() < deadline:
+                time.sleep(0.2)
+            assert isinstance(s, zenoh.Session), f"{user} could not connect"
+            sessions.append(s)
+            subs.append(s.declare_subscriber(expr, callback or counters[name]))
+        time.sleep(0.3)
+        agents = [
+            coop("agent", *common, "--robot", r, "--zenoh-config", str(files.config_of(agent_user(r))),
+                 "--connect", ep)
+            for r in ("a465", "a255")
+        ]  # fmt: skip
+        results = [finish(p, 180) for p in (plant, *agents)]
+        assert [c for c, _ in results] == [0, 0, 0], results
+    finally:
+        if plant.poll() is None:
+            plant.kill()
+        for s in sessions:
+            s.close()
+    m = rundir.read_metrics(out)
+    assert m["steps"] == 2500 and m["faults"] == []
+    assert counters["a465"].n == 2500 and all(sensed)  # every state, each with its reading
+    assert (counters["a255"].n, counters["a255 wild"].n, counters["dashboard"].n) == (0, 0, 0)

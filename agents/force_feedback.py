@@ -1,0 +1,91 @@
+"""The built-in ``force_feedback``: the ``impedance`` baseline plus an explicit force loop on the
+normal force measured by the robot's wrist force sensor. What a force sensor buys.
+
+It needs the sensor: the robot's ``robots[i].force_sensor = true`` (a run without it is refused
+at start-up, :func:`agents.controller_loader.check_sensors`). Each period the plant sends this
+robot, and it alone, its wrist reading f_w [N], world frame: the force the fingertip applies on
+the object, compensated for the tool's weight (:class:`bus_schema.StateMsg`'s
+``wrist_force_N``). The law is :mod:`agents.impedance`'s with the desired normal force
+corrected by a PI loop on the measured one:
+
+    lambda_m   = n_w . f_w                     measured normal force (n_w: the push
+                                               direction, world frame)                 [N]
+    e_lambda   = lambda_d(t) - lambda_m        normal force error                      [N]
+    I         <- clamp(I + e_lambda T_k, +-I_max / k_i)    its integral, k_i I within
+                                               +-I_max (anti-windup; T_k = periods T)  [N s]
+    Delta      = k_p e_lambda + k_i I          the loop's correction                   [N]
+    tau        = the impedance law with f_d = n (lambda_d + Delta) + f_td              [N m]
+
+in the constrained phases only (the paper's contact phases; free motion has no force to
+measure and I is reset to 0 there). Base-frame vectors as in :mod:`agents.impedance`; n is
+the same push direction in the base frame. The stiffness along n still acts: the loop's
+integral takes over from it what the contact's sink and the path's errors leave.
+
+Gains (``robots[i].controller_options``, each optional, with the impedance's): ``force_kp``
+(k_p [-]), ``force_ki`` (k_i [1/s]) and ``force_integral_limit_N`` (I_max [N]); defaults
+chosen by measurement on ``short`` in process (README "The baselines").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from agents.impedance import DEFAULTS as IMPEDANCE_DEFAULTS
+from agents.impedance import ImpedanceController
+
+if TYPE_CHECKING:
+    from coop.scenario import Scenario
+
+#: The options and their defaults: the impedance's and the force loop's (module docstring).
+DEFAULTS: dict[str, Any] = {
+    **IMPEDANCE_DEFAULTS,
+    "force_kp": 0.5,
+    "force_ki": 20.0,
+    "force_integral_limit_N": 10.0,
+}
+
+
+class ForceFeedbackController(ImpedanceController):
+    """The law of the module docstring for robot ``robot`` of ``scenario``."""
+
+    sensors = ("wrist_force",)
+    defaults = DEFAULTS
+
+    def __init__(self, scenario: Scenario, robot: str, options: Mapping[str, Any]):
+        super().__init__(scenario, robot, options)
+        o = self.options
+        self.k_p, self.k_i = o["force_kp"], o["force_ki"]
+        self._I_max = o["force_integral_limit_N"] / self.k_i if self.k_i > 0 else 0.0
+        self._n_world = self.ctx.push_direction_world
+        self._integral_N_s = 0.0
+        self._measured_N = 0.0
+        self._correction_N = 0.0
+
+    def step(
+        self, t_s: float, q_rad: np.ndarray, periods: int = 1, wrist_force_N: np.ndarray | None = None
+    ) -> np.ndarray:
+        """tau [N m] at t [s] from q [rad] and the wrist reading [N], world frame."""
+        if wrist_force_N is None:
+            raise ValueError("force_feedback needs the wrist force reading (wrist_force_N) at every step")
+        row = self.table(t_s)
+        lam_m = self._measured_N = float(self._n_world @ wrist_force_N)
+        if row.constrained:
+            e = row.lambda_d - lam_m
+            integral = self._integral_N_s + e * self.period_s * periods
+            self._integral_N_s = min(max(integral, -self._I_max), self._I_max)
+            delta = self.k_p * e + self.k_i * self._integral_N_s
+        else:
+            self._integral_N_s, delta = 0.0, 0.0
+        self._correction_N = delta
+        return self.torque(t_s, q_rad, periods, delta)
+
+    def diagnostics(self) -> dict[str, Any]:
+        """The impedance's, and the measured normal force and the loop's correction [N]."""
+        return {
+            **super().diagnostics(),
+            "normal_force_measured_N": self._measured_N,
+            "force_correction_N": self._correction_N,
+        }
