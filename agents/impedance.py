@@ -62,8 +62,8 @@ FEEDFORWARDS = ("model", "gravity")
 #: The options and their defaults (module docstring; measured, README "The baselines").
 DEFAULTS: dict[str, Any] = {
     "stiffness_N_m": 5000.0,
-    "damping_N_s_m": 200.0,
-    "velocity_cutoff_hz": 50.0,
+    "damping_N_s_m": 25.0,
+    "velocity_cutoff_hz": 20.0,
     "feedforward": "model",
     "posture_stiffness_Nm_rad": 20.0,
     "posture_damping_Nms_rad": 2.0,

@@ -54,11 +54,36 @@ def _velocity_table(study: str, robots: tuple[str, ...], robot_columns) -> Readm
     )
 
 
+def _baselines_table() -> ReadmeTable:
+    """The baselines study's README table: every controller under every condition, the force
+    and tracking errors' RMS and max per robot."""
+    from coop.analysis.study_variants import BASELINE_COLUMNS, BASELINE_CONDITIONS, BASELINE_CONTROLLERS
+
+    heads = {"force_rms_err_N": "force RMS [N]", "force_max_err_N": "force max [N]",
+             "track_rms_mm": "track RMS [mm]", "track_max_mm": "track max [mm]"}  # fmt: skip
+    return ReadmeTable(
+        study="baselines",
+        rows=tuple((c, condition) for c in BASELINE_CONTROLLERS for condition, _ in BASELINE_CONDITIONS),
+        columns=(
+            ("controller", "controller"),
+            ("condition", "condition"),
+            *(
+                (f"{r} {heads[key]}", f"{r} {col}")
+                for r in ("a465", "a255")
+                for key, col, _ in BASELINE_COLUMNS
+            ),
+            ("object held", "object_held"),
+        ),
+    )
+
+
 #: The README's tables, by marker name.
 README_TABLES = {
     "velocity": _velocity_table("velocity", ("a465", "a255"), _ROBOT),
     # the Panda pair (coop study velocity --scenario panda): its figures in process, lockstep
     "velocity-panda": _velocity_table("velocity-panda", ("panda_1", "panda_2"), _ROBOT[:2]),
+    # the paper's controller against the two baselines (coop study baselines)
+    "baselines": _baselines_table(),
     # heavier boxes on the paper's path (coop study mass --scenario heavy)
     "mass-heavy": ReadmeTable(
         study="mass-heavy",
