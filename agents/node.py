@@ -21,12 +21,11 @@ import numpy as np
 
 from agents.controller import initial_joint_positions
 from agents.controller_api import step_keywords
-from agents.controller_loader import construct, field_of, load_class
+from agents.controller_loader import check_feedforward, construct, field_of, load_class
 from agents.feedforward import Horizon
 from agents.paper_controller import PaperController
 from bus_schema import DiagMsg, StateMsg, TorqueMsg
 from coop import models
-from coop.errors import ConfigError
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
@@ -54,26 +53,20 @@ class AgentNode:
         extra = {"velocity": velocity} if cls is PaperController and velocity is not None else {}
         c = self.controller = construct(cls, scenario, robot_name, field, spec, **extra)
         self.n = models.joint_count(scenario.robot(robot_name).model)
+        self._shape = (self.n,)
         self.period_s = float(scenario.control_period_s)
         self._step = c.step
         self._periods, sensor_kws = step_keywords(cls)
         self._sensors = tuple(zip(getattr(cls, "sensors", ()) or (), sensor_kws))
-        self._truth = "qdot_true_rad_s" in inspect.signature(cls.step).parameters
+        self._truth = _takes(c.step, "qdot_true_rad_s")  # the paper's oracle, in process only
         self._recorded, self._diagnostics, self._prepare = (
-            m if callable(m := getattr(c, name, None)) else None for name in ("recorded", "diagnostics", "prepare")
+            m if callable(m := getattr(c, name, None)) else None
+            for name in ("recorded", "diagnostics", "prepare")
         )
         self.last_seq: int | None = None
         self.horizon = None
         if horizon and callable(getattr(c, "feedforward", None)):
-            table = np.asarray(c.feedforward(), dtype=float)
-            if table.shape != (scenario.n_steps + 1, self.n):
-                raise ConfigError(
-                    field,
-                    spec,
-                    f"robot {robot_name}: {cls.__name__}.feedforward() returned shape {table.shape}; "
-                    f"return ({scenario.n_steps + 1}, {self.n}), the torque at every t_k = k T",
-                )
-            self.horizon = Horizon(table)
+            self.horizon = Horizon(check_feedforward(c, scenario, robot_name, field, spec))
         self._horizon_seq: int | None = None  # seq of the last torque that carried one
 
     def on_state(
@@ -102,9 +95,9 @@ class AgentNode:
             tau = self._step(msg.sim_time_s, msg.q, periods=periods)
         else:
             tau = self._step(msg.sim_time_s, msg.q)
-        if type(tau) is not np.ndarray or tau.dtype != np.float64:
+        if type(tau) is not np.ndarray or tau.dtype.char != "d":  # a list, float32, ...
             tau = np.asarray(tau, dtype=np.float64)
-        if tau.shape != (self.n,):
+        if tau.shape != self._shape:
             raise ValueError(f"step {msg.seq}: the controller returned shape {tau.shape}, not ({self.n},)")
         qdot_hat, q_d = self._recorded() if self._recorded is not None else (None, None)
         compute_s = time.perf_counter() - start
@@ -116,9 +109,11 @@ class AgentNode:
             # still reaches past its silence bound (agents.feedforward).
             ahead, stride, self._horizon_seq = h.ahead(msg.seq), h.stride, msg.seq
         torque = TorqueMsg._trusted(msg.seq, tau, compute_s, qdot_hat, q_d, ahead, stride)
-        if not diag or self._diagnostics is None:
+        if not diag:
             return torque, None
-        return torque, DiagMsg.from_named(msg.seq, msg.sim_time_s, self._diagnostics(), compute_s)
+        # Without diagnostics() a DiagMsg all the same: the dashboard pairs each truth with one.
+        values = self._diagnostics() if self._diagnostics is not None else {}
+        return torque, DiagMsg.from_named(msg.seq, msg.sim_time_s, values, compute_s)
 
     def _sensor_kwargs(self, msg: StateMsg, readings, periods: int) -> dict:
         kwargs: dict = {"periods": periods} if self._periods else {}
@@ -138,6 +133,13 @@ class AgentNode:
         time alone (the paper: its observer's update, and the next step's desired trajectory)."""
         if self._prepare is not None:
             self._prepare(seq * self.period_s)
+
+
+def _takes(method, name: str) -> bool:
+    try:
+        return name in inspect.signature(method).parameters
+    except (TypeError, ValueError):  # no signature to read: a C callable
+        return False
 
 
 def initial_poses(scenario: Scenario) -> dict[str, np.ndarray]:
