@@ -60,7 +60,11 @@ def test_a_good_controller_passes_and_is_its_class(tmp_path):
 
 @pytest.mark.parametrize("name", sorted(BUILT_IN))
 def test_every_built_in_passes_the_whole_check(name):
-    scenario = with_overrides(SHORT, **{FIELD: name})
+    # a controller that reads the wrist force sensor runs on a robot that has one
+    sensed = "wrist_force" in getattr(
+        controller_loader.load_class(BUILT_IN[name], ROBOT, FIELD), "sensors", ()
+    )
+    scenario = with_overrides(SHORT, **{FIELD: name, "robots[1].force_sensor": sensed})
     assert controller_loader.check(scenario, ROBOT, built_in_too=True).__name__
 
 
