@@ -183,7 +183,11 @@ def _contacts(robots: tuple[RobotSpec, ...], obj: ObjectSpec) -> None:
 
 
 #: Optional keys of a robot and their values if absent (model_error: each of its keys).
-_ROBOT_DEFAULTS: dict[str, Any] = {"controller": DEFAULT_CONTROLLER, "controller_options": {}}
+_ROBOT_DEFAULTS: dict[str, Any] = {
+    "controller": DEFAULT_CONTROLLER,
+    "controller_options": {},
+    "force_sensor": False,
+}
 
 
 def _robots(v: Any) -> tuple[RobotSpec, ...]:
@@ -267,8 +271,8 @@ def _plain(x: Any) -> Any:
 def scenario_to_dict(s: Scenario, full: bool = False) -> dict:
     """Plain dict in the TOML layout (tomli_w.dumps-able); scenario_from_dict inverts it.
 
-    The optional fields (torque_delay_periods, robots[i].model_error, force.tangential,
-    path.put_down_clearance_m) are left out where they have their default value, as a
+    The optional fields (torque_delay_periods, robots[i].model_error, robots[i].force_sensor,
+    force.tangential, path.put_down_clearance_m) are left out where they have their default value, as a
     hand-written file has, unless ``full``."""
     d = _plain(s)
     d.pop("fingers")  # not a file field: see Scenario.fingers

@@ -176,6 +176,10 @@ class RobotSpec:
     controller: str = DEFAULT_CONTROLLER
     # Optional: the table handed to that controller's constructor (empty if absent).
     controller_options: ControllerOptions = field(default_factory=dict)
+    # Optional, default false: the robot has a wrist force sensor, whose reading the plant sends
+    # to this robot's agent alone, in its StateMsg (bus_schema.StateMsg.wrist_force_N); false:
+    # its agent gets joint positions only, as in the paper.
+    force_sensor: bool = False
 
     @property
     def R_world_base(self) -> np.ndarray:
