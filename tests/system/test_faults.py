@@ -19,6 +19,7 @@ import pytest
 from bus_schema import StateMsg, TorqueMsg, keys
 from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
+from plant.zenoh_exchange import SILENCE_S
 from tests.processes import (
     NORMAL_SCHEDULING,
     ROBOTS,
@@ -30,9 +31,9 @@ from tests.processes import (
     flag_values,
     role_args,
     session_while,
-    wait_for_steps,
     wait_for_truth,
     wait_while,
+    watching_steps,
 )
 
 #: Real time runs at a 4 ms control period: at 1 ms these 2 shared cores cannot keep up
@@ -41,11 +42,31 @@ from tests.processes import (
 REALTIME_PERIOD_S = 0.004
 
 
+#: Each test's watcher of the plant's steps (tests.processes.watching_steps), opened by _start
+#: before the agents and closed after the test: {run id: wait(k)}.
+_STEP_WATCHERS: dict = {}
+
+
+@pytest.fixture(autouse=True)
+def _close_watchers():
+    with contextlib.ExitStack() as stack:
+        _STEP_WATCHERS["stack"] = stack
+        yield
+    _STEP_WATCHERS.clear()
+
+
+def wait_for_step(run: str, k: int) -> None:
+    """Block until the plant of the run that _start started published state k of a465."""
+    _STEP_WATCHERS[run](k)
+
+
 def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), before_agents=None):
     """Plant and agents (and a dashboard) by hand; ``roles``: flags for the plant and the agents.
 
-    ``before_agents(port, run, plant)``, if given, is called between the plant's start and the
-    agents': whatever it sets up on the bus is there before the first step, since the plant
+    A watcher of the plant's steps (:func:`wait_for_step`) is on the bus before the agents
+    start, and so before the first step: a test that began to look after them was outrun by
+    the 6 s run on a loaded host. ``before_agents(port, run, plant)``, if given, is called
+    there too: whatever it sets up on the bus is there before the first step, since the plant
     steps only once every agent is."""
     run, port = keys.new_run_id(), free_port()
     m = ["--mode", mode, *roles]
@@ -54,6 +75,7 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), b
     # With a dashboard, the plant waits for it, so a dashboard slow to start is there before the fault.
     wait = ["--await-dashboard", ROLE_WAIT] if dashboard else []
     plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *wait, *plant_extra))
+    _STEP_WATCHERS[run] = _STEP_WATCHERS["stack"].enter_context(watching_steps(port, run, plant))
     if before_agents is not None:
         before_agents(port, run, plant)
     agents = {r: coop(*role_args(run, port, "agent", "--robot", r, *m)) for r in ROBOTS}
@@ -66,7 +88,7 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), b
 def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     run, port, plant, agents, _ = _start(tmp_path, mode=mode)
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
-    wait_for_steps(port, run, round(2.5 / period), plant)  # t = 2.5 s: the lift, object squeezed
+    wait_for_step(run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
     killed_at = time.time()
     agents["a465"].send_signal(signal.SIGKILL)
     code, log = finish(plant, 30)
@@ -79,7 +101,12 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     assert fault["role"] == "agent/a465" and fault["kind"] == "agent_gone", fault
     latency_ms = (fault["detected_unix_s"] - killed_at) * 1e3
     print(f"\n{mode}: SIGKILL -> plant detection {latency_ms:.1f} ms; safe stop {m['safe_stop']}")
-    assert 0 <= latency_ms < 20 if mode == "realtime" else latency_ms < 100
+    # Through the agent's token, before the plant's own backstop would have seen the silence
+    # (real time: SILENCE_S, 250 ms; lockstep: --timeout, 1 s): "agent_gone", not "deadline"
+    # or "timeout". SAFETY.md: 7 ms lockstep, 14 ms real time on a quiet host; 43.9 and
+    # 63.8 ms lockstep at load 40-50 (2026-12-24), where the fixed 20 ms of real time failed
+    # with two CPU hogs (the test's own clock read is late there too).
+    assert 0 <= latency_ms < (SILENCE_S if mode == "realtime" else 1.0) * 1e3, latency_ms
     stop = m["safe_stop"]
     assert stop["hold_s"] == pytest.approx(1.0) and m["end_reason"] == "fault"
     # Held, not dropped nor flung, during the braked second. Measured (killed at t = 2.5 s,
@@ -157,7 +184,7 @@ def test_agents_exit_within_a_second_when_the_plant_is_killed(tmp_path):
     exit itself is not bounded: niced, it yields the cores to everyone, and on a loaded host
     writing what it recorded took it more than 5 s."""
     run, port, plant, agents, dash = _start(tmp_path, dashboard=True)
-    wait_for_steps(port, run, 1000, plant)
+    wait_for_step(run, 1000)
     plant.kill()
     killed, killed_unix_s = time.monotonic(), time.time()
     exits = {}
@@ -231,7 +258,7 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     timeout; the watchdog wakes it once a reply is ``--timeout`` overdue (checked every
     plant.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
     run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5")
-    wait_for_steps(port, run, 2500, plant)  # t = 2.5 s: the lift, object squeezed
+    wait_for_step(run, 2500)  # t = 2.5 s: the lift, object squeezed
     frozen_at = time.time()
     agents["a465"].send_signal(signal.SIGSTOP)
     try:
@@ -281,8 +308,8 @@ def test_an_agent_whose_plant_never_appears_exits_1_with_one_sentence():
     assert token_at, "the agent's token never reached the router"
     waited = exited - token_at[0]
     print(f"\nagent: token -> exit {waited:.2f} s (--startup-timeout 1.5)")
-    # At least the 1.5 s; and not role_args' 20 s, which it would wait had the flag been lost
-    # (token to exit: 1.6 s on a host at load 8, 2026-12-24).
+    # At least the 1.5 s; and not role_args' 600 s, which it would wait had the flag been
+    # lost (token to exit: 2.23 s at load 40, 2026-12-24; the exit itself takes a while there).
     assert 1.5 - 0.05 <= waited < 20.0, waited
 
 
@@ -295,7 +322,7 @@ def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tm
     fault; once resumed, the agent finds the states of the pause queued and skips to the
     newest one; the run completes."""
     run, port, plant, agents, _ = _start(tmp_path, mode="realtime")
-    wait_for_steps(port, run, round(2.5 / REALTIME_PERIOD_S), plant)
+    wait_for_step(run, round(2.5 / REALTIME_PERIOD_S))
     agents["a465"].send_signal(signal.SIGSTOP)
     time.sleep(0.1)
     agents["a465"].send_signal(signal.SIGCONT)
