@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING
 
 from bus_schema import BusSchemaError, EndMsg, keys, topology
 from coop.options import DashboardOptions
+from coop.results import rundir
 from coop.results.rundir import default_out_dir
 from coop.runtime.liveliness import RunMember, sigterm_as_interrupt
 from coop.runtime.session import open_session
@@ -66,8 +67,11 @@ FLUSH_TIMEOUT_S = 5.0
 class DashboardProcess(RunMember):
     """Follows one run: its end, the plant's liveliness, and the data (see LiveDashboard)."""
 
-    def __init__(self, session, run: str, scenario: Scenario, live: LiveDashboard):
+    def __init__(self, session, run: str, scenario: Scenario, live: LiveDashboard, out=None, since_s=0.0):
         super().__init__(run)
+        # The plant's run directory, if it is this dashboard's --out too (coop run), and the
+        # dashboard's start [s since the epoch]: a metrics.json older than that is not this run's.
+        self._out, self._since_s = out, since_s
         self.live = live
         self.rejects = live.rejects
         # Its row of the bus's topology table: truth, every diag and the end; the plant's token.
@@ -93,7 +97,24 @@ class DashboardProcess(RunMember):
 
         if sample.kind == zenoh.SampleKind.DELETE and self.plant_seen:
             self.plant_gone = True
+            self._ended_in_run_directory()
         super().on_plant(sample)
+
+    def _ended_in_run_directory(self) -> None:
+        """The plant went before its end message was read: on a host at load 40 the niced
+        dashboard saw the token go first, though the plant had published its end and written
+        the run directory. If that directory is this dashboard's, the run did end."""
+        metrics = Path(self._out) / rundir.METRICS if self._out is not None else None
+        if metrics is None or not metrics.is_file() or metrics.stat().st_mtime < self._since_s:
+            return
+        try:
+            m = rundir.read_metrics(Path(self._out))
+            reason, t = m["end_reason"], float(m["sim_time_s"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return
+        if self.end_cpu_s is None:
+            self.end_cpu_s = time.process_time()
+        self.finish(0, f"run ended ({reason}) at t = {t:.3f} s (its end read from {metrics})")
 
     def leave(self) -> None:
         """Drop the token: the plant lingers until the other roles left (LINGER_S)."""
@@ -207,7 +228,7 @@ def main(options: DashboardOptions) -> int:
     status = 130
     try:
         with open_session(options.endpoints.config(connect_timeout_s=options.startup_timeout)) as session:
-            dash = DashboardProcess(session, run, scenario, live)  # subscribe first: miss nothing
+            dash = DashboardProcess(session, run, scenario, live, out, started_s)  # subscribe first
             try:
                 recording = Recording(scenario, run, out, viewer, options.web_port)
                 live.attach(recording.live)
@@ -224,6 +245,8 @@ def main(options: DashboardOptions) -> int:
             except KeyboardInterrupt:
                 print("coop dashboard: interrupted", file=sys.stderr)
                 status = 130
+                if dash is not None:
+                    dash.leave()  # the plant need not linger while the recording is written
     finally:
         if end_cpu_s is None:
             end_cpu_s = (

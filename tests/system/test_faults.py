@@ -86,7 +86,11 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), b
 
 @pytest.mark.parametrize("mode", ["lockstep", "realtime"])
 def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
-    run, port, plant, agents, _ = _start(tmp_path, mode=mode)
+    # Lockstep under normal scheduling: the test, a normal process, kills at t = 2.5 s only
+    # if it runs when that state comes; under the roles' SCHED_FIFO, at load 40, the kill
+    # landed at t = 3.75-4.04 s, past the lift the bound below was measured in (2026-12-24).
+    roles = NORMAL_SCHEDULING if mode == "lockstep" else ()
+    run, port, plant, agents, _ = _start(tmp_path, mode=mode, roles=roles)
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
     wait_for_step(run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
     killed_at = time.time()
@@ -129,9 +133,11 @@ def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_p
     # The paper's first 30 s (about 15 s over the bus): still under way when the agent is
     # killed, where the short scenario may already be over (3-5 s over the bus, BENCHMARKS.md,
     # "Current figures").
+    # Normal scheduling, so that the test sees the run's truths while it lasts (test_interrupt).
     launcher = coop(
-        "run", "--scenario", "paper", "--duration", "30", "--out", str(out), "--no-progress", "--no-dashboard"
-    )
+        "run", "--scenario", "paper", "--duration", "30", "--out", str(out), "--no-progress",
+        "--no-dashboard", *NORMAL_SCHEDULING,
+    )  # fmt: skip
     pids: dict[str, int] = {}  # "plant", "a465"
 
     def found() -> bool:

@@ -18,7 +18,16 @@ from pathlib import Path
 import pytest
 
 from coop.results import rundir
-from tests.processes import children_of, cmdline, coop, finish, flag_values, wait_for_truth, wait_while
+from tests.processes import (
+    NORMAL_SCHEDULING,
+    children_of,
+    cmdline,
+    coop,
+    finish,
+    flag_values,
+    wait_for_truth,
+    wait_while,
+)
 
 
 def alive(pid: int) -> bool:
@@ -46,6 +55,10 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
         "--no-progress",
         "--viewer",
         "none",
+        # Normal scheduling: the test, a normal process, must see the run's truths while it
+        # lasts; under its roles' SCHED_FIFO, at load 37, it saw step 500 only after all
+        # 30 000 steps had run, and signalled a run that had completed (2026-12-24).
+        *NORMAL_SCHEDULING,
         start_new_session=True,
     )
     assert os.getpgid(launcher.pid) == launcher.pid  # its own group, as a foreground job
