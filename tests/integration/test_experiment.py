@@ -9,6 +9,7 @@ tracking RMS 0.129 mm (a465) / 0.099 mm (a255); the bounds are ~1.25x these, per
 
 import math
 import os
+import re
 from pathlib import Path
 
 import numpy as np
@@ -242,3 +243,29 @@ def test_duration_stops_the_run_early(tmp_path, capsys):
     assert status == 0, capsys.readouterr().err
     m = rundir.read_metrics(out)
     assert m["steps"] == 1000 and m["sim_time_s"] == pytest.approx(1.0)
+
+
+def test_the_progress_into_a_pipe_is_lines_and_its_rtf_is_the_runs(tmp_path):
+    """`coop run ... 2>log`: stderr is no terminal, so the progress is plain lines (no carriage
+    return), at most one per tenth of the run plus one per 5 s of wall time. The real-time
+    factor waits for RTF_MIN_WALL_S of wall time, so none shown can exceed the sim time shown
+    over that second (over the first steps it once read 30 568 for a run of about 2); and the
+    last one, over nearly the whole loop, is the run's own (sim time over the loop's wall time)
+    within a factor of 1.5 (wall-clock figures on shared cores: a load that changes in the last
+    tenth moves it; measured 2026-12-24 at load 50: first 0.03, run 0.148)."""
+    from coop.launch.progress import LINE_EVERY_S, LINE_SHARE, RTF_MIN_WALL_S
+    from tests.processes import cli
+
+    out = tmp_path / "run"
+    p = cli("run", "--transport", "inproc", "--scenario", "short", "--out", str(out), timeout=300)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "\r" not in p.stderr
+    m = rundir.read_metrics(out)
+    lines = [line for line in p.stderr.splitlines() if " s sim (" in line]
+    assert 1 <= len(lines) <= round(1 / LINE_SHARE) + m["loop_wall_s"] / LINE_EVERY_S, p.stderr
+    pattern = re.compile(r"  (\d+\.\d)/6 s sim .*, RTF (\d+\.\d+)")
+    shown = [(float(g[1]), float(g[2])) for g in map(pattern.fullmatch, lines) if g]  # (t [s], RTF)
+    assert shown, p.stderr
+    assert all(0 < rtf <= (t + 0.05) / RTF_MIN_WALL_S for t, rtf in shown), shown
+    run_rtf = m["sim_time_s"] / m["loop_wall_s"]
+    assert run_rtf / 1.5 < shown[-1][1] < 1.5 * run_rtf, (shown, run_rtf)
