@@ -10,10 +10,15 @@ from coop.runtime.session import free_port
 from tests.integration.test_lost_object import SLIPPERY, check_lost
 from tests.processes import ROBOTS, cli, coop, finish, role_args
 
+#: Lockstep runs at normal scheduling (coop/runtime/rt_priority.py): on a host whose cores are
+#: taken (load average 30-50 here on 2026-12-24), a step waited more than the default 1 s and
+#: the run stopped on a timeout fault. This test is about the exit status, not the timeout.
+PATIENT = ("--timeout", "30")
+
 
 def test_coop_run_over_zenoh_exits_3_with_one_sentence(tmp_path):
     out = tmp_path / "run"
-    p = cli("run", *SLIPPERY, "--no-dashboard", "--no-progress", "--out", str(out), timeout=300)
+    p = cli("run", *SLIPPERY, *PATIENT, "--no-dashboard", "--no-progress", "--out", str(out), timeout=600)
     assert p.returncode == OBJECT_LOST, p.stderr[-3000:]
     check_lost(out, p.stderr)
     check_lost(out, p.stderr, prefix="coop plant")  # the plant said it too, and exited 3 (else: "failed")
@@ -24,9 +29,9 @@ def test_coop_plant_by_hand_exits_3(tmp_path):
     run, port, out = "lost-by-hand", free_port(), tmp_path / "run"
     overrides = SLIPPERY[2:]  # the friction and the cut; role_args gives the scenario
     wait = ("--startup-timeout", "120")  # a loaded host took over 20 s to start the three (2026-12-24)
-    plant = coop(*role_args(run, port, "plant", "--out", str(out), *overrides, *wait))
+    plant = coop(*role_args(run, port, "plant", "--out", str(out), *overrides, *wait, *PATIENT))
     agents = [coop(*role_args(run, port, "agent", "--robot", r, *overrides[:2], *wait)) for r in ROBOTS]
-    code, log = finish(plant, 300)
+    code, log = finish(plant, 600)
     assert code == OBJECT_LOST, log[-3000:]
     check_lost(out, log, prefix="coop plant")
     assert [finish(a, 60)[0] for a in agents] == [0, 0]  # the plant ended the run as complete
