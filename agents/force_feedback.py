@@ -42,8 +42,8 @@ if TYPE_CHECKING:
 #: The options and their defaults: the impedance's and the force loop's (module docstring).
 DEFAULTS: dict[str, Any] = {
     **IMPEDANCE_DEFAULTS,
-    "force_kp": 0.5,
-    "force_ki": 20.0,
+    "force_kp": 1.0,
+    "force_ki": 100.0,
     "force_integral_limit_N": 10.0,
 }
 

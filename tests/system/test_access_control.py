@@ -255,7 +255,7 @@ def test_an_agent_cannot_read_the_other_robots_wrist_force(tmp_path):
     run, ep = keys.new_run_id(), local_endpoint(free_port())
     scenario = load_scenario(resolve_scenario_path("short"))
     files = write_access_files(scenario, tmp_path / "access", run)
-    common = ("--run", run, "--scenario", "short", *sets, "--duration", "2.5", "--startup-timeout", "60")
+    common = ("--run", run, "--scenario", "short", *sets, "--duration", "2.5", "--startup-timeout", "120")
     out = tmp_path / "run"
     plant_config = str(files.config_of(PLANT_USER))
     plant = coop("plant", *common, "--zenoh-config", plant_config, "--listen", ep, "--out", str(out))
@@ -275,7 +275,7 @@ def test_an_agent_cannot_read_the_other_robots_wrist_force(tmp_path):
             (DASHBOARD_USER, key, "dashboard", None),
             (agent_user("a465"), key, "a465", genuine),
         ):
-            deadline = time.monotonic() + 30  # the plant's router may still be starting
+            deadline = time.monotonic() + 120  # the plant's router may still be starting (imports)
             while (s := open_client(files.config_of(user), ep)) is None and time.monotonic() < deadline:
                 time.sleep(0.2)
             assert isinstance(s, zenoh.Session), f"{user} could not connect"
@@ -287,8 +287,12 @@ def test_an_agent_cannot_read_the_other_robots_wrist_force(tmp_path):
                  "--connect", ep)
             for r in ("a465", "a255")
         ]  # fmt: skip
-        results = [finish(p, 180) for p in (plant, *agents)]
+        results = [finish(p, 300) for p in (plant, *agents)]
         assert [c for c, _ in results] == [0, 0, 0], results
+        deadline = time.monotonic() + 30  # the last states may still be on their way to us
+        while counters["a465"].n < 2500 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.2)
     finally:
         if plant.poll() is None:
             plant.kill()
