@@ -22,8 +22,18 @@ the same push direction in the base frame. The stiffness along n still acts: the
 integral takes over from it what the contact's sink and the path's errors leave.
 
 Gains (``robots[i].controller_options``, each optional, with the impedance's): ``force_kp``
-(k_p [-]), ``force_ki`` (k_i [1/s]) and ``force_integral_limit_N`` (I_max [N]); defaults
-chosen by measurement on ``short`` in process (README "The baselines").
+(k_p [-]), ``force_ki`` (k_i [1/s]) and ``force_integral_limit_N`` (I_max [N]). The defaults,
+k_p = 1, k_i = 100 1/s and I_max = 10 N, on the impedance's defaults, were chosen by
+measurement on ``short`` in process (2026-12-24; the worse arm's force RMS error [N], ideal
+encoders / a torque delay of 2 periods; README "The baselines"):
+
+- proportional alone: k_p = 0.3: 0.129 / 0.135, k_p = 1: 0.084 / 0.088, k_p = 3: unstable
+  (11.1 N; with the delay the box is lost);
+- k_p = 1 with k_i = 30: 0.0072 / 0.0142; 100: 0.0026 / 0.0066; 300: 0.0020 / 0.0040; 1000:
+  0.0023 / 6.2 (the delay makes it ring). k_i = 100 keeps a factor 10 from that;
+- under 200 counts/deg + 1e-4 rad of noise the loop leaves 0.191 N (k_i = 100) and 0.190 N
+  (300), the impedance's 0.287 N: the quantised velocity's torque noise is faster than it.
+The tracking is the impedance's (0.111-0.114 mm).
 """
 
 from __future__ import annotations

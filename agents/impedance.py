@@ -35,11 +35,22 @@ it. In contact the fingertip cannot follow x_d into the object, so the normal fo
 lambda_d + n . F: the impedance's own error along n (the contact's sink, the path's errors)
 adds to it.
 
-Gains (``robots[i].controller_options``, each optional; defaults chosen by measurement on
-``short`` in process, README "The baselines"): ``stiffness_N_m`` (k), ``damping_N_s_m`` (d),
-``velocity_cutoff_hz`` (f_c, 0: the raw difference), ``feedforward`` ("model" or
-"gravity"), and for n > 3 ``posture_stiffness_Nm_rad`` (K_q) and ``posture_damping_Nms_rad``
-(D_q).
+Gains (``robots[i].controller_options``, each optional): ``stiffness_N_m`` (k),
+``damping_N_s_m`` (d), ``velocity_cutoff_hz`` (f_c, 0: the raw difference), ``feedforward``
+("model" or "gravity"), and for n > 3 ``posture_stiffness_Nm_rad`` (K_q) and
+``posture_damping_Nms_rad`` (D_q). The defaults, k = 5000 N/m, d = 25 N s/m, f_c = 20 Hz and
+"model", were chosen by measurement on ``short`` in process (2026-12-24; the worse arm's force
+RMS error [N] / tracking RMS [mm]; README "The baselines"):
+
+- k trades force for tracking (d = 50, f_c = 50 Hz, ideal encoders): 1000 N/m 0.039 / 0.51,
+  3000 0.10 / 0.18, 10000 0.33 / 0.068, 30000 0.96 / 0.047. The contact's sink and the path's
+  errors along n cost k times their depth in normal force. k = 5000 (0.167 / 0.112) tracks as
+  the paper's law does on short (0.129 / 0.099 mm);
+- d costs nothing with ideal encoders (0.167-0.168 N for d = 0 to 100) and costs force under
+  200 counts/deg + 1e-4 rad of noise (d = 0: 0.242 N; 25 at 20 Hz: 0.287; 25 at 50 Hz: 0.353;
+  50 at 20 Hz: 0.349; 100 at 20 Hz: 0.505), but without it a torque delay of 2 periods rings
+  (d = 0: 0.311 N, 0.266 mm; d = 25: 0.176 N, 0.111 mm): d = 25 N s/m at f_c = 20 Hz;
+- "gravity" alone: 0.854 N / 0.305 mm, the joints' viscous friction along the path uncompensated.
 """
 
 from __future__ import annotations
