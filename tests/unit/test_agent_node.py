@@ -117,7 +117,7 @@ def test_a_sensor_reading_arrives_as_its_keyword_and_must_come(tmp_path):
     f = np.array([1.0, 2.0, 3.0])
     node.on_state(StateMsg(0, 0.0, np.zeros(3)), readings={"wrist_force": f})
     assert node.controller.got is f
-    with pytest.raises(ValueError, match="no wrist_force reading of a255"):
+    with pytest.raises(ValueError, match="no wrist_force reading of robot a255"):
         node.on_state(StateMsg(1, 0.001, np.zeros(3)))
 
 
