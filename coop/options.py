@@ -81,6 +81,14 @@ TRUTH_EVERY = 10
 RUN_TRUTH_EVERY = 50
 
 
+#: Lockstep's default --timeout [s]: how long the plant waits for a torque before it calls the
+#: agent hung. A dead agent is seen at once (its liveliness token), so this bound only has to
+#: catch a frozen one, and it must not catch a slow host: at normal scheduling on a 2-core host
+#: at load 25-50, steps of the paper waited more than the former 1 s and the run stopped on a
+#: fault (2026-12-24, a491753; BENCHMARKS.md "lockstep at normal scheduling").
+LOCKSTEP_TIMEOUT_S = 10.0
+
+
 @dataclass(frozen=True, kw_only=True)
 class Timing:
     """The plant's exchange settings and the real-time ones, shared by run and plant.
@@ -102,7 +110,7 @@ class Timing:
     """
 
     mode: str = "lockstep"
-    timeout: float = 1.0
+    timeout: float = LOCKSTEP_TIMEOUT_S
     deadline: float | None = None
     truth_every: int = TRUTH_EVERY
     duration: float | None = None

@@ -10,7 +10,14 @@ from __future__ import annotations
 import argparse
 import dataclasses
 
-from coop.options import STARTUP_TIMEOUT_S, AgentOptions, DashboardOptions, PlantOptions, RunOptions
+from coop.options import (
+    LOCKSTEP_TIMEOUT_S,
+    STARTUP_TIMEOUT_S,
+    AgentOptions,
+    DashboardOptions,
+    PlantOptions,
+    RunOptions,
+)
 from coop.runtime import cpu_latency, rt_priority
 from coop.runtime.netfault import NET_KINDS, NetOptions
 from coop.runtime.session import SESSION_MODES, Endpoints
@@ -78,9 +85,9 @@ def add_timing_arguments(p: argparse.ArgumentParser, truth_every: int) -> None:
     p.add_argument(
         "--timeout",
         type=float,
-        default=1.0,
+        default=LOCKSTEP_TIMEOUT_S,
         metavar="S",
-        help="lockstep: a torque missing after S s is a fault (default 1)",
+        help=f"lockstep: a torque missing after S s is a fault (default {LOCKSTEP_TIMEOUT_S:g})",
     )
     p.add_argument(
         "--deadline",

@@ -56,6 +56,7 @@ def test_a_step_that_raises_during_the_run_stops_it_in_one_sentence(tmp_path, ca
     ]
     code = main([*argv, "--set", f'robots[1].controller="{tmp_path / "late.py"}:Late"'])
     err = capsys.readouterr().err.strip()
-    assert code == 2 and len(err.splitlines()) == 1, err
+    # A fault during the run, as over Zenoh: exit 1 (2 is a refusal before it starts).
+    assert code == 1 and len(err.splitlines()) == 1, err
     assert "the controller of a255 failed at step 50: RuntimeError: out of gains" in err, err
     assert (tmp_path / "run" / "metrics.json").exists()  # the rows up to the failure are kept

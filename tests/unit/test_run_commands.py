@@ -67,11 +67,13 @@ def test_a_deadline_in_lockstep_is_refused_not_ignored(transport):
 
 def test_coop_plant_refuses_a_deadline_in_lockstep_too():
     from coop.options import PlantOptions
+    from coop.runtime.session import Endpoints
 
     short = load_scenario(bundled("short"))
+    bus = Endpoints(listen=("tcp/127.0.0.1:7447",))  # the endpoints are checked first
     with pytest.raises(ConfigError, match="--deadline"):
-        PlantOptions(run="run-01", deadline=0.0009).validate(short)
-    PlantOptions(run="run-01", deadline=0.0009, mode="realtime").validate(short)
+        PlantOptions(run="run-01", deadline=0.0009, endpoints=bus).validate(short)
+    PlantOptions(run="run-01", deadline=0.0009, mode="realtime", endpoints=bus).validate(short)
 
 
 def test_coop_run_with_a_lockstep_deadline_exits_2_with_one_sentence(tmp_path, capsys):
