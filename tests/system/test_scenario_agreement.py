@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import re
 import shutil
+import signal
 from pathlib import Path
 
 from bus_schema import keys
+from coop.results import rundir
 from coop.runtime.session import free_port
 from tests.processes import ENV, REPO, ROBOTS, cli, coop, finish, role_args, wait_for_steps
 
@@ -152,17 +154,23 @@ def test_a_dashboard_on_another_scenario_is_refused_before_the_loop(tmp_path):
 
 def test_a_late_dashboard_on_another_scenario_stops_alone(tmp_path):
     """A dashboard that joins a run under way is checked when its token appears: it stops
-    (exit 2), the run goes on and completes."""
+    (exit 2), the run goes on and completes. To have it join during the loop whatever its
+    start-up takes, agent a255 is stopped (SIGSTOP) once the run is under way, so that the
+    lockstep plant waits for its torque (--timeout 120), and resumed once the dashboard left."""
     run, port, out = keys.new_run_id(), free_port(), tmp_path / "out"
-    longer = ("--scenario", "paper", "--duration", "20")  # still under way when the dashboard is up
-    plant = coop(*role_args(run, port, "plant", "--out", str(out), *longer))
-    agents = [coop(*role_args(run, port, "agent", "--robot", r, *longer)) for r in ROBOTS]
+    plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "120"))
+    agents = {r: coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS}
     wait_for_steps(port, run, 100)
-    dash = coop(*role_args(run, port, "dashboard", "--viewer", "none"))  # short
-    d_code, d_log = finish(dash, 120)
-    running = plant.poll() is None
-    results = [finish(p, 120) for p in (plant, *agents)]
-    assert running, "the run was over before the dashboard was checked: nothing was shown"
-    assert d_code == 2 and "the plant refused the dashboard: duration_s is 6.0 here" in d_log, d_log
+    agents["a255"].send_signal(signal.SIGSTOP)
+    try:
+        dash = coop(*role_args(run, port, "dashboard", "--viewer", "none", "--set", "object.mass_kg=0.2"))
+        d_code, d_log = finish(dash, 120)
+        in_loop = plant.poll() is None
+    finally:
+        agents["a255"].send_signal(signal.SIGCONT)
+    results = [finish(p, 120) for p in (plant, *agents.values())]
+    assert in_loop, results[0]
+    assert d_code == 2 and "the plant refused the dashboard: object.mass_kg is 0.2 here" in d_log, d_log
     assert [c for c, _ in results] == [0, 0, 0], results
-    assert "warning: the dashboard does not run what the plant runs" in results[0][1]
+    assert "warning: the dashboard does not run what the plant runs" in results[0][1], results[0][1]
+    assert rundir.read_metrics(out)["steps"] == 6000
