@@ -16,7 +16,10 @@ from __future__ import annotations
 import re
 import shutil
 import signal
+import time
 from pathlib import Path
+
+import pytest
 
 from bus_schema import keys
 from coop.results import rundir
@@ -174,3 +177,37 @@ def test_a_late_dashboard_on_another_scenario_stops_alone(tmp_path):
     assert [c for c, _ in results] == [0, 0, 0], results
     assert "warning: the dashboard does not run what the plant runs" in results[0][1], results[0][1]
     assert rundir.read_metrics(out)["steps"] == 6000
+
+
+@pytest.mark.bus  # real Zenoh sessions in the test's own process
+def test_no_answer_or_a_bad_one_refuses_and_a_bad_question_changes_nothing():
+    """The plant refuses a role that does not answer (an older build without the queryable),
+    or whose answer does not decode; a role counts a query payload that does not decode as a
+    rejection, answers its fields, and does not stop."""
+    from bus_schema import DigestMsg, RejectCounter
+    from coop.runtime import agreement
+    from coop.runtime.session import local_endpoint, make_config, open_session
+    from coop.scenario import load_scenario
+    from coop.scenarios import resolve_scenario_path
+
+    short = load_scenario(resolve_scenario_path("short"))
+    run, ep = keys.new_run_id(), local_endpoint(free_port())
+    expected = agreement.agent_check(short, "a465")
+    with open_session(make_config(listen=[ep])) as plant, open_session(make_config(connect=[ep])) as role:
+        key_a465, key_a255 = keys.digest(run, "a465"), keys.digest(run, "a255")
+        nobody = agreement.ask(plant, key_a465, expected, "agent a465", timeout_s=0.5)
+        assert nobody is not None and nobody.startswith(
+            "agent a465 did not answer the plant's scenario check within 0.5 s"
+        ), nobody
+        bad = role.declare_queryable(key_a465, lambda query: query.reply(key_a465, b"\x80"))
+        rejects, refused = RejectCounter(), []
+        mine = agreement.agent_check(short, "a255")
+        good = agreement.serve(role, key_a255, mine, "agent a255", refused.append, rejects)
+        time.sleep(0.3)
+        garbled = agreement.ask(plant, key_a465, expected, "agent a465", timeout_s=0.5)
+        assert garbled is not None and "did not answer" in garbled, garbled
+        answers = [r.ok.payload.to_bytes() for r in plant.get(key_a255, payload=b"junk", timeout=1.0) if r.ok]
+        assert [DigestMsg.decode(a, key=key_a255) for a in answers] == [mine]
+        assert rejects.as_dict()["not_msgpack"] == 1 and refused == []
+        assert agreement.ask(plant, key_a255, agreement.agent_check(short, "a255"), "agent a255") is None
+        del bad, good
