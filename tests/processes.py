@@ -154,8 +154,8 @@ def _watching(endpoint: str, key: str, seq_of, zenoh_config, alive):
     ``alive`` runs.
 
     Only the newest sample is kept (a one-slot ring, polled): with a callback on every sample,
-    a test process starved on a loaded host read a backlog, saw step 500 of a launched run
-    when the plant was at its end, and signalled a run that had already completed."""
+    a process starved on a loaded host reads a backlog and sees a step long after the plant
+    passed it (as the fuzzer's callbacks did, tests/system/fuzz_bus.py)."""
     import zenoh
 
     with contextlib.ExitStack() as scope:

@@ -169,16 +169,21 @@ def condition(name: str) -> Iterator[Setup]:
 
 @contextlib.contextmanager
 def terminated_as_interrupt() -> Iterator[None]:
-    """SIGTERM raises KeyboardInterrupt inside the block, so every ``finally`` runs."""
+    """SIGTERM raises KeyboardInterrupt inside the block, so every ``finally`` runs; and SIGINT
+    is Python's own again. A harness started in the background (``cmd &`` in a script) has
+    SIGINT ignored, and every process it starts would inherit that: the suite's Ctrl-C tests
+    then failed on a launcher and roles that ignored the signal (2026-12-24)."""
 
     def handler(signum, frame):
         raise KeyboardInterrupt
 
     previous = signal.signal(signal.SIGTERM, handler)
+    previous_int = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGINT, previous_int)
 
 
 def loadavg() -> float:

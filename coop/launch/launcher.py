@@ -45,10 +45,6 @@ GRACE_S = 5.0
 #: ... and the dashboard on top of that [s]: after the end it writes every step of the plant's
 #: truth.npz into recording.rrd (the paper's 90 000 steps: 4.7 s of CPU, BENCHMARKS.md).
 DASHBOARD_FINISH_S = 30.0
-#: After a Ctrl-C or SIGTERM, how long the plant and the agents may take to stop on their own
-#: before they are killed [s]: the plant brakes, writes the run directory and lingers for the
-#: others' leave. 5 s was overrun at load 40 (plant and agents killed, 2026-12-24).
-STOP_GRACE_S = 30.0
 #: Polling period of the children and of the progress bar [s].
 POLL_S = 0.1
 #: One attempt of the launcher to connect to the plant [s] (:func:`_open_while`).
@@ -82,19 +78,14 @@ def _signal_all(procs: dict, sig: int) -> None:
 
 
 def _stop_all(procs: dict, sig: int) -> list[str]:
-    """Send ``sig`` to every child still running and wait for each as long as it may take
-    to finish on its own (:data:`STOP_GRACE_S`, the dashboard :data:`DASHBOARD_FINISH_S` more:
-    it writes the recording of what it kept); SIGKILL the ones that took longer. Their names.
-
-    A fixed 5 s for all was too short on a loaded host: the niced dashboard, still writing
-    its recording, was SIGKILLed after a Ctrl-C (tests/system/test_interrupt.py)."""
+    """Send ``sig`` to every child still running, wait :data:`GRACE_S` for them to stop on
+    their own, and SIGKILL the ones still running; their names (the launcher says them)."""
     _signal_all(procs, sig)
     start = time.monotonic()
     late = []
     for name, p in procs.items():
-        allowed = STOP_GRACE_S + (DASHBOARD_FINISH_S if name == "dashboard" else 0.0)
         try:
-            p.wait(timeout=max(0.0, start + allowed - time.monotonic()))
+            p.wait(timeout=max(0.0, start + GRACE_S - time.monotonic()))
         except subprocess.TimeoutExpired:
             late.append(name)
             _signal_all({name: p}, signal.SIGKILL)

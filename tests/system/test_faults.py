@@ -133,11 +133,9 @@ def test_launcher_exits_non_zero_with_one_sentence_when_an_agent_is_killed(tmp_p
     # The paper's first 30 s (about 15 s over the bus): still under way when the agent is
     # killed, where the short scenario may already be over (3-5 s over the bus, BENCHMARKS.md,
     # "Current figures").
-    # Normal scheduling, so that the test sees the run's truths while it lasts (test_interrupt).
     launcher = coop(
-        "run", "--scenario", "paper", "--duration", "30", "--out", str(out), "--no-progress",
-        "--no-dashboard", *NORMAL_SCHEDULING,
-    )  # fmt: skip
+        "run", "--scenario", "paper", "--duration", "30", "--out", str(out), "--no-progress", "--no-dashboard"
+    )
     pids: dict[str, int] = {}  # "plant", "a465"
 
     def found() -> bool:

@@ -19,7 +19,6 @@ import pytest
 
 from coop.results import rundir
 from tests.processes import (
-    NORMAL_SCHEDULING,
     children_of,
     cmdline,
     coop,
@@ -55,10 +54,6 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
         "--no-progress",
         "--viewer",
         "none",
-        # Normal scheduling: the test, a normal process, must see the run's truths while it
-        # lasts; under its roles' SCHED_FIFO, at load 37, it saw step 500 only after all
-        # 30 000 steps had run, and signalled a run that had completed (2026-12-24).
-        *NORMAL_SCHEDULING,
         start_new_session=True,
     )
     assert os.getpgid(launcher.pid) == launcher.pid  # its own group, as a foreground job
@@ -89,17 +84,16 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
         os.killpg(launcher.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
     else:
         os.kill(launcher.pid, signal.SIGTERM)  # the launcher alone: it must stop its children
-    code, log = finish(launcher, 120)  # the dashboard may write its recording for 35 s
+    code, log = finish(launcher, 120)
     took = time.monotonic() - sent
     print(f"\n{how} -> launcher exit {code} after {took:.2f} s")
     assert code == code_expected, log
     assert log.strip().splitlines()[-1] == f"coop: {word}; the children were stopped", log
     assert [k for k in kids if alive(k)] == [], "a child outlived the launcher"
     assert not access_dir.exists(), f"credentials left behind in {access_dir}"
-    # The children stopped on the forwarded signal, not on the launcher's SIGKILL (which it
-    # names): the plant ended its run as "stopped" and wrote the run directory, the dashboard
-    # its counters. (A bound of 5 s on the launcher's exit failed on a loaded host: the niced
-    # dashboard, writing its recording, took longer and was killed.)
+    # The children stopped on the forwarded signal within the launcher's grace (5 s), not on
+    # its SIGKILL (which it names): the plant ended its run as "stopped" and wrote the run
+    # directory, the dashboard its counters.
     assert "did not stop in time" not in log, log
     assert (out / "dashboard.json").is_file()
     m = rundir.read_metrics(out)
