@@ -27,6 +27,11 @@ ROBOTS = ("a465", "a255")
 #: fuzzer) must get its share of the cores: under SCHED_FIFO (real time's default, or asked
 #: for) it never would. Lockstep runs at normal scheduling by default; the flag says so anyway.
 NORMAL_SCHEDULING = ("--rt-priority", "0")
+#: Role flags for SCHED_FIFO 20, lockstep's default before 2026-12-24 (927b34e), for a test
+#: that bounds a wall-clock latency of the plant (how soon it detects a fault): on a loaded
+#: host a normal process waited seconds for the cores (BENCHMARKS.md, "2026-12-24: lockstep at
+#: normal scheduling"), which is the host's latency, not the plant's.
+SCHED_FIFO_20 = ("--rt-priority", "20")
 
 
 def cli(*argv: str, timeout: float | None = None, env: dict | None = None) -> subprocess.CompletedProcess:

@@ -125,34 +125,39 @@ def cmd_study(args: argparse.Namespace) -> int:
         command += f" --studies-md {args.studies_md}"
     roots = (out, studies_md, studies_md.parent / "README.md")  # what a study may write
     before = snapshot(*roots)
-    if args.name == ROBUSTNESS:
-        command = command.replace(" --out", f" --draws {args.draws} --seed {args.seed} --out")
-        study.run_robustness(
-            scenario,
-            scenario_arg,
-            out,
-            args.draws,
-            args.seed,
-            args.jobs,
-            command,
-            args.scheduler,
-            studies_md=studies_md,
-        )
-    else:
-        study.run_study(
-            args.name,
-            scenario,
-            out,
-            jobs=args.jobs,
-            command=command,
-            keep_truth=args.keep_truth,
-            scheduler=args.scheduler,
-            studies_md=studies_md,
-        )
-    written = written_since(before, *roots)
-    print(f"coop study {args.name}: wrote {len(written)} files")
-    for line in describe_written(written):
-        print(f"  {line}")
+    done = False
+    try:
+        if args.name == ROBUSTNESS:
+            command = command.replace(" --out", f" --draws {args.draws} --seed {args.seed} --out")
+            study.run_robustness(
+                scenario,
+                scenario_arg,
+                out,
+                args.draws,
+                args.seed,
+                args.jobs,
+                command,
+                args.scheduler,
+                studies_md=studies_md,
+            )
+        else:
+            study.run_study(
+                args.name,
+                scenario,
+                out,
+                jobs=args.jobs,
+                command=command,
+                keep_truth=args.keep_truth,
+                scheduler=args.scheduler,
+                studies_md=studies_md,
+            )
+        done = True
+    finally:  # an interrupted study keeps the runs it finished: say which
+        written = written_since(before, *roots)
+        if done or written:
+            print(f"coop study {args.name}: wrote {len(written)} files", flush=True)
+            for line in describe_written(written):
+                print(f"  {line}", flush=True)
     return 0
 
 

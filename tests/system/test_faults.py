@@ -20,6 +20,7 @@ from coop.runtime.session import free_port, local_endpoint, make_config, open_se
 from tests.processes import (
     NORMAL_SCHEDULING,
     ROBOTS,
+    SCHED_FIFO_20,
     children_of,
     cmdline,
     coop,
@@ -52,7 +53,7 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=()):
 
 @pytest.mark.parametrize("mode", ["lockstep", "realtime"])
 def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
-    run, port, plant, agents, _ = _start(tmp_path, mode=mode)
+    run, port, plant, agents, _ = _start(tmp_path, mode=mode, roles=SCHED_FIFO_20)  # a latency is bounded
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
     wait_for_steps(port, run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
     killed_at = time.time()
@@ -180,7 +181,8 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     the plant's watchdog can see it. The plant waits for torques in ``recv()``, which has no
     timeout; the watchdog wakes it once a reply is ``--timeout`` overdue (checked every
     plant.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
-    run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5")
+    # SCHED_FIFO: the delay is bounded
+    run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5", roles=SCHED_FIFO_20)
     wait_for_steps(port, run, 2500)  # t = 2.5 s: the lift, object squeezed
     frozen_at = time.time()
     agents["a465"].send_signal(signal.SIGSTOP)
