@@ -12,7 +12,7 @@ The launcher
   - shows the progress bar from the plant's TruthMsg (sim time, real-time factor, phase);
   - waits for every child, and fails with one sentence if any of them failed; a child that
     refuses its input (exit 2) before the run starts stops the others at once, and the run
-    directory the launcher made for it is removed (:func:`_refused`);
+    directory the launcher made for it is removed (:func:`_raise_if_refused`);
   - exits with the run's outcome (:mod:`coop.results.outcome`): 0 held, 3 lost, 1 a fault;
   - writes the children's real pids (``Popen.pid``) into metrics.json: "plant_pid", each
     robot's "pid", and "dashboard_pid".
