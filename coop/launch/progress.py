@@ -101,7 +101,8 @@ class Progress:
             self.bar.refresh()
             return
         share = t / self.total_s if self.total_s > 0 else 1.0
-        due = wall - (self.last_line_wall or wall) >= LINE_EVERY_S
+        last = self.last_line_wall if self.last_line_wall is not None else wall
+        due = wall - last >= LINE_EVERY_S
         if share + 1e-9 >= self.next_share or due:
             while self.next_share <= share + 1e-9:
                 self.next_share += LINE_SHARE
