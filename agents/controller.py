@@ -144,6 +144,7 @@ class ControllerObserver:
         self._free = free_motion(self.model.n)
         self._contact_block = ContactBlock(self.face, self.Lambda, self.beta, self.K_R)
         self._z_prev = np.zeros(self.model.n)
+        self.last: StepOutput | None = None  # the output of the last step
 
     def prepare(self, t: float) -> None:
         """Compute what the step of time t [s] needs of time alone, ahead of that step.
@@ -196,7 +197,17 @@ class ControllerObserver:
         ``defer_update``: leave the observer's update, which the torque does not need, to
         :meth:`complete` (an agent on the bus calls it once the torque is sent).
         """
-        q = np.asarray(q, dtype=float)
+        self.torque(t, q, periods, qdot_true)
+        if not defer_update:
+            self.complete()
+        return self.last  # type: ignore[return-value]  # set by torque()
+
+    def torque(
+        self, t_s: float, q_rad: np.ndarray, periods: int = 1, qdot_true_rad_s: np.ndarray | None = None
+    ) -> np.ndarray:
+        """:meth:`step`'s torque (11) [N m]; its whole output is :attr:`last`, and the observer's
+        update waits for :meth:`complete` (or the next step)."""
+        t, q, qdot_true = t_s, np.asarray(q_rad, dtype=float), qdot_true_rad_s
         self.complete()  # a deferred update belongs to the previous step: it comes first
         if self.velocity is None:
             self.velocity = make_velocity_source(
@@ -247,10 +258,8 @@ class ControllerObserver:
                 self.model, q, qdot_r, qddot_r, e.qdot_o, self.K_R, o.J_phi, w.lambda_d, J_ft, w.f_t
             )
         self._pending = (qddot_r, 1)  # to the next period; a gap is carried by skip()
-        if not defer_update:
-            self.complete()
         z_prev, self._z_prev = self._z_prev, e.z
-        return StepOutput(
+        self.last = StepOutput(
             tau,
             e.q_hat,
             e.qdot_hat,
@@ -265,6 +274,16 @@ class ControllerObserver:
             self.period_s * periods,
             self.Lambda,
         )
+        return tau
+
+    def advance(self, t_next_s: float) -> None:
+        """:meth:`complete`, then :meth:`prepare` for t_next_s [s], in one call: what an agent
+        does once its torque is sent (written out: this runs every period)."""
+        pending = self._pending
+        if pending is not None:
+            self._pending = None
+            self.velocity.update(*pending)  # type: ignore[union-attr]  # set by the step that deferred
+        self._prepared = (t_next_s, self._time_part(t_next_s))
 
 
 def initial_joint_positions(scenario, robot_name: str) -> np.ndarray:

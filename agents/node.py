@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from agents.builtin_controllers import BUILT_IN
 from agents.controller import initial_joint_positions
 from agents.controller_api import step_keywords
 from agents.controller_loader import check_feedforward, construct, field_of, load_class
@@ -59,6 +60,10 @@ class AgentNode:
         self._periods, sensor_kws = step_keywords(cls)
         self._sensors = tuple(zip(getattr(cls, "sensors", ()) or (), sensor_kws))
         self._truth = _takes(c.step, "qdot_true_rad_s")  # the paper's oracle, in process only
+        self._plain_periods = self._periods and not self._sensors
+        # A built-in's torques are its tests' business (tests/unit/test_agent_node.py); a
+        # user's class is checked every step, as cheaply as it goes.
+        self._check = spec not in BUILT_IN
         self._recorded, self._diagnostics, self._prepare = (
             m if callable(m := getattr(c, name, None)) else None
             for name in ("recorded", "diagnostics", "prepare")
@@ -87,19 +92,14 @@ class AgentNode:
         start = time.perf_counter()
         periods = 1 if self.last_seq is None else max(1, msg.seq - self.last_seq)
         self.last_seq = msg.seq
-        if qdot_true is not None and self._truth:
-            tau = self._step(msg.sim_time_s, msg.q, periods=periods, qdot_true_rad_s=qdot_true)
-        elif self._sensors:
-            tau = self._step(msg.sim_time_s, msg.q, **self._sensor_kwargs(msg, readings, periods))
-        elif self._periods:
+        if self._plain_periods and qdot_true is None:  # the paper's, and most: one test
             tau = self._step(msg.sim_time_s, msg.q, periods=periods)
         else:
-            tau = self._step(msg.sim_time_s, msg.q)
-        if type(tau) is not np.ndarray or tau.dtype.char != "d":  # a list, float32, ...
-            tau = np.asarray(tau, dtype=np.float64)
-        if tau.shape != self._shape:
-            raise ValueError(f"step {msg.seq}: the controller returned shape {tau.shape}, not ({self.n},)")
-        qdot_hat, q_d = self._recorded() if self._recorded is not None else (None, None)
+            tau = self._step_with(msg, periods, qdot_true, readings)
+        if self._check:  # a user's class: what it returned is checked every step
+            tau = self._checked(tau, msg.seq)
+        rec = self._recorded
+        qdot_hat, q_d = (None, None) if rec is None else rec()
         compute_s = time.perf_counter() - start
         # Our own arrays, fresh from the step: no need for __post_init__'s normalisation.
         ahead, stride = None, 0
@@ -115,13 +115,23 @@ class AgentNode:
         values = self._diagnostics() if self._diagnostics is not None else {}
         return torque, DiagMsg.from_named(msg.seq, msg.sim_time_s, values, compute_s)
 
-    def _sensor_kwargs(self, msg: StateMsg, readings, periods: int) -> dict:
+    def _step_with(self, msg: StateMsg, periods: int, qdot_true, readings) -> np.ndarray:
+        """The step of a class that takes sensor readings or no ``periods``, or the oracle's."""
         kwargs: dict = {"periods": periods} if self._periods else {}
+        if qdot_true is not None and self._truth:
+            kwargs["qdot_true_rad_s"] = qdot_true
         for name, kw in self._sensors:
             if readings is None or name not in readings:
                 raise ValueError(f"step {msg.seq}: no {name} reading of {self.name} came with the state")
             kwargs[kw] = readings[name]
-        return kwargs
+        return self._step(msg.sim_time_s, msg.q, **kwargs)
+
+    def _checked(self, tau, seq: int) -> np.ndarray:
+        if type(tau) is not np.ndarray or tau.dtype.char != "d":  # a list, float32, ...
+            tau = np.asarray(tau, dtype=np.float64)
+        if tau.shape != self._shape:
+            raise ValueError(f"step {seq}: the controller returned shape {tau.shape}, not ({self.n},)")
+        return tau
 
     def prepare(self, seq: int) -> None:
         """Let the controller do, off the path from state to torque, what step ``seq`` needs of

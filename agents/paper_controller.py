@@ -3,14 +3,16 @@
 :class:`PaperController` is :class:`agents.controller.ControllerObserver` (the law (11) with the
 observer (13)-(14)) seen through :mod:`agents.controller_api`, with every optional part:
 
-- ``step(t_s, q_rad, periods)``: one period of (11); the observer's update (13)-(14), which the
-  torque does not need, waits for :meth:`prepare` (or the next step, whichever comes first), so
-  the numbers are those of ControllerObserver.step bit for bit;
+- ``step(t_s, q_rad, periods)``: one period of (11), :meth:`ControllerObserver.torque`
+  itself (no call between the agent and the law: the slot costs the paper nothing there); the
+  observer's update (13)-(14), which the torque does not need, waits for ``prepare`` (or the
+  next step, whichever comes first), so the numbers are ControllerObserver.step's bit for bit;
 - ``recorded()``: qdot_hat (the observer's estimate) and q_d, what truth.npz records;
 - ``diagnostics()``: q_hat, qdot_hat, z = q - q_hat, s_hat (6), r_hat (9), q_d and lambda_d,
   the DiagMsg's fields of the paper (:mod:`bus_schema.monitoring`);
 - ``feedforward()``: (11) along the desired path (:mod:`agents.feedforward`);
-- ``prepare(t_next_s)``: the observer's update, then the next step's table lookup.
+- ``prepare(t_next_s)``: the observer's update, then the next step's table lookup
+  (:meth:`ControllerObserver.advance`).
 
 It takes no controller_options: the paper's gains are the scenario's ``robots[i].gains``, and
 its velocity source the scenario's ``velocity`` (``--velocity``).
@@ -23,16 +25,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from agents.controller import ControllerObserver, StepOutput
+from agents.controller import ControllerObserver
 from agents.feedforward import feedforward_table
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
 
 
-class PaperController:
+class PaperController(ControllerObserver):
     """Law (11) + observer (13)-(14) of robot ``robot``; ``velocity`` overrides the scenario's
-    velocity source (the in-process runner's ``oracle``, which only it can feed)."""
+    velocity source (the in-process runner's ``oracle``, which only it can feed: ``step``'s
+    ``qdot_true_rad_s``)."""
 
     def __init__(
         self, scenario: Scenario, robot: str, options: Mapping[str, Any], velocity: str | None = None
@@ -42,23 +45,18 @@ class PaperController:
                 f"the paper's controller takes no options (got {', '.join(options)}): its gains are "
                 "robots[i].gains, its velocity source the scenario's velocity"
             )
-        self.observer = ControllerObserver(scenario, robot, velocity)
-        self.period_s = self.observer.period_s
-        self._out: StepOutput | None = None
+        super().__init__(scenario, robot, velocity)
 
-    def step(
-        self, t_s: float, q_rad: np.ndarray, periods: int = 1, qdot_true_rad_s: np.ndarray | None = None
-    ) -> np.ndarray:
-        """tau (11) [N m] at t [s] from q [rad]; ``qdot_true_rad_s`` feeds the oracle only."""
-        out = self._out = self.observer.step(t_s, q_rad, qdot_true_rad_s, periods, True)  # deferred update
-        return out.tau
+    # The interface's step and prepare are the law's own methods (this class is the observer).
+    step = ControllerObserver.torque  # type: ignore[assignment]
+    prepare = ControllerObserver.advance  # type: ignore[assignment]  # complete(), then prepare()
 
     def recorded(self) -> tuple[np.ndarray, np.ndarray]:
-        out = self._out
+        out = self.last
         return out.qdot_hat, out.q_d  # type: ignore[union-attr]  # after a step
 
     def diagnostics(self) -> dict[str, np.ndarray]:
-        out = self._out
+        out = self.last
         assert out is not None, "diagnostics() before the first step"
         return {
             "q_hat": out.q_hat,
@@ -70,9 +68,5 @@ class PaperController:
             "lambda_d": out.lambda_d,
         }
 
-    def prepare(self, t_next_s: float) -> None:
-        self.observer.complete()
-        self.observer.prepare(t_next_s)
-
     def feedforward(self) -> np.ndarray:
-        return feedforward_table(self.observer)
+        return feedforward_table(self)

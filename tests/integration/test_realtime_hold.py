@@ -394,7 +394,7 @@ def test_the_agent_skips_to_the_newest_state_and_the_observer_is_carried_over_th
     agent, msgs, torques, _ = run_agent(SHORT, robot, [[0], [1, 2, 3, 4], [5]], monkeypatch)
     assert [t.seq for t in torques] == [0, 4, 5] and agent.skipped == 3 and agent.steps == 3
     assert calls == [1, 1, 1], calls
-    parts = agent.node.controller.observer.time_parts  # the paper's ControllerObserver
+    parts = agent.node.controller.time_parts
     assert len(skips) == 1
     np.testing.assert_array_equal(skips[0], parts(4 * T).desired.q_d - parts(1 * T).desired.q_d)
 
