@@ -100,7 +100,10 @@ class DiagMsg(Message):
         """The DiagMsg of a controller's ``diagnostics()``: the names of :data:`DIAG_FIELDS`
         go to their own entries, the others to ``named``."""
         rest = {k: v for k, v in values.items() if k not in DIAG_FIELDS}
-        own = [None if (v := values.get(k)) is None else np.atleast_1d(v) for k in DIAG_FIELDS]
+        own = [
+            v if v is None or (type(v) is np.ndarray and v.ndim == 1) else np.atleast_1d(v)
+            for v in (values.get(k) for k in DIAG_FIELDS)
+        ]
         return cls(seq, sim_time_s, *own, compute_s, rest)  # type: ignore[arg-type, misc, call-arg]  # 7 arrays
 
     def encode(self) -> bytes:
