@@ -147,6 +147,8 @@ def main() -> None:
             results[str(r["workers"])].append(r)
             print(json.dumps(r), flush=True)
     for key, rs in results.items():
+        if not rs:  # --repeats 0: the comparison alone
+            continue
         print(
             json.dumps(
                 {

@@ -2,8 +2,9 @@
 
 Per message, rosbags' CDR serializer (pure Python, generated per type) and building the message
 take about as long as its MCAP writer (BENCHMARKS.md, 2026-12-24): the writer must stay in one
-process, the serializing need not. So blocks of :data:`BLOCK_ROWS` rows are serialized by
-worker processes (one fewer than the cores this process may use, at least one), each block one
+process, the serializing need not. So blocks of :data:`BLOCK_ROWS` rows can be serialized by
+worker processes (by default one fewer than the cores, on a host of 3 cores or more: on 2, one
+worker made the paper's bag slower than one process, :func:`worker_count`), each block one
 ``bytes`` of its messages back to back with their lengths, in row order and, within a row, in
 the order of :meth:`coop.results.bag_topics.TopicBuilder.row_topics`; the writer takes them in
 block order, so the bag is byte for byte the one a single process writes. A process that may
@@ -68,12 +69,20 @@ def _block(start: int, ns: list[int]) -> tuple[bytes, list[int]]:
     return serialize_block(_builder, start, ns)
 
 
+#: Cores this process must have for the writer to get worker processes by default: on the
+#: project's shared 2-core host one worker and the writer waited on each other and took longer
+#: than one process (BENCHMARKS.md, 2026-12-24), so two cores write in one process.
+MIN_CORES_FOR_WORKERS = 3
+
+
 def worker_count() -> int:
-    """Serializing processes: one fewer than this process's cores, at least one; none (0) in
-    a daemon process, which may not start children."""
-    if multiprocessing.current_process().daemon:
+    """Serializing processes by default: one fewer than this process's cores if it has at least
+    :data:`MIN_CORES_FOR_WORKERS`, else none (0: this process alone); none in a daemon process,
+    which may not start children (a Dask worker)."""
+    cores = len(os.sched_getaffinity(0))
+    if multiprocessing.current_process().daemon or cores < MIN_CORES_FOR_WORKERS:
         return 0
-    return max(1, len(os.sched_getaffinity(0)) - 1)
+    return cores - 1
 
 
 def serialized_rows(

@@ -144,7 +144,7 @@ def export_bag(
 ) -> BagSummary:
     """Write the bag of ``run_dir`` to ``out`` (default ``run_dir/rosbag2``); module docstring.
     ``workers``: processes that serialize the messages (:mod:`coop.results.bag_serialize`;
-    None: one fewer than the cores, 0: none beside this one)."""
+    None: its worker_count(), none on 2 cores; 0: none beside this one)."""
     run_dir = Path(run_dir)
     out = Path(out) if out is not None else run_dir / BAG_DIR
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
