@@ -196,3 +196,20 @@ def test_a_run_that_cannot_be_made_is_a_row_naming_its_error(tmp_path):
     header, rows = table_rows(SHORT, variants, metrics)
     assert header[-1] == "error" and rows[0][-1] == "" and rows[1][-1].startswith("ConfigError")
     assert (tmp_path / "runs" / "bad" / "error.txt").read_text().startswith("ConfigError")
+
+
+def test_keep_rosbag_writes_each_runs_bag_beside_its_metrics(tmp_path):
+    """`coop study --keep-rosbag`: the bag is made on the worker (a Dask worker process, which
+    may not start children: coop.results.bag_serialize serializes in it) and written beside
+    the run's metrics.json; its metadata.yaml counts one JointState a step of the run."""
+    import yaml
+
+    (metrics,) = run_variants(
+        SHORT, [Variant("base", {"x": 0}, {})], tmp_path, jobs=1, progress=False, keep_rosbag=True
+    )
+    bag = tmp_path / "runs" / "base" / "rosbag2"
+    assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "rosbag2.mcap"]
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
+    assert counts["/a465/joint_states"] == counts["/a255/tip"] == metrics["steps"] == 6000
+    assert not (tmp_path / "runs" / "base" / "truth.npz").exists()  # the bag, not the truth
