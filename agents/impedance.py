@@ -169,11 +169,9 @@ class ImpedanceController:
         every t_k, (n_steps + 1, n) [N m], for the real-time horizon (agents.feedforward)."""
         tb, model = self.table, self.model
         q_d = tb.q_d
-        if self.model_feedforward:
-            rows = zip(q_d, tb.qdot_d, tb.qddot_d)
-        else:
-            rows = ((q, self._zero, self._zero) for q in q_d)
-        tau = np.array([model.inverse_dynamics(*r) for r in rows])
+        zero = np.zeros_like(q_d)
+        qdot, qddot = (tb.qdot_d, tb.qddot_d) if self.model_feedforward else (zero, zero)
+        tau = np.array([model.inverse_dynamics(q, v, a) for q, v, a in zip(q_d, qdot, qddot)])
         try:
             _, J, J_w = BatchKinematics(model).tip_jacobian(q_d, angular=True)
         except NotASerialRevoluteChain:
