@@ -121,7 +121,6 @@ class AgentNode:
         if qdot_true is not None and self._truth:
             kwargs["qdot_true_rad_s"] = qdot_true
         for name, kw in self._sensors:
-<<<<<<< HEAD
             # the plant's reading rides in this robot's own state (bus_schema.StateMsg's field of
             # the keyword's name); ``readings`` may stand in for it
             value = readings.get(name) if readings is not None else getattr(msg, kw, None)
@@ -130,11 +129,6 @@ class AgentNode:
                     f"step {msg.seq}: no {name} reading of robot {self.name} came with the state"
                 )
             kwargs[kw] = value
-        return kwargs
-=======
-            if readings is None or name not in readings:
-                raise ValueError(f"step {msg.seq}: no {name} reading of {self.name} came with the state")
-            kwargs[kw] = readings[name]
         return self._step(msg.sim_time_s, msg.q, **kwargs)
 
     def _checked(self, tau, seq: int) -> np.ndarray:
@@ -143,7 +137,6 @@ class AgentNode:
         if tau.shape != self._shape:
             raise ValueError(f"step {seq}: the controller returned shape {tau.shape}, not ({self.n},)")
         return tau
->>>>>>> controllers
 
     def prepare(self, seq: int) -> None:
         """Let the controller do, off the path from state to torque, what step ``seq`` needs of

@@ -162,38 +162,6 @@ def cmd_study(args: argparse.Namespace) -> int:
         command += f" --studies-md {args.studies_md}"
     roots = (out, studies_md, studies_md.parent / "README.md")  # what a study may write
     before = snapshot(*roots)
-<<<<<<< HEAD
-    if args.name == ROBUSTNESS:
-        command = command.replace(" --out", f" --draws {args.draws} --seed {args.seed} --out")
-        study.run_robustness(
-            scenario,
-            scenario_arg,
-            out,
-            args.draws,
-            args.seed,
-            args.jobs,
-            command,
-            args.scheduler,
-            studies_md=studies_md,
-            keep_rosbag=args.keep_rosbag,
-        )
-    else:
-        study.run_study(
-            args.name,
-            scenario,
-            out,
-            jobs=args.jobs,
-            command=command,
-            keep_truth=args.keep_truth,
-            keep_rosbag=args.keep_rosbag,
-            scheduler=args.scheduler,
-            studies_md=studies_md,
-        )
-    written = written_since(before, *roots)
-    print(f"coop study {args.name}: wrote {len(written)} files")
-    for line in describe_written(written):
-        print(f"  {line}")
-=======
     done = False
     try:
         if args.name == ROBUSTNESS:
@@ -208,6 +176,7 @@ def cmd_study(args: argparse.Namespace) -> int:
                 command,
                 args.scheduler,
                 studies_md=studies_md,
+                keep_rosbag=args.keep_rosbag,
             )
         else:
             study.run_study(
@@ -217,6 +186,7 @@ def cmd_study(args: argparse.Namespace) -> int:
                 jobs=args.jobs,
                 command=command,
                 keep_truth=args.keep_truth,
+                keep_rosbag=args.keep_rosbag,
                 scheduler=args.scheduler,
                 studies_md=studies_md,
             )
@@ -227,7 +197,6 @@ def cmd_study(args: argparse.Namespace) -> int:
             print(f"coop study {args.name}: wrote {len(written)} files", flush=True)
             for line in describe_written(written):
                 print(f"  {line}", flush=True)
->>>>>>> newcomer
     return 0
 
 

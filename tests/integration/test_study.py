@@ -202,7 +202,6 @@ def test_a_run_that_cannot_be_made_is_a_row_naming_its_error(tmp_path):
     assert (tmp_path / "runs" / "bad" / "error.txt").read_text().startswith("ConfigError")
 
 
-<<<<<<< HEAD
 def _study(cwd: Path, *argv: str) -> list[str]:
     """``coop study ARGV`` run in ``cwd``; the lines it printed after its first."""
     p = subprocess.run(
@@ -238,7 +237,8 @@ def test_the_command_writes_inside_out_only_and_lists_every_file(tmp_path):
     assert text.startswith(tracked["STUDIES.md"]) and "(out/gains/figure.png)" in text
     assert "--studies-md STUDIES.md" in text  # the command that made the section
     assert (tmp_path / "README.md").read_text() == tracked["README.md"]  # it has no table of this study
-=======
+
+
 def test_keep_rosbag_writes_each_runs_bag_beside_its_metrics(tmp_path):
     """`coop study --keep-rosbag`: the bag is made on the worker (a Dask worker process, which
     may not start children: coop.results.bag_serialize serializes in it) and written beside
@@ -254,4 +254,3 @@ def test_keep_rosbag_writes_each_runs_bag_beside_its_metrics(tmp_path):
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
     assert counts["/a465/joint_states"] == counts["/a255/tip"] == metrics["steps"] == 6000
     assert not (tmp_path / "runs" / "base" / "truth.npz").exists()  # the bag, not the truth
->>>>>>> rosbag

@@ -23,11 +23,8 @@ from plant.zenoh_exchange import SILENCE_S
 from tests.processes import (
     NORMAL_SCHEDULING,
     ROBOTS,
-<<<<<<< HEAD
     ROLE_WAIT,
-=======
     SCHED_FIFO_20,
->>>>>>> newcomer
     children_of,
     cmdline,
     coop,
@@ -90,15 +87,11 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), b
 
 @pytest.mark.parametrize("mode", ["lockstep", "realtime"])
 def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
-<<<<<<< HEAD
     # Lockstep under normal scheduling: the test, a normal process, kills at t = 2.5 s only
     # if it runs when that state comes; under the roles' SCHED_FIFO, at load 40, the kill
     # landed at t = 3.75-4.04 s, past the lift the bound below was measured in (2026-12-24).
     roles = NORMAL_SCHEDULING if mode == "lockstep" else ()
     run, port, plant, agents, _ = _start(tmp_path, mode=mode, roles=roles)
-=======
-    run, port, plant, agents, _ = _start(tmp_path, mode=mode, roles=SCHED_FIFO_20)  # a latency is bounded
->>>>>>> newcomer
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
     wait_for_step(run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
     killed_at = time.time()
@@ -269,14 +262,10 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     the plant's watchdog can see it. The plant waits for torques in ``recv()``, which has no
     timeout; the watchdog wakes it once a reply is ``--timeout`` overdue (checked every
     plant.zenoh_exchange.WATCHDOG_S = 50 ms). Fault kind "timeout", every arm braked."""
-<<<<<<< HEAD
-    run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5")
+    run, port, plant, agents, _ = _start(
+        tmp_path, "--timeout", "0.5", roles=SCHED_FIFO_20
+    )  # the delay is bounded
     wait_for_step(run, 2500)  # t = 2.5 s: the lift, object squeezed
-=======
-    # SCHED_FIFO: the delay is bounded
-    run, port, plant, agents, _ = _start(tmp_path, "--timeout", "0.5", roles=SCHED_FIFO_20)
-    wait_for_steps(port, run, 2500)  # t = 2.5 s: the lift, object squeezed
->>>>>>> newcomer
     frozen_at = time.time()
     agents["a465"].send_signal(signal.SIGSTOP)
     try:
