@@ -246,13 +246,23 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
     # (2026-12-17) on a host at load 5: a wall-clock figure on shared cores, so the bound is loose; it guards
     # against a systematic loss, e.g. agents that answer every state too late (about 100 %), or a hold that
     # never takes the newest reply.
+    # Injected bus latency (COOP_NET_DELAY_MS, the stress harness's bus-delay condition, or
+    # flags) is in the run's own metrics: a round trip it makes longer than the deadline is
+    # late by construction (1-3 ms a hop gave 100 % late, correctly reported, 2026-12-24).
+    net = m.get("net_faults") or {"delay_ms": 0.0, "jitter_ms": 0.0, "kinds": []}
+    hops = sum(k in net["kinds"] for k in ("state", "torque"))
+    added_min_us = 1e3 * (net["delay_ms"] - net["jitter_ms"]) * hops
+    added_mean_us = 1e3 * net["delay_ms"] * hops
+    lat = m["latency_us"]
+    if added_min_us >= miss["deadline_s"] * 1e6:
+        assert miss["ratio"] > 0.9 and lat["p50"] > added_min_us, (miss, lat)
+        return
     assert miss["ratio"] < 0.5, miss
     # Measured p50 826 us, p99 4149 us, max 6666 us (2026-12-17, e8b8718, the suite running on a loaded host):
     # the tail is the host's, so only the median is bounded, by the deadline (2000 us) plus the plant's poll:
     # most torques come in by it. A round trip with an agent's step cannot take under 100 us (lockstep: about
     # 400 us, BENCHMARKS.md).
-    lat = m["latency_us"]
-    assert 100 < lat["p50"] < 2000 + 300, lat
+    assert 100 < lat["p50"] < 2000 + 300 + added_mean_us, lat
     assert lat["p50"] <= lat["p99"] <= lat["max"], lat
     assert np.isfinite(rundir.read_truth(out)["a465.tau"]).all()
     from coop.runtime import rt_priority
