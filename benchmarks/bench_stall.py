@@ -14,6 +14,7 @@ slips, real-time factor) as one JSON line, for a table or a test to read.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import re
@@ -60,14 +61,17 @@ def wait_for_first_truth(plant_pid: int) -> None:
     argv = Path(f"/proc/{plant_pid}/cmdline").read_bytes().decode().split("\0")
     run, endpoint = argv[argv.index("--run") + 1], argv[argv.index("--listen") + 1]
     seen = threading.Event()
-    while True:
-        try:
-            session = open_session(make_config(None, connect=[endpoint], connect_timeout_s=1.0))
-            break
-        except CoopError:
-            if not _alive(plant_pid):
-                raise SystemExit("bench_stall: the plant ended before it listened") from None
-    with session:
+    with contextlib.ExitStack() as scope:
+        while True:
+            try:
+                # open_session is a context manager: the connection is tried on entering it.
+                session = scope.enter_context(
+                    open_session(make_config(None, connect=[endpoint], connect_timeout_s=1.0))
+                )
+                break
+            except CoopError:
+                if not _alive(plant_pid):
+                    raise SystemExit("bench_stall: the plant ended before it listened") from None
         sub = session.declare_subscriber(keys.truth(run), lambda sample: seen.set())
         while not seen.wait(0.1):
             if not _alive(plant_pid):

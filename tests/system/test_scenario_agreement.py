@@ -163,7 +163,7 @@ def test_a_late_dashboard_on_another_scenario_stops_alone(tmp_path):
     run, port, out = keys.new_run_id(), free_port(), tmp_path / "out"
     plant = coop(*role_args(run, port, "plant", "--out", str(out), "--timeout", "120"))
     agents = {r: coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS}
-    wait_for_steps(port, run, 100)
+    wait_for_steps(port, run, 100, plant)
     agents["a255"].send_signal(signal.SIGSTOP)
     try:
         dash = coop(*role_args(run, port, "dashboard", "--viewer", "none", "--set", "object.mass_kg=0.2"))
