@@ -279,10 +279,10 @@ class ControllerObserver:
     def advance(self, t_next_s: float) -> None:
         """:meth:`complete`, then :meth:`prepare` for t_next_s [s], in one call: what an agent
         does once its torque is sent (written out: this runs every period)."""
-        pending = self._pending
-        if pending is not None:
+        if self._pending is not None:
+            qddot_r, periods = self._pending
             self._pending = None
-            self.velocity.update(*pending)  # type: ignore[union-attr]  # set by the step that deferred
+            self.velocity.update(qddot_r, periods)  # type: ignore[union-attr]  # set by the step that deferred
         self._prepared = (t_next_s, self._time_part(t_next_s))
 
 

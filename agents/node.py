@@ -60,7 +60,8 @@ class AgentNode:
         self._periods, sensor_kws = step_keywords(cls)
         self._sensors = tuple(zip(getattr(cls, "sensors", ()) or (), sensor_kws))
         self._truth = _takes(c.step, "qdot_true_rad_s")  # the paper's oracle, in process only
-        self._plain_periods = self._periods and not self._sensors
+        # step(t_s, q_rad, periods, ...) and no sensors: periods passed by position, the cheapest call
+        self._periods_third = not self._sensors and _third_is_periods(c.step)
         # A built-in's torques are its tests' business (tests/unit/test_agent_node.py); a
         # user's class is checked every step, as cheaply as it goes.
         self._check = spec not in BUILT_IN
@@ -92,8 +93,8 @@ class AgentNode:
         start = time.perf_counter()
         periods = 1 if self.last_seq is None else max(1, msg.seq - self.last_seq)
         self.last_seq = msg.seq
-        if self._plain_periods and qdot_true is None:  # the paper's, and most: one test
-            tau = self._step(msg.sim_time_s, msg.q, periods=periods)
+        if self._periods_third and qdot_true is None:  # the paper's, and most: one test
+            tau = self._step(msg.sim_time_s, msg.q, periods)
         else:
             tau = self._step_with(msg, periods, qdot_true, readings)
         if self._check:  # a user's class: what it returned is checked every step
@@ -138,6 +139,16 @@ class AgentNode:
         time alone (the paper: its observer's update, and the next step's desired trajectory)."""
         if self._prepare is not None:
             self._prepare(seq * self.period_s)
+
+
+def _third_is_periods(method) -> bool:
+    try:
+        params = list(inspect.signature(method).parameters.values())
+    except (TypeError, ValueError):  # no signature to read: a C callable
+        return False
+    return (
+        len(params) >= 3 and params[2].name == "periods" and params[2].kind is params[2].POSITIONAL_OR_KEYWORD
+    )
 
 
 def _takes(method, name: str) -> bool:

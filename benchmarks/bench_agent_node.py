@@ -3,8 +3,9 @@
     cd /tmp && PYTHONPATH=TREE .venv/bin/python TREE/benchmarks/bench_agent_node.py --scenario paper
     ... --scenario short --t0 2.0 --steps 300      (in contact from 2 s to 4.7 s; starts in 1 s)
 
-Per state, as :class:`agents.process.AgentProcess` does: ``AgentNode.on_state`` (the DiagMsg
-every 50th step, deferred observer update), then ``prepare`` of the next step; the states
+Per state, as :class:`agents.process.AgentProcess` does (the node built, then gc.freeze()):
+``AgentNode.on_state`` (the DiagMsg every 50th step, deferred observer update), then
+``prepare`` of the next step; the states
 are the desired path from t0 (default 30 s: the paper's circles), consecutive. For each robot:
 the median and min over WINDOWS windows of STEPS consecutive steps, in µs per step of wall
 time and of this thread's CPU time (which a loaded host inflates less), one JSON line per
@@ -17,6 +18,7 @@ first on sys.path).
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import statistics
 import time
@@ -46,6 +48,8 @@ def bench(scenario, robot: str, t0_s: float = T0_S, steps: int = STEPS, windows:
         states.append(StateMsg._trusted(k, k * T, q))
     node.on_state(states[0], diag=False, defer=True)  # the first state: q_hat(0) = q
     node.prepare(k0 + 1)
+    gc.collect()
+    gc.freeze()  # as the agent process does once its node is built (agents.process.main)
     wall, cpu = [], []
     for w in range(windows):
         window = states[w * steps : (w + 1) * steps] if w else states[1:steps]
