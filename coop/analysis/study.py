@@ -53,6 +53,7 @@ from coop.analysis.study_variants import (
 )
 from coop.analysis.tables import markdown_table, write_table  # noqa: F401 (re-exported)
 from coop.errors import ConfigError
+from coop.launch.progress import RunsProgress
 
 
 def run_variants(
@@ -66,9 +67,11 @@ def run_variants(
     keep_rosbag: bool = False,
 ) -> list[dict]:
     """Run every variant as a Dask task (:mod:`coop.analysis.cluster`: ``jobs`` local worker
-    processes, or the cluster at ``scheduler``), a tqdm bar over the runs; metrics in variant
-    order. A run that could not be made at all is ``{"error": sentence}``. ``keep_rosbag``:
-    each run's folder also gets its rosbag2 bag (``rosbag2/``, :mod:`coop.analysis.export`)."""
+    processes, or the cluster at ``scheduler``), the runs done shown as
+    :class:`coop.launch.progress.RunsProgress` shows them (a bar on a terminal, lines in a
+    file); metrics in variant order. A run that could not be made at all is
+    ``{"error": sentence}``. ``keep_rosbag``: each run's folder also gets its rosbag2 bag
+    (``rosbag2/``, :mod:`coop.analysis.export`)."""
     from coop.analysis import cluster
 
     labels = [v.label for v in variants]
@@ -77,9 +80,15 @@ def run_variants(
     say = tqdm.write if progress else (lambda _: None)
     with cluster.study_client(min(jobs, len(variants)), scheduler, say=say) as client:
         # the bar starts once the cluster answers: a wrong address prints no empty bar
-        with tqdm(total=len(variants), unit="run", desc=Path(out_dir).name, disable=not progress) as bar:
+        with RunsProgress(len(variants), Path(out_dir).name, enabled=progress) as done:
             results = cluster.run_on(
-                client, scenario, variants, out_dir, keep_truth, lambda _: bar.update(), keep_rosbag
+                client,
+                scenario,
+                variants,
+                out_dir,
+                keep_truth,
+                lambda r: done(r.get("label", "")),
+                keep_rosbag,
             )
     return [
         results[v.label]["metrics"]

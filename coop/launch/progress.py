@@ -125,6 +125,78 @@ class Progress:
             self.bar.close()
 
 
+class RunsProgress:
+    """A study's runs done, as :class:`Progress` shows a run: on a terminal a tqdm bar over the
+    runs; into a file or a pipe a plain line each :data:`LINE_SHARE` of the runs, or at the
+    first run done after :data:`LINE_EVERY_S` of wall time without one, and always at the
+    last. A context manager; call it once a run is done, with its label.
+
+    Args:
+        total: the study's number of runs.
+        desc: the bar's or the lines' name (the study's folder).
+        enabled: False: show nothing.
+        stream: where to write (default sys.stderr).
+        clock: wall clock [s] (default time.perf_counter).
+    """
+
+    def __init__(
+        self,
+        total: int,
+        desc: str,
+        enabled: bool = True,
+        stream: TextIO | None = None,
+        clock: Callable[[], float] = time.perf_counter,
+    ):
+        self.total, self.desc, self.enabled, self.clock = total, desc, enabled, clock
+        self.stream = stream if stream is not None else sys.stderr
+        is_tty = getattr(self.stream, "isatty", lambda: False)
+        self.bar = (
+            tqdm(total=total, unit="run", desc=desc, file=self.stream) if enabled and is_tty() else None
+        )
+        self.done, self.lines, self.next_share = 0, 0, LINE_SHARE
+        self.start = self.last_line_wall = clock()
+
+    def __enter__(self) -> RunsProgress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+    def write(self, text: str) -> None:
+        """A line of its own (above the bar on a terminal)."""
+        if not self.enabled:
+            return
+        if self.bar is not None:
+            self.bar.write(text, file=self.stream)
+        else:
+            print(text, file=self.stream, flush=True)
+
+    def __call__(self, label: str = "") -> None:
+        self.done += 1
+        if self.bar is not None:
+            self.bar.update()
+            return
+        if not self.enabled:
+            return
+        wall, share = self.clock(), self.done / self.total if self.total else 1.0
+        if (
+            share + 1e-9 >= self.next_share
+            or wall - self.last_line_wall >= LINE_EVERY_S
+            or self.done == self.total
+        ):
+            while self.next_share <= share + 1e-9:
+                self.next_share += LINE_SHARE
+            self.last_line_wall, self.lines = wall, self.lines + 1
+            last = f", last {label}" if label else ""
+            runs = f"{self.done}/{self.total} runs ({100 * share:.0f} %)"
+            print(
+                f"  {self.desc}: {runs} in {wall - self.start:.0f} s{last}",
+                file=self.stream,
+                flush=True,
+            )
+
+
 def _fmt(value, spec: str) -> str:
     # A run that lost the object has NaN errors, written as null in metrics.json.
     return "n/a" if value is None else format(value, spec)

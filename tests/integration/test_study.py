@@ -25,7 +25,8 @@ from tests.processes import ENV
 SHORT = load_scenario(bundled("short"))
 
 
-def test_tiny_study_writes_its_files_and_rows(tmp_path):
+def test_tiny_study_writes_its_files_and_rows(tmp_path, capsys):
+    """... and, into a file (capsys: not a terminal), a line a run, no carriage return."""
     variants = [
         Variant("observer", {"velocity": "observer"}, {"velocity": "observer"}),
         Variant(
@@ -41,10 +42,17 @@ def test_tiny_study_writes_its_files_and_rows(tmp_path):
         tmp_path / "studies",
         jobs=2,
         variants=variants,
-        progress=False,
+        progress=True,
         studies_md=md_path,
         command="coop study tiny",
     )
+    err = capsys.readouterr().err
+    assert "\r" not in err
+    done = [line for line in err.splitlines() if line.startswith("  tiny: ")]
+    assert [re.sub(r" in \d+ s, last .*", "", line) for line in done] == [
+        "  tiny: 1/2 runs (50 %)",
+        "  tiny: 2/2 runs (100 %)",
+    ], err
     d = tmp_path / "studies" / "tiny"
     for f in ("table.md", "table.csv", "figure.png"):
         assert (d / f).stat().st_size > 0, f

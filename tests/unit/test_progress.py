@@ -13,7 +13,14 @@ import re
 
 import pytest
 
-from coop.launch.progress import LINE_EVERY_S, LINE_SHARE, RTF_MIN_SHARE, RTF_MIN_WALL_S, Progress
+from coop.launch.progress import (
+    LINE_EVERY_S,
+    LINE_SHARE,
+    RTF_MIN_SHARE,
+    RTF_MIN_WALL_S,
+    Progress,
+    RunsProgress,
+)
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
 
@@ -103,3 +110,42 @@ def test_disabled_writes_nothing():
     progress.close()
     progress.close()  # twice: harmless
     assert out.getvalue() == ""
+
+
+class _Tty(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+@pytest.mark.parametrize(
+    ("runs", "every_s", "expected"), [(12, 1.0, 10), (200, 0.1, 10), (3, 1.0, 3), (12, 6.0, 12)]
+)
+def test_a_studys_runs_into_a_file_are_lines_at_each_tenth_or_after_a_quiet_while(runs, every_s, expected):
+    """RunsProgress: one line a tenth of the runs (and the last), or the first run done after
+    LINE_EVERY_S without a line; no carriage return. ``every_s``: wall time between runs [s].
+    The counts: 12 runs a second apart: the tenths (1.2 runs each) give a line at runs 2, 3, 4,
+    5, 6, 8, 9, 10, 11, 12 (10); 200 runs: every 20th (10); 3 runs: each one is a third (3);
+    12 runs 6 s apart: every run comes after more than LINE_EVERY_S (12)."""
+    clock, out = Clock(), io.StringIO()
+    with RunsProgress(runs, "delay", stream=out, clock=clock) as done:
+        for k in range(runs):
+            clock.now += every_s
+            done(f"r{k}")
+    lines = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue()
+    assert len(lines) == expected, lines
+    assert lines[-1] == f"  delay: {runs}/{runs} runs (100 %) in {runs * every_s:.0f} s, last r{runs - 1}"
+    assert all(re.fullmatch(r"  delay: \d+/\d+ runs \(\d+ %\) in \d+ s, last r\d+", line) for line in lines)
+
+
+def test_a_studys_runs_on_a_terminal_are_a_bar_and_disabled_they_are_nothing():
+    tty = _Tty()
+    with RunsProgress(4, "delay", stream=tty) as done:
+        for _ in range(4):
+            done("x")
+    assert "\r" in tty.getvalue() and "4/4" in tty.getvalue()
+    quiet = io.StringIO()
+    with RunsProgress(4, "delay", enabled=False, stream=quiet) as done:
+        done("x")
+        done.write("a line")
+    assert quiet.getvalue() == ""
