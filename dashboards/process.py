@@ -52,7 +52,7 @@ from dashboards.blueprint import build_blueprint
 from dashboards.live import LiveDashboard
 from dashboards.series import SeriesLogger, named_columns
 from dashboards.truth_file import load_columns, wait_for_truth
-from dashboards.viewer import open_file, open_viewer
+from dashboards.viewer import RRD_NAME, open_file, open_viewer
 
 if TYPE_CHECKING:
     from coop.scenario import Scenario
@@ -234,6 +234,21 @@ def cpu_stats(first_truth_cpu_s: float | None, end_cpu_s: float) -> dict:
     return {"cpu_s": round(now, 3), "loop_cpu_s": loop, "finish_cpu_s": round(now - end_cpu_s, 3)}
 
 
+def _discard(recording: Recording | None, out: Path, created: bool) -> None:
+    """A refused dashboard's files: its recording.rrd (the static scene only), and ``out``
+    itself if this dashboard made it and nothing else is in it."""
+    if recording is not None:
+        for rec in (recording.file, recording.live_rec):
+            if rec is not None:
+                rec.disconnect()
+    (out / RRD_NAME).unlink(missing_ok=True)
+    if created:
+        try:
+            out.rmdir()
+        except OSError:  # another role's files are in it (the plant's --out too)
+            pass
+
+
 def main(options: DashboardOptions) -> int:
     """Entry point of the dashboard process (``coop dashboard``); returns the exit status."""
     sigterm_as_interrupt()
@@ -243,6 +258,7 @@ def main(options: DashboardOptions) -> int:
     os.nice(NICE)
     run = options.run
     out = Path(options.out) if options.out else default_out_dir(scenario.name)
+    created = not out.exists()  # a refused dashboard removes what it made (below)
     out.mkdir(parents=True, exist_ok=True)
     live = LiveDashboard(scenario, run)  # queues from the first sample on, logs once attached
     recording = dash = truth = end_cpu_s = None
@@ -274,13 +290,20 @@ def main(options: DashboardOptions) -> int:
                 dash.end_cpu_s if dash is not None and dash.end_cpu_s is not None else time.process_time()
             )
         live.close()
-        stats: dict = {"recording_from": None}
-        if recording is not None:
-            stats["recording_from"] = recording.write(truth, live.kept)
-            recording.close()
-        stats.update(live.stats(), **cpu_stats(live.first_truth_cpu_s, end_cpu_s), nice=os.nice(0))
-        stats["end_seen_unix_s"] = dash.finished_unix_s if dash is not None else None
-        (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
+        if status == 2:  # refused: the run is not this dashboard's, it leaves nothing behind
+            _discard(recording, out, created)
+        else:
+            stats: dict = {"recording_from": None}
+            if recording is not None:
+                stats["recording_from"] = recording.write(truth, live.kept)
+                recording.close()
+            stats.update(live.stats(), **cpu_stats(live.first_truth_cpu_s, end_cpu_s), nice=os.nice(0))
+            stats["end_seen_unix_s"] = dash.finished_unix_s if dash is not None else None
+            (out / DASHBOARD_JSON).write_text(json.dumps(stats, indent=2) + "\n")
+    if status == 2:  # refused by the plant's start-up check: one sentence
+        if dash is not None:
+            print(f"coop dashboard: error: {dash.message}", file=sys.stderr)
+        return status
     if recording is None or dash is None:
         return status
     if recording.url and status == 0 and options.linger > 0:
@@ -291,9 +314,7 @@ def main(options: DashboardOptions) -> int:
     for rec in (recording.file, recording.live_rec):
         if rec is not None:
             rec.disconnect()
-    if status in (2, 130):
-        if status == 2:  # refused by the plant's start-up check: one sentence
-            print(f"coop dashboard: error: {dash.message}", file=sys.stderr)
+    if status == 130:
         return status
     print(exit_line(dash.message, stats, out), file=sys.stderr if status else sys.stdout)
     return status

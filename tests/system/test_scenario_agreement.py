@@ -141,7 +141,12 @@ def test_a_dashboard_on_another_scenario_is_refused_before_the_loop(tmp_path):
     run, port, out = keys.new_run_id(), free_port(), tmp_path / "out"
     plant = coop(*role_args(run, port, "plant", "--out", str(out), "--await-dashboard", "60"))
     agents = [coop(*role_args(run, port, "agent", "--robot", r)) for r in ROBOTS]
-    dash = coop(*role_args(run, port, "dashboard", "--viewer", "none", "--set", "object.mass_kg=0.2"))
+    dash_out = tmp_path / "dash"
+    dash = coop(
+        *role_args(
+            run, port, "dashboard", "--viewer", "none", "--set", "object.mass_kg=0.2", "--out", str(dash_out)
+        )
+    )
     (code, p_log), *agent_results = [finish(p, 120) for p in (plant, *agents)]
     d_code, d_log = finish(dash, 120)
     assert code == 2 and d_code == 2 and [c for c, _ in agent_results] == [2, 2], (p_log, d_log)
@@ -153,6 +158,7 @@ def test_a_dashboard_on_another_scenario_is_refused_before_the_loop(tmp_path):
         d_log
     )
     _nothing_ran(out, p_log)
+    assert not dash_out.exists(), list(dash_out.iterdir())  # the refused dashboard left nothing
 
 
 def test_a_late_dashboard_on_another_scenario_stops_alone(tmp_path):
@@ -166,7 +172,20 @@ def test_a_late_dashboard_on_another_scenario_stops_alone(tmp_path):
     wait_for_steps(port, run, 100, plant)
     agents["a255"].send_signal(signal.SIGSTOP)
     try:
-        dash = coop(*role_args(run, port, "dashboard", "--viewer", "none", "--set", "object.mass_kg=0.2"))
+        dash_out = tmp_path / "dash"
+        dash = coop(
+            *role_args(
+                run,
+                port,
+                "dashboard",
+                "--viewer",
+                "none",
+                "--set",
+                "object.mass_kg=0.2",
+                "--out",
+                str(dash_out),
+            )
+        )
         d_code, d_log = finish(dash, 120)
         in_loop = plant.poll() is None
     finally:
@@ -174,6 +193,7 @@ def test_a_late_dashboard_on_another_scenario_stops_alone(tmp_path):
     results = [finish(p, 120) for p in (plant, *agents.values())]
     assert in_loop, results[0]
     assert d_code == 2 and "the plant refused the dashboard: object.mass_kg is 0.2 here" in d_log, d_log
+    assert not dash_out.exists(), list(dash_out.iterdir())  # refused: no recording.rrd, no dashboard.json
     assert [c for c, _ in results] == [0, 0, 0], results
     assert "warning: the dashboard does not run what the plant runs" in results[0][1], results[0][1]
     assert rundir.read_metrics(out)["steps"] == 6000
