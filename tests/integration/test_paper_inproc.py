@@ -2,8 +2,9 @@
 
 Slow (two full runs, about 1 min each on 2 cores): marked ``slow``. The same two runs are rows
 of the studies' tables (velocity "observer, ideal" and "oracle, ideal", delay "T = 1 ms, no
-delay", mismatch "exact model"): the last test checks those committed rows against them
-(coop/analysis/table_check.py; tests/integration/test_tables_from_code.py checks the others).
+delay", mismatch "exact model", baselines "paper, ideal encoders"): the last test checks those
+committed rows against them (coop/analysis/table_check.py; tests/integration/
+test_tables_from_code.py checks the others).
 The bounds are ~1.25x the measured values (in process, lockstep: deterministic), written beside
 each. The values are those of the same runs in the studies (studies/velocity/table.md, rows
 "observer, ideal" and "oracle, ideal"; studies/delay/table.md, row T = 1 ms, delay 0, for the
@@ -101,6 +102,7 @@ def test_paper_put_down_has_no_tangential_spike(paper_runs):
         ("velocity", "oracle-ideal", "oracle"),
         ("delay", "T1ms-d0", "observer"),
         ("mismatch", "mass1-damping1", "observer"),
+        ("baselines", "paper-ideal-encoders", "observer"),
     ],
 )
 def test_the_studies_rows_of_these_runs_are_what_they_compute(paper_runs, key, label, velocity):
