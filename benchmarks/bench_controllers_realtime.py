@@ -56,6 +56,28 @@ def row(name: str, metrics: dict) -> dict:
     }
 
 
+def markdown(rows: list[dict]) -> str:
+    """The rows as the README's table: held, misses, the worse arm's errors, CPU per step."""
+    lines = [
+        "| controller | held | misses | latency p50 / p99 [µs] | force RMS [N] | tracking RMS (max) [mm] "
+        "| CPU per step, plant / agents [µs] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        robots = list(r["force_rms_N"])
+        lat, cpu = r["latency_us"] or {}, r["cpu_us_per_step"] or {}
+        nan = float("nan")
+        track = " / ".join(f"{r['track_rms_mm'][n]:.3f} ({r['track_max_mm'][n]:.3f})" for n in robots)
+        agents = " / ".join(f"{cpu.get(n, nan):.0f}" for n in robots)
+        misses = f"{100 * r['miss_ratio']:.2f} % ({r['misses']} of {r['steps'] * len(robots)})"
+        latency = f"{lat.get('p50', nan):.0f} / {lat.get('p99', nan):.0f}"
+        force = f"{max(r['force_rms_N'].values()):.3f}"
+        plant = f"{cpu.get('plant', nan):.0f}"
+        cells = [r["controller"], str(r["held"]), misses, latency, force, track, f"{plant} / {agents}"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -64,7 +86,15 @@ def main() -> None:
     parser.add_argument("--scenario", default="paper")
     parser.add_argument("--deadline", default="0.0009")
     parser.add_argument("--duration", help="stop after this much sim time [s] (default: the scenario's)")
+    parser.add_argument(
+        "--table", metavar="JSONL", help="print the README's table of these rows instead of running"
+    )
     args = parser.parse_args()
+    if args.table:
+        print(
+            markdown([json.loads(line) for line in Path(args.table).read_text().splitlines() if line.strip()])
+        )
+        return
     names = args.controllers.split(",")
     unknown = [n for n in names if n not in SETTINGS]
     if unknown:
