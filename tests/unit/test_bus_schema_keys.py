@@ -98,6 +98,30 @@ def test_role_from_alive_key():
         assert info.value.kind == "wrong_key"
 
 
+@pytest.mark.parametrize(
+    ("route", "key", "reason"),
+    [
+        (keys.parse, "coop/other/left/q", "key is not under 'coop/run-01/'"),
+        (keys.parse, None, "key is not under 'coop/run-01/'"),
+        (keys.parse, "coop/run-01/left/qdot", "unknown key"),
+        (keys.parse, "coop/run-01/left/q/extra", "unknown key"),
+        (keys.parse, "coop/run-01/alive", "key is not a liveliness token key"),
+        (keys.parse, "coop/run-01/alive/robot", "unknown liveliness role 'robot'"),
+        (keys.role_from_alive_key, "coop/run-01/left/q", "key is not a liveliness token key"),
+        (keys.role_from_alive_key, "coop/run-01/left", "key is not a liveliness token key"),
+        (keys.role_from_alive_key, "coop/run-01/alive", "key is not a liveliness token key"),
+        (keys.role_from_alive_key, "coop/run-01/alive/agent/a/b", "unknown liveliness role 'agent/a/b'"),
+        (keys.role_from_alive_key, "coop/x/alive/plant", "key is not under 'coop/run-01/'"),
+    ],
+)
+def test_a_rejected_key_says_why_in_its_sentence(route, key, reason):
+    """The sentence a user reads in the log (the kind alone is what the counters see)."""
+    with pytest.raises(BusSchemaError) as info:
+        route(RUN, key)
+    assert (info.value.kind, info.value.key, info.value.reason) == ("wrong_key", str(key), reason)
+    assert str(info.value) == f"{key}: {reason}"
+
+
 @settings(derandomize=True, max_examples=300)
 @given(key=st.text(max_size=80) | st.builds("coop/run-01/{}".format, st.text(max_size=40)))
 def test_parse_arbitrary_keys_only_raise_schema_error(key):

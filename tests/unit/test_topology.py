@@ -98,3 +98,15 @@ def test_only_the_plant_asks_for_digests_and_each_role_answers_for_itself():
     plant = topology.role_keys(RUN, topology.PLANT, ROBOTS)
     assert plant.queries[keys.DIGEST] == {r: keys.digest(RUN, r) for r in ROBOTS}
     assert plant.queries[keys.RUN_DIGEST] == {None: keys.run_digest(RUN)}
+
+
+def test_the_diagram_of_a_table_where_a_role_watches_nothing(monkeypatch):
+    """A role with no "watches" entry draws no token edge (the bundled table has every role
+    watch some token, so the README's diagram alone does not take this branch)."""
+    table = {role: dict(verbs) for role, verbs in topology.TOPOLOGY.items()}
+    del table[topology.DASHBOARD]["watches"]
+    monkeypatch.setattr(topology, "TOPOLOGY", table)
+    lines = topology.diagram().splitlines()
+    assert '    plant -.-o|"alive/plant (token)"| agent' in lines
+    assert not any(line.endswith("| dashboard") and "(token)" in line for line in lines)
+    assert '    dashboard -.-o|"alive/dashboard (token)"| plant' in lines  # the plant still watches
