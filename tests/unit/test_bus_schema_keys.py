@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import calendar
+import re
 import string
+import time
 
 import pytest
 from hypothesis import given, settings
@@ -186,6 +189,22 @@ def test_new_run_id_is_valid_and_unique():
     for run in ids:
         assert check_name("run", run) == run
         assert keys.parse(run, keys.end(run)) == ("end", None)
+
+
+def test_a_new_run_id_is_the_utc_second_and_32_random_bits(monkeypatch):
+    """In UTC whatever the host's zone (here 5 h 30 min east of it), so that ids sort by start."""
+    monkeypatch.setenv("TZ", "IST-5:30")  # a POSIX zone string: needs no tz database
+    time.tzset()
+    try:
+        before = int(time.time())
+        run = new_run_id()
+        after = time.time()
+    finally:
+        monkeypatch.undo()
+        time.tzset()
+    stamp, random = run.split("-")
+    assert re.fullmatch(r"\d{8}T\d{6}Z", stamp) and re.fullmatch(r"[0-9a-f]{8}", random), run
+    assert before <= calendar.timegm(time.strptime(stamp, "%Y%m%dT%H%M%SZ")) <= after
 
 
 def test_pid_key_is_per_robot_and_parses_back():

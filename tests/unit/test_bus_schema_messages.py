@@ -101,6 +101,12 @@ def test_equality_sees_single_bit_differences():
     assert a != StateMsg(1, 0.5, f64(0.0, np.nextafter(1.0, 2.0)))
     assert a != StateMsg(2, 0.5, f64(0.0, 1.0))
     assert a != TorqueMsg(1, f64(0.0, 1.0), 0.5)
+    assert a != StateMsg(1, 0.25, f64(0.0, 1.0))  # a float field, not only the arrays
+    # a dict field (DiagMsg.named): the same names with other values, or one name more
+    named = DiagMsg(1, 0.5, *[None] * 7, 0.0, {"a": f64(1.0)})
+    assert named == DiagMsg(1, 0.5, *[None] * 7, 0.0, {"a": f64(1.0)})
+    assert named != DiagMsg(1, 0.5, *[None] * 7, 0.0, {"a": f64(2.0)})
+    assert named != DiagMsg(1, 0.5, *[None] * 7, 0.0, {"a": f64(1.0), "b": f64(1.0)})
 
 
 def test_wire_map_is_documented():

@@ -119,6 +119,16 @@ REJECTED = [
     (TruthMsg, truth(rob=[1]), {}, "bad_type", "'rob' (robots) is list, expected a map"),
     (TruthMsg, truth(ph=None), {}, "missing_field", "field 'ph' (phase) is missing"),
     (TruthMsg, truth(ph=3), {}, "bad_type", "'ph' (phase) is int, expected a str"),
+    (TruthMsg, truth(v=2), {}, "schema_version", "schema version 'v' is 2, this build speaks 1"),
+    (TruthMsg, truth(k=-1), {}, "bad_seq", "'k' (seq) is -1, expected an int >= 0"),
+    (TruthMsg, truth(t=1), {}, "bad_type", "'t' (sim_time_s) is int, expected a float"),
+    (TruthMsg, truth(), {"robots": {"a", "b"}}, "missing_field", "robots ['b'] are missing"),
+    (TruthMsg, truth(), {"robots": set()}, "shape", """unexpected robots ["'a'"]"""),
+    (TruthMsg, truth(rob={"bad name": {}}), {}, "bad_type", "robot name 'bad name' is invalid"),
+    (TruthMsg, truth(rob={"a": [1]}), {}, "bad_type", "robots['a'] is list, expected a map"),
+    (TruthMsg, truth(obj_p=None), {}, "missing_field", "field 'obj_p' (object_pos) is missing"),
+    (TruthMsg, truth(obj_p=le(1, 2, 3, 4)), {}, "shape", "'obj_p' (object_pos) has 4 entries, expected 3"),
+    (TruthMsg, truth(obj_q=le(1, 2, 3)), {}, "shape", "'obj_q' (object_quat) has 3 entries, expected 4"),
     # TorqueMsg's horizon (bus_schema/messages.py, _read_ahead)
     (
         TorqueMsg,
@@ -166,6 +176,11 @@ REJECTED = [
     ),
     (EndMsg, end(why=None), {}, "missing_field", "field 'why' (reason) is missing"),
     (EndMsg, end(msg=3), {}, "bad_type", "'msg' (detail) is int, expected a str"),
+    (EndMsg, end(msg=None), {}, "missing_field", "field 'msg' (detail) is missing"),
+    (EndMsg, end(v=2), {}, "schema_version", "schema version 'v' is 2, this build speaks 1"),
+    (EndMsg, end(k=-1), {}, "bad_seq", "'k' (seq) is -1, expected an int >= 0"),
+    (EndMsg, end(t=None), {}, "missing_field", "field 't' (sim_time_s) is missing"),
+    (EndMsg, end(t=1), {}, "bad_type", "'t' (sim_time_s) is int, expected a float"),
 ]
 
 
@@ -200,6 +215,43 @@ def test_from_named_makes_a_zero_dimensional_array_one_value():
     msg = DiagMsg.from_named(1, 0.001, {"lambda_d": np.array(15.0), "q_d": np.array(0.5)}, 1e-5)
     assert msg.lambda_d is not None and msg.lambda_d.tolist() == [15.0]
     assert msg.q_d is not None and msg.q_d.tolist() == [0.5]
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (
+            lambda: EndMsg(0, 0.0, "done"),
+            "EndMsg.reason must be one of ('complete', 'fault', 'stopped', 'refused'), got 'done'",
+        ),
+        (lambda: EndMsg(0, 0.0, "complete", None), "EndMsg.detail must be a str"),
+        (lambda: TruthMsg(0, 0.0, 3, {}, np.zeros(3), np.ones(4)), "TruthMsg.phase must be a str"),
+        (
+            lambda: TruthMsg(0, 0.0, "p", {"a": 1}, np.zeros(3), np.ones(4)),
+            "TruthMsg.robots['a'] must be a RobotTruth",
+        ),
+        (
+            lambda: TruthMsg(0, 0.0, "p", {}, np.zeros(4), np.ones(4)),
+            "TruthMsg.object_pos must have shape (3,), got (4,)",
+        ),
+        (
+            lambda: TruthMsg(0, 0.0, "p", {}, np.zeros(3), np.ones(3)),
+            "TruthMsg.object_quat must have shape (4,), got (3,)",
+        ),
+        (
+            lambda: RobotTruth(np.ones(1), np.ones(1), np.ones(1), np.ones(4), np.ones(3)),
+            "RobotTruth.force_world must have shape (3,), got (4,)",
+        ),
+        (
+            lambda: RobotTruth(np.ones(1), np.ones(1), np.ones(1), np.ones(3), np.ones(4)),
+            "RobotTruth.tip_pos must have shape (3,), got (4,)",
+        ),
+    ],
+)
+def test_a_sender_bug_is_a_value_error_with_its_sentence(build, message):
+    with pytest.raises(ValueError) as info:
+        build()
+    assert str(info.value) == message
 
 
 # --- the sender's side of DigestMsg: _check_fields ------------------------------------

@@ -110,3 +110,29 @@ def test_the_diagram_of_a_table_where_a_role_watches_nothing(monkeypatch):
     assert '    plant -.-o|"alive/plant (token)"| agent' in lines
     assert not any(line.endswith("| dashboard") and "(token)" in line for line in lines)
     assert '    dashboard -.-o|"alive/dashboard (token)"| plant' in lines  # the plant still watches
+
+
+def test_an_agents_keys_need_its_robot(monkeypatch):
+    """An agent's OWN entries are its robot's: without one, role_keys refuses, whether the first
+    OWN entry is a data key (the bundled table) or its token (tables holding only one of them)."""
+    message = "robot = '' is invalid: use 1 to 64 characters among letters, digits, '_' and '-'."
+    with pytest.raises(keys.BadNameError) as info:
+        topology.role_keys(RUN, topology.AGENT, ROBOTS)
+    assert str(info.value) == message
+    for verb, kind in (("holds", keys.ALIVE), ("publishes", keys.TORQUE)):
+        table = {**topology.TOPOLOGY, topology.AGENT: {verb: (topology.Link(kind, topology.OWN),)}}
+        monkeypatch.setattr(topology, "TOPOLOGY", table)
+        with pytest.raises(keys.BadNameError) as info:
+            topology.role_keys(RUN, topology.AGENT, ROBOTS)
+        assert str(info.value) == message, verb
+    monkeypatch.undo()
+    own = topology.role_keys(RUN, topology.AGENT, ROBOTS, "a465")
+    assert (own.role, own.holds) == (topology.AGENT, {keys.ALIVE: {"a465": keys.alive(RUN, "agent/a465")}})
+
+
+def test_role_keys_knows_its_role_and_only_the_tables_verbs():
+    plant = topology.role_keys(RUN, topology.PLANT, ROBOTS)
+    assert plant.role == topology.PLANT and plant.serves == {}  # a verb of the table, not the plant's
+    with pytest.raises(AttributeError) as info:
+        plant.publish  # noqa: B018  # a typo of "publishes"
+    assert info.value.args == ("publish",)
