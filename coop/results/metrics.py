@@ -43,6 +43,8 @@ Loss figures (:func:`loss_metrics`), for runs that may lose the object or stop e
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Height above its resting place from which the object counts as off the stand [m].
@@ -80,10 +82,10 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
     tau_rate = (np.diff(truth[f"{name}.tau"], axis=0) / scenario.control_period_s)[t[:-1] >= 1.0]
 
     def rms(x):
-        return float(np.sqrt(np.mean(np.square(x)))) if x.size else float("nan")
+        return float(np.sqrt(np.mean(np.square(x)))) if x.size else math.nan
 
     def peak(x):
-        return float(np.max(np.abs(x))) if x.size else float("nan")
+        return float(np.max(np.abs(x))) if x.size else math.nan
 
     return {
         "force_rms_err_N": rms(f_err),
@@ -92,11 +94,11 @@ def robot_metrics(scenario, truth: dict, name: str) -> dict:
         "track_max_mm": peak(e_mm),
         "velocity_rms_err_rad_s": float(np.sqrt(np.mean(np.sum(v_err**2, axis=1))))
         if v_err.size
-        else float("nan"),
+        else math.nan,
         "torque_max_Nm": peak(truth[f"{name}.tau"]),
         "torque_chatter_Nm_s": float(np.sqrt(np.mean(np.sum(tau_rate**2, axis=1))))
         if tau_rate.size
-        else float("nan"),
+        else math.nan,
         "force_max_err_run_N": peak(f_err_all),
         "track_max_run_mm": peak(e_all_mm),
         "track_diverged_s": float(t[diverged[0]]) if diverged.size else None,
@@ -133,9 +135,7 @@ def object_metrics(scenario, truth: dict) -> dict:
     )
     rows = np.searchsorted(t, marks - 1e-9)
     rows = rows[rows < len(t)]
-    slip = (
-        float(1000 * np.max(np.linalg.norm(rel[rows] - rel[rows[0]], axis=1))) if rows.size else float("nan")
-    )
+    slip = float(1000 * np.max(np.linalg.norm(rel[rows] - rel[rows[0]], axis=1))) if rows.size else math.nan
     hold, ok = _held_rows(scenario, truth)
     return {"object_held": bool(hold.any() and ok[hold].all()), "object_slip_mm": slip}
 
@@ -150,5 +150,5 @@ def loss_metrics(scenario, truth: dict) -> dict:
     return {
         "run_complete": bool(len(t) == scenario.n_steps),
         "object_lost_s": float(t[lost[0]]) if lost.size else None,
-        "object_creep_max_mm": float(1000 * creep.max()) if creep.size else float("nan"),
+        "object_creep_max_mm": float(1000 * creep.max()) if creep.size else math.nan,
     }
