@@ -123,3 +123,41 @@ def test_a_late_reply_with_an_older_horizon_does_not_replace_the_newest():
     h.in_time("a465", with_horizon(100))
     h.late_reply("a465", with_horizon(90))
     assert h.horizon["a465"].seq == 100
+
+
+def test_the_change_is_linear_between_samples_of_any_slope():
+    """Samples 2, 4, 6 N m (stride 10): 5 periods on, half-way to the first, 1.0 N m (the unit
+    slope of with_horizon would not tell (x - i) * step from (x - i) / step)."""
+    h = make()
+    h.heard_from("a465", 10.0)
+    steep = TorqueMsg(
+        seq=100, tau=np.ones(N), compute_s=1e-4, ahead=2.0 * with_horizon(100).ahead, ahead_stride=10
+    )
+    h.in_time("a465", steep)
+    for j, change in ((5, 1.0), (15, 3.0), (25, 5.0)):
+        got = h.at_deadline("a465", 100 + j, start_s=0.0, now_s=10.001)
+        np.testing.assert_allclose(got.tau, np.full(N, 1.0 + change), rtol=0, atol=1e-15)
+
+
+def test_the_held_torque_with_its_change_keeps_its_estimates_and_carries_no_horizon():
+    h = make()
+    h.heard_from("a465", 10.0)
+    qdot_hat, q_d = np.array([0.1, 0.2, 0.3]), np.array([1.0, 2.0, 3.0])
+    base = with_horizon(100)
+    h.in_time("a465", TorqueMsg(100, base.tau, 1e-4, qdot_hat, q_d, base.ahead, base.ahead_stride))
+    got = h.at_deadline("a465", 105, start_s=0.0, now_s=10.001)
+    assert got.qdot_hat is not None and got.qdot_hat.tolist() == qdot_hat.tolist()
+    assert got.q_d is not None and got.q_d.tolist() == q_d.tolist()
+    assert got.ahead is None and got.ahead_stride == 0 and got.compute_s == 0.0
+
+
+def test_a_late_reply_with_a_newer_horizon_is_the_newest_and_one_of_the_same_step_is_not():
+    h = make()
+    h.heard_from("a465", 10.0)
+    first = with_horizon(100)
+    h.in_time("a465", first)
+    h.late_reply("a465", with_horizon(100, stride=20))  # the same step again: the first stays
+    assert h.horizon["a465"] is first
+    newer = with_horizon(110)
+    h.late_reply("a465", newer)
+    assert h.horizon == {"a465": newer}
