@@ -154,3 +154,38 @@ def test_a_wait_that_spanned_a_stall_of_the_plant_teaches_nothing():
     assert c.expected_s == 0.4e-3
     c.found(100.0007)  # 0.7 ms after the states, within the deadline: learnt as before
     assert c.expected_s == pytest.approx(0.4e-3 + LEARN_RATE * (0.7e-3 - 0.4e-3), abs=1e-12)
+
+
+def test_the_edges_are_strict_and_exact_in_binary():
+    """T = 2^-10 s and times in whole multiples of it (exact in float64): a start exactly T late
+    is no slip, and without pause a period after one exactly T late counts as caught up."""
+    T = 2.0**-10
+    t, c = make(T=T, deadline=T / 2, pause=False)
+    c.period_start(0)
+    t.now = 100.0 + 2 * T  # step 1 exactly one period late
+    c.period_start(1)
+    assert c.start_late_s[-1] == T and c.slips == 0
+    t.now = 100.0 + 3.5 * T  # step 2 1.5 periods late, after a start that was no slip
+    c.period_start(2)
+    assert c.slips == 1 and c.slip_s == 1.5 * T and c.start == 100.0  # no pause: not re-anchored
+
+
+def test_a_torque_found_exactly_at_the_deadline_still_teaches():
+    deadline = 2.0**-11
+    t, c = make(deadline=deadline)
+    c.begin_wait(100.0)
+    for _ in range(2):
+        c.poll(t.now, 100.0 + deadline)
+    c.found(100.0 + deadline)
+    assert c.expected_s == pytest.approx(LEARN_RATE * deadline, abs=1e-15)
+
+
+def test_polls_count_every_sleep_of_every_wait_and_the_default_is_to_pause():
+    t = FakeTime()
+    c = PeriodClock(1e-3, 0.9e-3, clock=t.clock, sleep=t.sleep)
+    assert c.polls == 0 and c.pause is True
+    for k in range(3):
+        c.begin_wait(t.now)
+        c.poll(t.now, t.now + 0.9e-3)
+        c.poll(t.now, t.now + 0.9e-3)
+        assert c.polls == 2 * (k + 1)
