@@ -220,3 +220,11 @@ def test_digest_keys_are_per_robot_and_run_wide():
     assert keys.digest("r1", "a465") == "coop/r1/a465/digest"
     assert keys.run_digest("r1") == "coop/r1/digest"
     assert keys.digest("r1", "a255") not in (keys.digest("r1", "a465"), keys.run_digest("r1"))
+
+
+def test_an_unknown_role_is_one_sentence_naming_it_and_the_roles():
+    with pytest.raises(BadNameError) as info:
+        keys.alive(RUN, "robot")
+    assert str(info.value) == (
+        "role = 'robot' is invalid: use 'plant', 'dashboard' or agent_role(robot), i.e. 'agent/<robot>'."
+    )
