@@ -204,7 +204,8 @@ def test_a_new_run_id_is_the_utc_second_and_32_random_bits(monkeypatch):
         time.tzset()
     stamp, random = run.split("-")
     assert re.fullmatch(r"\d{8}T\d{6}Z", stamp) and re.fullmatch(r"[0-9a-f]{8}", random), run
-    assert before <= calendar.timegm(time.strptime(stamp, "%Y%m%dT%H%M%SZ")) <= after
+    # gmtime() reads C's time(), a coarse clock that may lag time.time() by a tick across a second
+    assert before - 1 <= calendar.timegm(time.strptime(stamp, "%Y%m%dT%H%M%SZ")) <= after
 
 
 def test_pid_key_is_per_robot_and_parses_back():
