@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import calendar
+import re
 import string
+import time
 
 import pytest
 from hypothesis import given, settings
@@ -98,6 +101,30 @@ def test_role_from_alive_key():
         assert info.value.kind == "wrong_key"
 
 
+@pytest.mark.parametrize(
+    ("route", "key", "reason"),
+    [
+        (keys.parse, "coop/other/left/q", "key is not under 'coop/run-01/'"),
+        (keys.parse, None, "key is not under 'coop/run-01/'"),
+        (keys.parse, "coop/run-01/left/qdot", "unknown key"),
+        (keys.parse, "coop/run-01/left/q/extra", "unknown key"),
+        (keys.parse, "coop/run-01/alive", "key is not a liveliness token key"),
+        (keys.parse, "coop/run-01/alive/robot", "unknown liveliness role 'robot'"),
+        (keys.role_from_alive_key, "coop/run-01/left/q", "key is not a liveliness token key"),
+        (keys.role_from_alive_key, "coop/run-01/left", "key is not a liveliness token key"),
+        (keys.role_from_alive_key, "coop/run-01/alive", "key is not a liveliness token key"),
+        (keys.role_from_alive_key, "coop/run-01/alive/agent/a/b", "unknown liveliness role 'agent/a/b'"),
+        (keys.role_from_alive_key, "coop/x/alive/plant", "key is not under 'coop/run-01/'"),
+    ],
+)
+def test_a_rejected_key_says_why_in_its_sentence(route, key, reason):
+    """The sentence a user reads in the log (the kind alone is what the counters see)."""
+    with pytest.raises(BusSchemaError) as info:
+        route(RUN, key)
+    assert (info.value.kind, info.value.key, info.value.reason) == ("wrong_key", str(key), reason)
+    assert str(info.value) == f"{key}: {reason}"
+
+
 @settings(derandomize=True, max_examples=300)
 @given(key=st.text(max_size=80) | st.builds("coop/run-01/{}".format, st.text(max_size=40)))
 def test_parse_arbitrary_keys_only_raise_schema_error(key):
@@ -164,6 +191,23 @@ def test_new_run_id_is_valid_and_unique():
         assert keys.parse(run, keys.end(run)) == ("end", None)
 
 
+def test_a_new_run_id_is_the_utc_second_and_32_random_bits(monkeypatch):
+    """In UTC whatever the host's zone (here 5 h 30 min east of it), so that ids sort by start."""
+    monkeypatch.setenv("TZ", "IST-5:30")  # a POSIX zone string: needs no tz database
+    time.tzset()
+    try:
+        before = int(time.time())
+        run = new_run_id()
+        after = time.time()
+    finally:
+        monkeypatch.undo()
+        time.tzset()
+    stamp, random = run.split("-")
+    assert re.fullmatch(r"\d{8}T\d{6}Z", stamp) and re.fullmatch(r"[0-9a-f]{8}", random), run
+    # gmtime() reads C's time(), a coarse clock that may lag time.time() by a tick across a second
+    assert before - 1 <= calendar.timegm(time.strptime(stamp, "%Y%m%dT%H%M%SZ")) <= after
+
+
 def test_pid_key_is_per_robot_and_parses_back():
     run = "r1"
     key = keys.pid(run, "a465")
@@ -177,3 +221,11 @@ def test_digest_keys_are_per_robot_and_run_wide():
     assert keys.digest("r1", "a465") == "coop/r1/a465/digest"
     assert keys.run_digest("r1") == "coop/r1/digest"
     assert keys.digest("r1", "a255") not in (keys.digest("r1", "a465"), keys.run_digest("r1"))
+
+
+def test_an_unknown_role_is_one_sentence_naming_it_and_the_roles():
+    with pytest.raises(BadNameError) as info:
+        keys.alive(RUN, "robot")
+    assert str(info.value) == (
+        "role = 'robot' is invalid: use 'plant', 'dashboard' or agent_role(robot), i.e. 'agent/<robot>'."
+    )
