@@ -14,12 +14,12 @@ started with ``--await-dashboard S`` (as ``coop run`` starts it) holds its first
 then, at most S seconds, so that the view starts with the run; it drops the token at the end,
 so the plant need not linger for it. The Zenoh callbacks only queue the payloads; decoding
 and logging happen on a worker thread (:mod:`dashboards.live`), which drops and counts what
-it cannot keep up with. At exit (unless the plant refused it: then it leaves nothing) it
-writes ``DIR/dashboard.json`` (counters: "dropped", "unpaired", "logged_samples", "rejected", "received", "lag_s"; "recording_from": "truth" or
-"live"; CPU [s] of every thread, :func:`cpu_stats`: "cpu_s", "loop_cpu_s", "finish_cpu_s";
-"end_seen_unix_s", when it learned the run's end, its EndMsg or the plant's departure [s
-since the epoch]: niced, its exit after that may take seconds on a loaded host), which the
-launcher merges into metrics.json.
+it cannot keep up with. At exit (unless the plant refused it: then it leaves nothing) it writes
+``DIR/dashboard.json`` (counters: "dropped", "unpaired", "logged_samples", "rejected",
+"received", "lag_s"; "recording_from": "truth" or "live"; CPU [s] of every thread,
+:func:`cpu_stats`: "cpu_s", "loop_cpu_s", "finish_cpu_s"; "end_seen_unix_s", when it learned
+the run's end, its EndMsg or the plant's departure [s since the epoch]: niced, its exit after
+that may take seconds on a loaded host), which the launcher merges into metrics.json.
 
 Before the run, and when it joins a run under way, the plant checks that the dashboard
 runs what it runs (its digest queryable, :mod:`coop.runtime.agreement`).
