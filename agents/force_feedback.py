@@ -71,8 +71,9 @@ class ForceFeedbackController(ImpedanceController):
         self._I_max = o["force_integral_limit_N"] / self.k_i if self.k_i > 0 else 0.0
         self._n_world = self.ctx.push_direction_world
         self._integral_N_s = 0.0
-        self._measured_N = 0.0
-        self._correction_N = 0.0
+        # lambda_m and Delta of the last step (diagnostics(): only after a step)
+        self._measured_N: float
+        self._correction_N: float
 
     def step(
         self, t_s: float, q_rad: np.ndarray, periods: int = 1, wrist_force_N: np.ndarray | None = None

@@ -116,10 +116,11 @@ class ImpedanceController:
         self._lever_x = skew(ctx.fingertip_radius_m * ctx.push_direction_base)
         self._zero = np.zeros(self.n)
         self.velocity: DifferenceVelocity | None = None  # from the first measurement: at rest
-        self._v = self._zero
         self._row: DesiredRow | None = None
-        self._F = np.zeros(3)
-        self._e = np.zeros(3)
+        # v, F and e of the last step (recorded(), diagnostics(): only after a step)
+        self._v: np.ndarray
+        self._F: np.ndarray
+        self._e: np.ndarray
 
     def step(self, t_s: float, q_rad: np.ndarray, periods: int = 1) -> np.ndarray:
         """tau [N m] at t [s] from the measured q [rad] (module docstring)."""
@@ -136,7 +137,7 @@ class ImpedanceController:
         p, J, J_w = self.model.tip_jacobians(q)
         e = self._e = row.x_d - p
         F = self._F = self.k * e + self.d * (row.xdot_d - J @ v)
-        f_d = row.f_d if normal_extra_N == 0.0 else row.f_d + normal_extra_N * self.table.normal
+        f_d = row.f_d + normal_extra_N * self.table.normal
         if self.model_feedforward:
             tau = self.model.inverse_dynamics(q, row.qdot_d, row.qddot_d)
         else:
