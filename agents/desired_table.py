@@ -70,7 +70,7 @@ class DesiredTable:
         self.q_d, self.qdot_d, self.qddot_d = self.joints.tabulate(t, tl.x_d, tl.xdot_d, tl.xddot_d)
         self.normal = ctx.push_direction_base
         self._tangential = TangentialForce(scenario, ctx.name, ctx.task_path)
-        f_t = self._tangential.values(t) @ self._R_base_world.T if self._tangential.active else 0.0
+        f_t = self._tangential.values(t) @ self._R_base_world.T  # zeros for "zero"
         self.lambda_d = tl.lambda_d
         self.f_d = np.ascontiguousarray(self.lambda_d[:, None] * self.normal[None, :] + f_t)
 

@@ -120,7 +120,7 @@ class RobotContext:
     def desired_tangential_force_world_N(self, t_s: float) -> np.ndarray:
         """f_td(t) [N], (3,), world frame: the scenario's desired tangential force of this
         finger (force.tangential; zeros for "zero", the paper)."""
-        return self._tangential(t_s) if self._tangential.active else np.zeros(3)
+        return self._tangential(t_s)
 
     # --- the model at joint positions q [rad] ---------------------------------------------------
     def gravity_torque_Nm(self, q_rad: np.ndarray) -> np.ndarray:

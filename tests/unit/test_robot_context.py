@@ -10,7 +10,7 @@ import pytest
 from agents.controller import ControllerObserver
 from agents.controller_api import RobotContext, initial_pose
 from agents.controller_loader import own_part
-from coop.scenario import load_scenario
+from coop.scenario import load_scenario, with_overrides
 from coop.scenarios import resolve_scenario_path
 
 SHORT = load_scenario(resolve_scenario_path("short"))
@@ -86,3 +86,21 @@ def test_the_tables_rows_are_read_only(pair):
 def test_the_tangential_force_is_zero_for_the_paper(pair):
     ctx, _ = pair
     assert np.array_equal(ctx.desired_tangential_force_world_N(3.0), np.zeros(3))
+
+
+
+def test_the_model_is_the_scenarios_model_error():
+    """mass_scale scales every link's mass, so g(q) (linear in the masses) with it, and
+    damping_scale the viscous friction D; C(q, v) v is even in v, so tau(v) - tau(-v) = 2 D v."""
+    robot = SHORT.robot_names[0]
+    wrong = with_overrides(
+        SHORT, **{"robots[0].model_error.mass_scale": 1.25, "robots[0].model_error.damping_scale": 0.5}
+    )
+    ctx, exact = RobotContext(wrong, robot), RobotContext(SHORT, robot)
+    q = ctx.q0_rad + 0.2
+    g = exact.gravity_torque_Nm(q)  # (0, -9.58, -8.43) N m measured
+    assert np.abs(g).max() > 5.0
+    np.testing.assert_allclose(ctx.gravity_torque_Nm(q), 1.25 * g, rtol=1e-12)
+    v, zero = np.full(ctx.n, 0.3), np.zeros(ctx.n)
+    odd = ctx.model.inverse_dynamics(q, v, zero) - ctx.model.inverse_dynamics(q, -v, zero)
+    np.testing.assert_allclose(odd, 2 * 0.5 * exact.model.damping * v, rtol=1e-12)  # (2.4, 2.4, 1.5) exact
