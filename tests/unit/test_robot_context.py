@@ -88,7 +88,6 @@ def test_the_tangential_force_is_zero_for_the_paper(pair):
     assert np.array_equal(ctx.desired_tangential_force_world_N(3.0), np.zeros(3))
 
 
-
 def test_the_model_is_the_scenarios_model_error():
     """mass_scale scales every link's mass, so g(q) (linear in the masses) with it, and
     damping_scale the viscous friction D; C(q, v) v is even in v, so tau(v) - tau(-v) = 2 D v."""
