@@ -12,7 +12,7 @@ inverse kinematics leaves p(q_d) within 1e-12 m of x_d, which beta and Lambda am
 import numpy as np
 import pytest
 
-from agents import reference
+from agents import feedforward, reference
 from agents.constraint import OneContact, free_motion
 from agents.controller import ControllerObserver
 from agents.feedforward import AHEAD_SAMPLES, AHEAD_STRIDE, Horizon, feedforward_table
@@ -76,3 +76,30 @@ def test_the_horizon_is_the_tables_change_from_step_k(controller):
     tail = h.ahead(end - 15)  # past the end of the run the last row holds
     np.testing.assert_array_equal(tail[0], table[end - 5] - table[end - 15])
     np.testing.assert_array_equal(tail[1:], np.broadcast_to(table[end] - table[end - 15], tail[1:].shape))
+
+
+def test_a_model_the_batch_refuses_gets_the_same_table_row_by_row(controller, monkeypatch):
+    """The per-row fallback (Pinocchio's Jacobians at each contact row) for a model that is not
+    a serial revolute chain; the stand-in below refuses as BatchKinematics refuses one."""
+    c, table = controller
+
+    class Refuses:
+        def __init__(self, model):
+            raise feedforward.NotASerialRevoluteChain("a stand-in for a model that is not a serial chain")
+
+    monkeypatch.setattr(feedforward, "BatchKinematics", Refuses)
+    # the same Jacobians by another route: 4.4e-15 to 7.1e-15 N m apart (measured)
+    np.testing.assert_allclose(feedforward_table(c), table, rtol=0, atol=1e-14)
+
+
+def test_the_horizon_clamps_k_and_its_rows_to_the_table():
+    """On a table whose row k is (k, 2k), the horizon from k is i s (1, 2) until the rows pass
+    the last one, which then holds."""
+    table = np.arange(40.0)[:, None] * np.array([1.0, 2.0])
+    h = Horizon(table, stride=3, samples=4)
+    want0 = np.array([[3.0, 6.0], [6.0, 12.0], [9.0, 18.0], [12.0, 24.0]])
+    np.testing.assert_array_equal(h.ahead(0), want0)
+    np.testing.assert_array_equal(h.ahead(-5), want0)  # before the start: from row 0
+    np.testing.assert_array_equal(h.ahead(33), [[3.0, 6.0], [6.0, 12.0], [6.0, 12.0], [6.0, 12.0]])
+    np.testing.assert_array_equal(h.ahead(39), np.zeros((4, 2)))
+    np.testing.assert_array_equal(h.ahead(45), np.zeros((4, 2)))  # past the end: the last row
