@@ -154,3 +154,10 @@ def _file(tmp_path, body: str, stem: str = "ff") -> str:
     path = tmp_path / f"{stem}.py"
     path.write_text("import numpy as np\n\n" + textwrap.dedent(body))
     return f"{path}:User"
+
+
+def test_the_papers_diagnostics_before_a_step_say_so():
+    node = AgentNode(SHORT, "a255")
+    with pytest.raises(AssertionError) as info:
+        node.controller.diagnostics()
+    assert str(info.value) == "diagnostics() before the first step"

@@ -259,3 +259,36 @@ def test_a_gap_in_the_measurements_is_carried_along_the_desired_path():
     z_stale, _ = run(carry=False)
     assert z_carried <= 2 * z_before + 1e-9, (z_carried, z_before)
     assert z_stale > 100 * max(z_carried, 1e-7), (z_stale, z_carried)
+
+
+def test_skip_moves_both_states_by_the_desired_paths_change():
+    obs = Observer(Q0, LAMBDA, K_D, T)
+    z, qdot_hat = obs.outputs(Q0 + 0.01)
+    obs.update(z, qdot_hat, np.array([0.5, -1.0, 2.0]))
+    q_hat, qdot_o = obs.q_hat.copy(), obs.qdot_o_hat.copy()
+    dq, dqdot = np.array([0.01, -0.02, 0.03]), np.array([0.4, 0.5, -0.6])
+    obs.skip(dq, dqdot)
+    np.testing.assert_array_equal(obs.q_hat, q_hat + dq)
+    np.testing.assert_array_equal(obs.qdot_o_hat, qdot_o + dqdot)
+
+
+def test_a_slow_difference_filter_still_filters():
+    """f_c = 0.5 Hz (below 1 Hz) is a filter like any other: a = exp(-2 pi f_c T); f_c = 0 is
+    the raw difference (a = 0)."""
+    assert DifferenceVelocity(Q0, T, filter_cutoff_hz=0.5).alpha == pytest.approx(
+        np.exp(-2 * np.pi * 0.5 * T), rel=1e-15
+    )
+    assert DifferenceVelocity(Q0, T, filter_cutoff_hz=0.0).alpha == 0.0
+
+
+def test_the_difference_estimate_is_float_arrays_of_n_whatever_the_input_types():
+    """Integer readings (encoder counts read as ints) give float estimates of n entries, z
+    included (the law and the recorder take (n,) float64)."""
+    src = DifferenceVelocity([0, 1, 2], T, filter_cutoff_hz=20.0)
+    e = src.estimate([1, 1, 2])
+    for x in e:
+        assert x.dtype == np.float64 and x.shape == (3,)
+    np.testing.assert_array_equal(e.q_hat, [1.0, 1.0, 2.0])
+    a = np.exp(-2 * np.pi * 20.0 * T)
+    np.testing.assert_allclose(e.qdot_hat, [(1 - a) / T, 0.0, 0.0], rtol=1e-12)
+    assert not e.z.any()

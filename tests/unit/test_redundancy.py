@@ -140,6 +140,10 @@ def test_a_path_into_a_joint_limit_is_refused_with_the_joint_and_time(panda):
     with pytest.raises(JointLimitError, match=r"joint 2 of 'panda' .* t = 0.875 s.*ik_seed_rad") as e:
         d.tabulate(t, x, np.tile(v, (len(t), 1)), np.zeros_like(x))
     assert e.value.joint == 1 and e.value.q_rad < -1.7628 + 0.05
+    assert str(e.value).endswith(
+        "rad of its limits [-1.7628, 1.7628]: move the robot's base or the path, or choose another "
+        "ik_seed_rad (posture)"
+    ), str(e.value)
 
 
 @pytest.mark.parametrize("scenario_name", ["panda", "panda_a465"])
