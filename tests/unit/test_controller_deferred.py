@@ -65,3 +65,22 @@ def test_prepare_computes_the_time_part_the_step_of_that_time_uses():
     c.time_parts = NoTable()
     with pytest.raises(AssertionError, match="computed again"):
         c.step((k + 1) * T, measured(k + 1))
+
+
+def test_a_step_updates_the_observer_unless_asked_to_defer_it():
+    now, later = ControllerObserver(SHORT, ROBOT), ControllerObserver(SHORT, ROBOT)
+    k = STEPS[0]
+    out = now.step(k * T, measured(k))
+    q_hat0 = measured(k)  # the observer starts at the first measurement
+    later.step(k * T, measured(k), defer_update=True)
+    np.testing.assert_array_equal(later.velocity.observer.q_hat, q_hat0)  # not yet
+    np.testing.assert_array_equal(now.velocity.observer.q_hat, q_hat0 + T * out.qdot_hat)
+    later.complete()
+    assert later.velocity.observer.q_hat.tobytes() == now.velocity.observer.q_hat.tobytes()
+
+
+def test_the_true_velocity_reaches_the_oracle():
+    c = ControllerObserver(SHORT, ROBOT, velocity="oracle")
+    v = np.array([0.1, -0.2, 0.3])
+    out = c.step(STEPS[0] * T, measured(STEPS[0]), qdot_true=v)
+    np.testing.assert_array_equal(out.qdot_hat, v)
