@@ -86,6 +86,7 @@ def test_the_papers_per_call_time_part_reads_no_table_of_the_timeline():
 def test_the_baselines_per_call_row_reads_no_table_of_the_timeline():
     table = DesiredTable(RobotContext(SHORT, ROBOT))
     want = table(K * T)
+    assert np.shares_memory(want.q_d, table.q_d)  # a grid time: the table's row itself
     poison(table.timeline)
     got = table.per_call(K * T)
     assert got.constrained is True and got.lambda_d == pytest.approx(15.0, abs=1e-12)
