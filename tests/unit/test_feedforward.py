@@ -93,13 +93,17 @@ def test_a_model_the_batch_refuses_gets_the_same_table_row_by_row(controller, mo
 
 
 def test_the_horizon_clamps_k_and_its_rows_to_the_table():
-    """On a table whose row k is (k, 2k), the horizon from k is i s (1, 2) until the rows pass
-    the last one, which then holds."""
-    table = np.arange(40.0)[:, None] * np.array([1.0, 2.0])
+    """On a table whose row k is (k^2, 2 k^2) (no two rows change alike), the horizon from k
+    is row min(k + i s, last) - row k, and k itself is clamped to the table."""
+    table = (np.arange(40.0) ** 2)[:, None] * np.array([1.0, 2.0])
     h = Horizon(table, stride=3, samples=4)
-    want0 = np.array([[3.0, 6.0], [6.0, 12.0], [9.0, 18.0], [12.0, 24.0]])
-    np.testing.assert_array_equal(h.ahead(0), want0)
-    np.testing.assert_array_equal(h.ahead(-5), want0)  # before the start: from row 0
-    np.testing.assert_array_equal(h.ahead(33), [[3.0, 6.0], [6.0, 12.0], [6.0, 12.0], [6.0, 12.0]])
+
+    def want(k: int) -> np.ndarray:
+        return np.array([table[min(k + 3 * i, 39)] - table[k] for i in range(1, 5)])
+
+    np.testing.assert_array_equal(h.ahead(0), [[9.0, 18.0], [36.0, 72.0], [81.0, 162.0], [144.0, 288.0]])
+    np.testing.assert_array_equal(h.ahead(-5), want(0))  # before the start: from row 0
+    np.testing.assert_array_equal(h.ahead(33), want(33))  # rows past 39 hold row 39
+    assert h.ahead(33)[2:].tolist() == [[39.0**2 - 33.0**2, 2 * (39.0**2 - 33.0**2)]] * 2
     np.testing.assert_array_equal(h.ahead(39), np.zeros((4, 2)))
     np.testing.assert_array_equal(h.ahead(45), np.zeros((4, 2)))  # past the end: the last row
