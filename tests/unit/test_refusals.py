@@ -17,13 +17,11 @@ at once and leave no directory either (tests/system/test_lost_object_zenoh.py ha
 from __future__ import annotations
 
 import socket
-import subprocess
-import sys
 
 import pytest
 
 from coop.cli.main import main
-from tests.processes import ENV
+from tests.processes import cli
 
 SHORT = ("--scenario", "short", "--viewer", "none", "--no-progress")
 
@@ -137,25 +135,7 @@ def test_roles_check_their_endpoints_and_times_first(capfd, tmp_path, role, argv
 def test_the_command_refuses_a_negative_duration_without_starting(tmp_path, transport):
     """The issue's case, as a user types it: one line on stderr, nothing on stdout, no folder."""
     out = tmp_path / "run"
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "run",
-            *SHORT,
-            "--transport",
-            transport,
-            "--duration",
-            "-1",
-            "--out",
-            str(out),
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
+    p = cli("run", *SHORT, "--transport", transport, "--duration", "-1", "--out", str(out), timeout=60)
     assert (p.returncode, p.stdout) == (2, ""), p.stderr
     assert p.stderr.splitlines() == [
         "coop: error: --duration = -1.0 is invalid: give a positive number of seconds, at least one "
@@ -172,23 +152,7 @@ def test_a_child_that_refuses_stops_the_run_at_once_and_leaves_no_folder(tmp_pat
     agent that reaches the same inverse kinematics before the launcher stops it says the same
     sentence, so every line is that refusal, and no Zenoh error follows."""
     out = tmp_path / "run"
-    p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "coop.cli",
-            "run",
-            *SHORT,
-            "--out",
-            str(out),
-            "--set",
-            "robots[0].ik_seed_rad=[3.0, 1.5, 1.5]",
-        ],
-        env=ENV,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    p = cli("run", *SHORT, "--out", str(out), "--set", "robots[0].ik_seed_rad=[3.0, 1.5, 1.5]", timeout=120)
     assert p.returncode == 2, p.stderr
     lines = [line for line in p.stderr.splitlines() if line.strip()]
     assert lines and all(line.startswith("coop: error: inverse kinematics failed") for line in lines), (
