@@ -221,7 +221,10 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
         running[0] = False
         exchange.close()
         k_last = max(exchange.k, 0)
-        agent_replies = {r: query_rejects(session, run, r) for r in scenario.robot_names}
+        agent_replies = {
+            r: query_rejects(session, run, r, alive=lambda r=r: keys.agent_role(r) in live.roles)
+            for r in scenario.robot_names
+        }
         end = EndMsg(
             seq=k_last, sim_time_s=k_last * T, reason=reason, detail=faults[0]["detail"] if faults else ""
         )

@@ -15,12 +15,18 @@ counts None (e.g. for an agent that was killed), never a crash.
 
 from __future__ import annotations
 
+import time
+
 from bus_schema import BusSchemaError, PidReply, RejectsReply, keys
 
 #: How long the plant waits for a pid reply [s].
 PID_QUERY_TIMEOUT_S = 2.0
-#: How long the plant waits for an agent's rejection counts [s].
+#: How long one query for an agent's rejection counts waits [s].
 REJECTS_QUERY_TIMEOUT_S = 0.5
+#: How long the plant keeps asking an agent whose token is still alive [s]: a real-time agent
+#: stopped by its host for 100 ms beside another SCHED_FIFO run answered after more than one
+#: 0.5 s query (2026-12-24, 373fd74); a frozen agent costs the plant's exit this long.
+REJECTS_QUERY_GUARD_S = 5.0
 
 
 def serve_pid(session, run: str, robot: str, pid: int):
@@ -60,6 +66,16 @@ def query_pid(session, run: str, robot: str) -> int:
     return -1 if reply is None else reply.pid
 
 
-def query_rejects(session, run: str, robot: str) -> RejectsReply | None:
-    """Ask the agent of ``robot`` for its end-of-run counts; None if it does not answer."""
-    return _ask(session, keys.rejects(run, robot), RejectsReply, REJECTS_QUERY_TIMEOUT_S)
+def query_rejects(session, run: str, robot: str, alive=None) -> RejectsReply | None:
+    """Ask the agent of ``robot`` for its end-of-run counts; None if it does not answer.
+
+    With ``alive`` (a callable: is the agent's token still there?) the query is asked again
+    while the agent lives, for at most REJECTS_QUERY_GUARD_S: a slow answer is the host's, a
+    missing one the agent's. Without it, one query.
+    """
+    key = keys.rejects(run, robot)
+    give_up_at = time.monotonic() + REJECTS_QUERY_GUARD_S
+    while True:
+        reply = _ask(session, key, RejectsReply, REJECTS_QUERY_TIMEOUT_S)
+        if reply is not None or alive is None or not alive() or time.monotonic() >= give_up_at:
+            return reply
