@@ -79,8 +79,17 @@ def wait_for_first_truth(plant_pid: int) -> None:
         del sub
 
 
+#: SCHED_FIFO priority of the thread that stops and resumes the role: above the 20 that `coop run`
+#: gives its roles, so that another real-time run beside it cannot lengthen a stall (at normal
+#: priority, beside a paper run at SCHED_FIFO 20, the 100 ms stalls lasted 185 ms on average,
+#: 2026-12-24).
+STALL_RT_PRIORITY = 30
+
+
 def stall(pid: int, stop_s: float, every_s: float, first_s: float, done: threading.Event, log: list):
     """Stop ``pid`` for ``stop_s`` every ``every_s`` [s], the first time ``first_s`` from now."""
+    with contextlib.suppress(AttributeError, PermissionError, OSError):  # then as scheduled
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(STALL_RT_PRIORITY))  # this thread
     next_at = time.monotonic() + first_s
     while not done.wait(max(0.0, next_at - time.monotonic())):
         try:
@@ -100,6 +109,7 @@ def summary(m: dict, stalls: list) -> dict:
         "held": m["object_held"],
         "stalls": len(stalls),
         "stall_ms_mean": 1e3 * sum(stalls) / len(stalls) if stalls else None,
+        "stall_ms_max": 1e3 * max(stalls) if stalls else None,
         "force_rms_N": {r: round(v["force_rms_err_N"], 4) for r, v in robots.items()},
         "force_max_N": {r: round(v["force_max_err_N"], 3) for r, v in robots.items()},
         "track_rms_mm": {r: round(v["track_rms_mm"], 4) for r, v in robots.items()},

@@ -36,6 +36,16 @@ def stalled_run(role: str, *extra: str) -> dict:
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def check_stalls(m: dict) -> None:
+    """The premise of the bounds: 3 or more stalls of about 100 ms (bench_stall.py resumes the
+    role from a SCHED_FIFO 30 thread, above another run's roles). Measured max 100.1 ms idle,
+    107.9-117.0 ms beside a paper run; stalls of 185 ms (the thread at normal priority beside
+    that run) gave 0.206 mm, over the tracking bound."""
+    print(f"\n{m['stalls']} stalls, mean {m['stall_ms_mean']:.1f} ms, max {m['stall_ms_max']:.1f} ms")
+    assert m["stalls"] >= 3, m
+    assert m["stall_ms_max"] <= 150.0, m
+
+
 def check_cpu(m: dict) -> None:
     cpu = m["cpu_us_per_step"]
     assert set(cpu) == {"plant", *ROBOTS, "dashboard"}, cpu
@@ -45,7 +55,7 @@ def check_cpu(m: dict) -> None:
 def test_a_stalled_plant_pauses_its_world_and_the_object_does_not_feel_it():
     m = stalled_run("plant")
     assert m["held"], m
-    assert m["stalls"] >= 3
+    check_stalls(m)
     slip = m["plant_slip"]
     assert slip["mode"] == "pause" and slip["count"] >= m["stalls"], slip  # each stall a slip
     assert slip["total_s"] >= 0.09 * m["stalls"], slip  # ~100 ms each
@@ -59,7 +69,7 @@ def test_a_stalled_plant_pauses_its_world_and_the_object_does_not_feel_it():
 def test_a_stalled_agent_costs_the_object_little_the_plant_follows_its_horizon():
     m = stalled_run("a255")
     assert m["held"], m
-    assert m["stalls"] >= 3
+    check_stalls(m)
     for r in ROBOTS:
         # measured 0.3994 N and max 0.148 / 0.113 mm, the lockstep's figures: the horizon kept
         # the stalled arm on its path, and its observer was carried over the gap
