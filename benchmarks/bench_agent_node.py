@@ -2,6 +2,7 @@
 
     cd /tmp && PYTHONPATH=TREE .venv/bin/python TREE/benchmarks/bench_agent_node.py --scenario paper
     ... --scenario short --t0 2.0 --steps 300      (in contact from 2 s to 4.7 s; starts in 1 s)
+    ... --set 'robots[0].controller="impedance"' --set 'robots[1].controller="impedance"'
 
 Per state, as :class:`agents.process.AgentProcess` does (the node built, then gc.freeze()):
 ``AgentNode.on_state`` (the DiagMsg every 50th step, deferred observer update), then
@@ -12,7 +13,9 @@ time and of this thread's CPU time (which a loaded host inflates less), one JSON
 robot. The node's API is that of main before the controller interface too (the
 paper's ControllerObserver behind it), so the same script times both trees (each on
 PYTHONPATH, run from outside any checkout: a script's folder and the current directory come
-first on sys.path).
+first on sys.path). ``--set`` changes the scenario as ``coop run --set`` does (e.g. another
+controller); the states of a controller other than the paper's are the desired joint path of
+:class:`agents.desired_table.DesiredTable`, the same inverse kinematics.
 """
 
 from __future__ import annotations
@@ -27,8 +30,7 @@ import numpy as np
 
 from agents.node import AgentNode
 from bus_schema import StateMsg
-from coop.scenario import load_scenario
-from coop.scenarios import resolve_scenario_path
+from coop.scenario.overrides import ScenarioOptions, load_with_overrides
 
 STEPS = 2000
 WINDOWS = 9
@@ -36,16 +38,28 @@ T0_S = 30.0
 DIAG_EVERY = 50  # coop run's --diag-every (its --truth-every)
 
 
+def desired_joints(node: AgentNode, scenario, robot: str) -> np.ndarray:
+    """q_d of every step [rad], (n_steps + 1, n): the paper's controller's own table (also on
+    trees before the controller interface), else the same inverse kinematics tabulated anew."""
+    c = getattr(node.controller, "observer", node.controller)  # the ControllerObserver
+    if hasattr(c, "time_parts"):
+        return c.time_parts.q_d
+    from agents.desired_table import DesiredTable
+    from agents.robot_context import RobotContext
+
+    return DesiredTable(RobotContext(scenario, robot)).q_d
+
+
 def bench(scenario, robot: str, t0_s: float = T0_S, steps: int = STEPS, windows: int = WINDOWS) -> dict:
     node = AgentNode(scenario, robot)
-    c = getattr(node.controller, "observer", node.controller)  # the ControllerObserver
+    q_d = desired_joints(node, scenario, robot)
     T = scenario.control_period_s
     k0 = round(t0_s / T)
     states = []
     for k in range(k0, k0 + steps * windows):
-        q = np.array(c.time_parts.q_d[k])
+        q = np.array(q_d[k])
         q.flags.writeable = False  # as a decoded state's
-        states.append(StateMsg._trusted(k, k * T, q))
+        states.append(StateMsg(k, k * T, q))
     node.on_state(states[0], diag=False, defer=True)  # the first state: q_hat(0) = q
     node.prepare(k0 + 1)
     gc.collect()
@@ -62,6 +76,7 @@ def bench(scenario, robot: str, t0_s: float = T0_S, steps: int = STEPS, windows:
     return {
         "scenario": scenario.name,
         "robot": robot,
+        "controller": scenario.robot(robot).controller,
         "us_per_step_median": round(statistics.median(wall), 2),
         "us_per_step_min": round(min(wall), 2),
         "cpu_us_per_step_median": round(statistics.median(cpu), 2),
@@ -75,9 +90,10 @@ def main() -> None:
     ap.add_argument("--t0", type=float, default=T0_S, help=f"first state's sim time [s] (default {T0_S})")
     ap.add_argument("--steps", type=int, default=STEPS, help=f"steps a window (default {STEPS})")
     ap.add_argument("--windows", type=int, default=WINDOWS, help=f"windows (default {WINDOWS})")
+    ap.add_argument("--set", action="append", default=[], help="FIELD=VALUE, as coop run's (repeatable)")
     args = ap.parse_args()
     for name in args.scenario or ["paper"]:
-        sc = load_scenario(resolve_scenario_path(name))
+        sc = load_with_overrides(ScenarioOptions(scenario=name, set=tuple(args.set)))
         for robot in sc.robot_names:
             print(json.dumps(bench(sc, robot, args.t0, args.steps, args.windows)), flush=True)
 
