@@ -28,3 +28,19 @@ def test_the_light_shines_down_from_above_the_front_left():
     np.testing.assert_allclose(model.light_pos[0], [0.6, -1.0, 2.5], rtol=1e-12)
     direction = np.array([0.0, 0.4, -1.0])
     np.testing.assert_allclose(model.light_dir[0], direction / np.linalg.norm(direction), rtol=1e-12)
+
+
+def test_each_fingertip_force_sensor_counts_only_contacts_with_the_object():
+    """The contact sensor's second match is the object's geom, by type and name (without the
+    type the compiled sensor has reftype 0, "unknown"). The bundled runs' fingertips touch
+    nothing else, so the truth alone cannot tell."""
+    import mujoco
+
+    model = scene.build_spec(SHORT).compile()
+    for robot in SHORT.robot_names:
+        sensor = model.sensor(f"{robot}/tip_force")
+        assert sensor.type[0] == mujoco.mjtSensor.mjSENS_CONTACT
+        assert sensor.objtype[0] == mujoco.mjtObj.mjOBJ_GEOM
+        assert sensor.objid[0] == model.geom(f"{robot}/fingertip").id
+        assert sensor.reftype[0] == mujoco.mjtObj.mjOBJ_GEOM
+        assert sensor.refid[0] == model.geom(scene.OBJECT_GEOM).id

@@ -74,3 +74,13 @@ def test_a_delayed_exchange_loses_each_robots_torques_from_its_own_stream():
             expected.append(expected[-1] if rng.random() < 0.4 and expected else delayed)
         assert got[r] == expected, r
     assert DelayedExchange(RecordingExchange(), 1).seed == 0  # the bundled scenarios' seed
+
+
+def test_with_torque_delay_wraps_only_a_delay_or_a_loss_and_seeds_0_by_default():
+    from plant.torque_delay import with_torque_delay
+
+    plain = RecordingExchange()
+    assert with_torque_delay(plain, 0) is plain  # bit for bit the plain exchange
+    lossy = with_torque_delay(plain, 0, loss_ratio=0.2)
+    assert isinstance(lossy, DelayedExchange) and (lossy.periods, lossy.loss_ratio, lossy.seed) == (0, 0.2, 0)
+    assert with_torque_delay(plain, 2, seed=7).seed == 7
