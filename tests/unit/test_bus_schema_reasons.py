@@ -77,6 +77,14 @@ REJECTED = [
     (DigestMsg, digest(x=["1"]), {}, "shape", "'f' has 2 names and 'x' 1 values"),
     (DigestMsg, digest(f=["a", "a"]), {}, "bad_type", "'f' (field names) has an empty or a repeated name"),
     (DigestMsg, digest(f=["", "b"]), {}, "bad_type", "'f' (field names) has an empty or a repeated name"),
+    # DiagMsg's own entries (bus_schema/monitoring.py, DiagMsg._decode): each names its field
+    (DiagMsg, diag(v=2), {}, "schema_version", "schema version 'v' is 2, this build speaks 1"),
+    (DiagMsg, diag(k=-1), {}, "bad_seq", "'k' (seq) is -1, expected an int >= 0"),
+    (DiagMsg, diag(t=1), {}, "bad_type", "'t' (sim_time_s) is int, expected a float"),
+    (DiagMsg, diag(c=1), {}, "bad_type", "'c' (compute_s) is int, expected a float"),
+    (DiagMsg, diag(q_h=le(1, 2)), {"n": 3}, "shape", "'q_h' (q_hat) has 2 entries, expected 3"),
+    (DiagMsg, diag(q_h=le(1, 2, 3), q_d=le(1, 2)), {}, "shape", "'q_d' (q_d) has 2 entries, expected 3"),
+    (DiagMsg, diag(lam_d=le(1, 2)), {"m": 1}, "shape", "'lam_d' (lambda_d) has 2 entries, expected 1"),
     # DiagMsg's named values (bus_schema/monitoring.py, _read_named)
     (DiagMsg, diag(x=[1.0]), {}, "bad_type", "'x' (named) is list, expected a map"),
     (

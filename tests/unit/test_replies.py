@@ -40,6 +40,8 @@ def test_a_pid_reply_round_trips_and_its_wire_map_is_the_documented_one():
     assert msgpack.unpackb(reply.encode()) == {"v": SCHEMA_VERSION, "pid": 4242}
     back = PidReply.decode(reply.encode(), key=KEY)
     assert back.pid == 4242 and type(back.pid) is int and back == reply
+    # pid 1 is a process too: an agent that is a container's entry point
+    assert PidReply.decode(PidReply(1).encode(), key=KEY).pid == 1
 
 
 @pytest.mark.parametrize("pid", [0, -1, 1.5, True, "7", None])
@@ -168,10 +170,11 @@ def test_the_list_format_round_trips_read_only_float64():
 def test_the_list_format_rejects_what_is_not_n_finite_floats(value, n, kind, reason):
     with pytest.raises(BusSchemaError) as info:
         read_list({"q": value}, KEY, "q", "q_rad", n)
-    assert (info.value.kind, info.value.reason) == (kind, reason)
+    assert (info.value.key, info.value.kind, info.value.reason) == (KEY, kind, reason)
 
 
 def test_the_list_format_names_a_missing_array():
     with pytest.raises(BusSchemaError) as info:
         read_list({}, KEY, "q", "q_rad", 3)
-    assert (info.value.kind, info.value.reason) == ("missing_field", "field 'q' (q_rad) is missing")
+    assert (info.value.key, info.value.kind) == (KEY, "missing_field")
+    assert info.value.reason == "field 'q' (q_rad) is missing"
