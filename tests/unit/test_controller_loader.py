@@ -201,6 +201,11 @@ def test_step_keywords_reads_periods_and_sensors():
     assert step_keywords(Plain) == (False, ())
     assert step_keywords(Skips) == (True, (SENSORS["wrist_force"],))
 
+    class Builtin:  # a C callable has no signature to read: no periods, no sensors
+        step = max
+
+    assert step_keywords(Builtin) == (False, ())
+
 
 def test_two_robots_on_one_file_share_one_module(tmp_path):
     path = tmp_path / "shared.py"
