@@ -14,25 +14,11 @@ import textwrap
 
 import numpy as np
 import pytest
+from test_controller_loader import FIELD, GOOD, ROBOT, SHORT
 
 from agents import controller_loader
 from coop.errors import ConfigError
-from coop.scenario import load_scenario, with_overrides
-from coop.scenarios import resolve_scenario_path
-
-SHORT = load_scenario(resolve_scenario_path("short"))
-ROBOT = SHORT.robot_names[1]  # a255
-FIELD = "robots[1].controller"
-
-GOOD = """
-import numpy as np
-
-class Zero:
-    def __init__(self, scenario, robot, options):
-        self.n = len(scenario.robot(robot).gains.K_R)
-    def step(self, t_s, q_rad):
-        return np.zeros(self.n)
-"""
+from coop.scenario import with_overrides
 
 
 def choose(tmp_path, source: str, cls: str = "Zero"):
