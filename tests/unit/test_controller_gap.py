@@ -56,3 +56,12 @@ def test_the_difference_variant_divides_by_the_gap_and_filters_at_the_scenarios_
     c.torque(k * T, q_d[k], periods)
     expected = alpha * v + (1.0 - alpha) * (q_d[k] - q_d[K0]) / (T * periods)
     np.testing.assert_allclose(c.last.qdot_hat, expected, rtol=0, atol=1e-12)
+
+
+def test_the_difference_variant_without_a_cut_off_is_unfiltered():
+    from agents.velocity import make_velocity_source
+
+    source = make_velocity_source("difference", np.zeros(3), 25.0, 12.0, T)
+    assert source.alpha == 0.0
+    e = source.estimate(np.array([1e-3, 0.0, -2e-3]), periods=2)
+    np.testing.assert_array_equal(e.qdot_hat, np.array([1e-3, 0.0, -2e-3]) / (2 * T))
