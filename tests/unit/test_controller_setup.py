@@ -39,6 +39,12 @@ def test_dynamics_share_puts_f_td_at_the_contact_point_and_the_others_at_the_cen
     np.testing.assert_array_equal(c.f_td_lever, radius_m * c.face.normal)
     assert radius_m > 0 and np.linalg.norm(c.face.normal) == 1.0
     assert ControllerObserver(SHORT, ROBOT).f_td_lever is None  # short: tangential "zero"
+    # f_td on the timeline's grid, one row a step from t = 0 to the end, base frame
+    T, n_steps = heavy.control_period_s, heavy.n_steps
+    assert c.f_td_table.shape == (n_steps + 1, 3)
+    for k in (0, n_steps // 2, n_steps):
+        f_td_base_N = c.desired.R_base_world @ c.tangential(k * T)  # the profile, rotated
+        np.testing.assert_allclose(c.f_td_table[k], f_td_base_N, rtol=1e-12, atol=1e-15)
 
 
 def test_a_grid_time_reads_the_table_itself():
