@@ -138,6 +138,38 @@ def test_a_model_the_batch_refuses_is_tabulated_time_by_time(monkeypatch):
             np.testing.assert_array_equal(a, b)
 
 
+def test_the_time_by_time_table_checks_its_joint_positions_against_the_limits(monkeypatch):
+    """The fallback's joint-limit check reads the rows' q_d (not their rates) and names the
+    first time: the limit of the joint that moves most, on the side it moves to, is set halfway
+    along its motion (on short's lift, a465's joint 2: -0.049 -> 0.052 rad)."""
+    import agents.desired as desired_mod
+    from agents.batch_kinematics import NotASerialRevoluteChain
+    from agents.desired import JOINT_LIMIT_MARGIN_RAD, JointLimitError
+
+    c = ControllerObserver(SHORT, SHORT.robot_names[0])
+    tl, desired, rows = c.timeline, c.desired, _mid_motion_rows()
+    t = (np.arange(tl.n_steps + 1) * tl.T)[rows]
+    q_d = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])[0]
+    j = int(np.argmax(np.abs(q_d[-1] - q_d[0])))
+    q, half = q_d[:, j], 0.5 * (q_d[0, j] + q_d[-1, j])
+    rising = q[-1] > q[0]
+    side = "q_upper" if rising else "q_lower"
+    limit = getattr(desired.robot, side).copy()
+    limit[j] = half + (JOINT_LIMIT_MARGIN_RAD if rising else -JOINT_LIMIT_MARGIN_RAD)
+    first = int(np.argmax(q > half if rising else q < half))
+    assert 0 < first < len(t) - 1 and abs(q[-1] - q[0]) > 1e-3  # a row inside the span
+
+    def refuse(robot):
+        raise NotASerialRevoluteChain("a stand-in for a model with a prismatic joint")
+
+    monkeypatch.setattr(desired_mod, "BatchKinematics", refuse)
+    monkeypatch.setattr(desired.robot, side, limit)
+    with pytest.raises(JointLimitError) as info:
+        desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
+    assert (info.value.joint, info.value.t_s) == (j, float(t[first]))
+    assert info.value.q_rad == pytest.approx(q[first], abs=1e-9)
+
+
 class _JitteryBatch:
     """Stands in for a BatchKinematics whose Newton steps never meet IK_TOLERANCE_M: it reports
     every fingertip position 1e-9 m off, the sign flipping at each call."""
