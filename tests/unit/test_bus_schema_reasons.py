@@ -1,7 +1,7 @@
 """Each rejection of a bus payload says what was wrong: its kind (what the counters of
 metrics.json see) AND its whole sentence (what a user reads in the log: the wire name, the
 field's Python name, what was found and what is expected), for DigestMsg, DiagMsg's named
-values, TruthMsg, TorqueMsg's horizon and the str and map readers of codec. Also the limits
+values, TruthMsg, TorqueMsg (its entries and its horizon) and the str and map readers of codec. Also the limits
 themselves: a payload exactly at each one is accepted.
 
 The mutation run of 2026-12-24 found these sentences unread: tests/unit/test_bus_schema_messages.py
@@ -129,6 +129,14 @@ REJECTED = [
     (TruthMsg, truth(obj_p=None), {}, "missing_field", "field 'obj_p' (object_pos) is missing"),
     (TruthMsg, truth(obj_p=le(1, 2, 3, 4)), {}, "shape", "'obj_p' (object_pos) has 4 entries, expected 3"),
     (TruthMsg, truth(obj_q=le(1, 2, 3)), {}, "shape", "'obj_q' (object_quat) has 3 entries, expected 4"),
+    # TorqueMsg's own entries (bus_schema/messages.py, TorqueMsg.decode)
+    (TorqueMsg, torque(v=2), {}, "schema_version", "schema version 'v' is 2, this build speaks 1"),
+    (TorqueMsg, torque(k=-1), {}, "bad_seq", "'k' (seq) is -1, expected an int >= 0"),
+    (TorqueMsg, torque(tau=None), {}, "missing_field", "field 'tau' (tau) is missing"),
+    (TorqueMsg, torque(), {"n": 3}, "shape", "'tau' (tau) has 2 entries, expected 3"),
+    (TorqueMsg, torque(c=1), {}, "bad_type", "'c' (compute_s) is int, expected a float"),
+    (TorqueMsg, torque(qh=le(1, 2, 3)), {}, "shape", "'qh' (qdot_hat) has 3 entries, expected 2"),
+    (TorqueMsg, torque(qd=le(1, 2, 3)), {}, "shape", "'qd' (q_d) has 3 entries, expected 2"),
     # TorqueMsg's horizon (bus_schema/messages.py, _read_ahead)
     (
         TorqueMsg,
@@ -245,6 +253,10 @@ def test_from_named_makes_a_zero_dimensional_array_one_value():
         (
             lambda: RobotTruth(np.ones(1), np.ones(1), np.ones(1), np.ones(3), np.ones(4)),
             "RobotTruth.tip_pos must have shape (3,), got (4,)",
+        ),
+        (
+            lambda: RobotTruth(np.ones(2), np.ones(1), np.ones(2), np.ones(3), np.ones(3)),
+            "RobotTruth arrays differ in length: {'q': 2, 'qdot': 1, 'tau': 2}",
         ),
     ],
 )
