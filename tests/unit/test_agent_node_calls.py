@@ -1,7 +1,9 @@
 """How the agent node calls a user's controller (agents.node): every keyword a class asks for
 reaches it (periods beside a sensor, the oracle's true velocity, a reading from the state
 message itself), nothing it does not ask for is passed, a torque of another type arrives as
-float64, and prepare() hands over the step's time.
+float64, and prepare() hands over the step's time; ``periods`` goes by position only to a
+third parameter of that name (the cheapest call, the paper's), by keyword otherwise, and a
+callable whose signature cannot be read is given (t_s, q_rad) alone.
 
 The controllers are small classes written into files of the test's own folder (real Python
 files loaded as a user's would be); the state messages are built by the test (no bus).
@@ -14,7 +16,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from agents.node import AgentNode
+from agents.node import AgentNode, _takes, _third_is_periods
 from bus_schema import StateMsg
 from coop.scenario import load_scenario, with_overrides
 from coop.scenarios import resolve_scenario_path
@@ -106,3 +108,44 @@ def test_prepare_hands_the_controller_the_steps_time(tmp_path):
     node.prepare(2000)
     assert node.controller.prepared == [5 * SHORT.control_period_s, 2000 * SHORT.control_period_s]
     node_of(tmp_path, SENSED).prepare(5)  # a class without prepare(): nothing to call
+
+
+KEYWORD_PERIODS = """
+class User:
+    def __init__(self, scenario, robot, options):
+        self.periods = []
+    def step(self, t_s, q_rad, *, periods=1):
+        self.periods.append(periods)
+        return np.zeros(3)
+"""
+
+
+def test_a_keyword_only_periods_is_passed_by_keyword(tmp_path):
+    node = node_of(tmp_path, KEYWORD_PERIODS)
+    for seq in (0, 1, 4):
+        node.on_state(StateMsg(seq, seq * 1e-3, Q))
+    assert node.controller.periods == [1, 1, 3]
+
+
+def test_periods_go_by_position_only_to_a_third_parameter_named_periods():
+    """The cheapest call, step(t, q, periods), is the one the paper's step gets; any other
+    signature gets its keywords by name (agents.node._step_with)."""
+
+    def positional(t_s, q_rad, periods): ...
+    def defaulted(t_s, q_rad, periods=1, wrist_force_N=None): ...
+    def keyword_only(t_s, q_rad, *, periods=1): ...
+    def other_name(t_s, q_rad, k): ...
+    def two(t_s, q_rad): ...
+
+    assert _third_is_periods(positional) and _third_is_periods(defaulted)
+    assert not any(map(_third_is_periods, (keyword_only, other_name, two)))
+    paper = AgentNode(SHORT, "a255")
+    assert _third_is_periods(paper.controller.step) and paper._periods_third
+
+
+def test_a_callable_without_a_signature_takes_nothing_more():
+    """A C callable (here the builtin max, whose signature inspect cannot read) gets neither
+    periods by position nor the true velocity: only (t_s, q_rad) is certain."""
+    assert not _third_is_periods(max)
+    assert not _takes(max, "qdot_true_rad_s")
+    assert _takes(lambda t_s, q_rad, qdot_true_rad_s=None: 0, "qdot_true_rad_s")
