@@ -1,6 +1,7 @@
 """The start-up check's refusals read whole (agents.controller_loader): each sentence, its field
-and value, and the checks of ``recorded()`` and ``feedforward()`` after the first step, one
-contract at a time. tests/unit/test_controller_loader.py checks which choices are refused;
+and value (a constructor's failure and the paper's refusal of options too), and the checks
+of ``recorded()`` and ``feedforward()`` after the first step, one contract at a time; and a
+built-in's keywords (the paper's ``velocity``) reach its constructor. tests/unit/test_controller_loader.py checks which choices are refused;
 this file reads what the user is told.
 
 The controllers are small classes written into files of the test's own folder (real Python
@@ -184,3 +185,35 @@ def test_a_missing_sensor_names_its_field_and_both_fixes():
         "does not have; set robots[1].force_sensor = true (--set 'robots[1].force_sensor=true'), or "
         "choose a controller that needs no sensor"
     )
+
+
+def test_a_constructor_that_raises_is_told_to_fix_the_class_or_its_options(tmp_path):
+    source = GOOD.replace("self.n = ", "self.kp = options['kp']\n        self.n = ")
+    scenario, spec = choose(tmp_path, source)
+    line = textwrap.dedent(source).splitlines().index("        self.kp = options['kp']") + 1
+    assert refused(scenario, spec) == (
+        f"Zero(scenario, robot, options) raised KeyError: 'kp' (line {line} of mine.py); "
+        "fix the class or robots[1].controller_options"
+    )
+
+
+def test_a_built_ins_keywords_reach_its_constructor(tmp_path):
+    class Keyed:  # stands in for the paper's controller, which takes velocity= (agents.node)
+        def __init__(self, scenario, robot, options, velocity=None):
+            self.velocity = velocity
+
+    built = controller_loader.construct(Keyed, SHORT, ROBOT, FIELD, "paper", velocity="oracle")
+    assert built.velocity == "oracle"
+
+
+def test_the_papers_controller_names_the_options_it_refuses_and_where_its_settings_are():
+    scenario = with_overrides(SHORT, **{"robots[1].controller_options": {"kp": 3.0, "kd": 1.0}})
+    with pytest.raises(ConfigError) as info:
+        controller_loader.check(scenario, ROBOT, built_in_too=True)
+    assert (info.value.field, info.value.value) == (FIELD, "paper")
+    said = (
+        "PaperController(scenario, robot, options) raised ValueError: the paper's controller takes no "
+        "options (got kp, kd): its gains are robots[i].gains, its velocity source the scenario's "
+        "velocity (line "
+    )
+    assert said in info.value.fix, info.value.fix
