@@ -1,8 +1,9 @@
 """The start-up check's refusals read whole (agents.controller_loader): each sentence, its field
 and value (a constructor's failure and the paper's refusal of options too), and the checks
 of ``recorded()`` and ``feedforward()`` after the first step, one contract at a time; and a
-built-in's keywords (the paper's ``velocity``) reach its constructor. tests/unit/test_controller_loader.py checks which choices are refused;
-this file reads what the user is told.
+built-in's keywords (the paper's ``velocity``) reach its constructor.
+tests/unit/test_controller_loader.py checks which choices are refused; this file reads what the
+user is told.
 
 The controllers are small classes written into files of the test's own folder (real Python
 files loaded as a user's would be; no simulation, no bus).
