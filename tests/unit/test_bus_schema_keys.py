@@ -161,13 +161,15 @@ def test_check_name_rejects(kind, value):
 @pytest.mark.parametrize("value", ["alive", "truth", "end", "digest"])
 def test_reserved_robot_names(value):
     check_name("run", value)  # fine as a run id: it is not the third chunk
-    with pytest.raises(BadNameError, match="reserved"):
+    with pytest.raises(BadNameError, match="reserved") as info:
         check_name("robot", value)
+    assert (info.value.field, info.value.value) == ("robot", value)
 
 
 def test_check_name_unknown_kind_is_a_programming_error():
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError) as info:
         check_name("robots", "left")
+    assert str(info.value) == "kind must be 'run' or 'robot', got 'robots'"
 
 
 def test_key_functions_check_names():

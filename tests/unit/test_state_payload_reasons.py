@@ -43,6 +43,7 @@ REJECTED = [
     (msgpack.packb([1]), {}, "not_a_map", "payload is a msgpack list, not a map"),
     (state(v=None), {}, "schema_version", "schema version 'v' is None, this build speaks 1"),
     # StateMsg's entries
+    (state(k=None), {}, "missing_field", "field 'k' (seq) is missing"),
     (state(k=True), {}, "bad_seq", "'k' (seq) is True, expected an int >= 0"),
     (state(t=None), {}, "missing_field", "field 't' (sim_time_s) is missing"),
     (state(t=1), {}, "bad_type", "'t' (sim_time_s) is int, expected a float"),
