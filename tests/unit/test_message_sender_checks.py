@@ -1,8 +1,9 @@
-"""What a message's constructor checks of its sender (``__post_init__`` of TorqueMsg and DiagMsg):
-each wrong field is a ValueError whose sentence names the class, the field and what it must be;
-each limit is inclusive (a horizon of 1 and of MAX_AHEAD_SAMPLES rows, strides 1 and
-MAX_AHEAD_STRIDE, 16 named values of up to 64 entries); and what it accepts becomes float64
-arrays (the horizon, the named values), whatever the sender gave.
+"""What a message's constructor checks of its sender (``__post_init__`` of StateMsg, TorqueMsg
+and DiagMsg, with the normalisers of bus_schema.base): each wrong field is a ValueError whose
+sentence names the class, the field and what it must be; each limit is inclusive (a horizon of 1
+and of MAX_AHEAD_SAMPLES rows, strides 1 and MAX_AHEAD_STRIDE, 16 named values of up to 64
+entries); and what it accepts becomes a plain int, a float or float64 arrays (the joint arrays,
+the horizon, the named values), whatever the sender gave.
 
 tests/unit/test_bus_schema_messages.py checks that these are refused at all; the mutation run of
 2026-12-24 (at 373fd74) showed the limits and the sentences unread there (docs/mutation.md).
@@ -13,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bus_schema import DiagMsg, TorqueMsg
+from bus_schema import DiagMsg, StateMsg, TorqueMsg
 from bus_schema.messages import MAX_AHEAD_SAMPLES, MAX_AHEAD_STRIDE
 from bus_schema.monitoring import MAX_NAMED, MAX_NAMED_LEN
 
@@ -33,6 +34,10 @@ def diag(named: dict) -> DiagMsg:
 @pytest.mark.parametrize(
     ("build", "message"),
     [
+        (lambda: StateMsg(-1, 0.0, TAU), "StateMsg.seq must be an int >= 0, got -1"),
+        (lambda: StateMsg(True, 0.0, TAU), "StateMsg.seq must be an int >= 0, got True"),
+        (lambda: StateMsg(0, 0.0, np.ones((2, 2))), "StateMsg.q must have shape 1-D, got (2, 2)"),
+        (lambda: StateMsg(0, 0.0, TAU, np.ones(2)), "StateMsg.wrist_force_N must have shape (3,), got (2,)"),
         (lambda: torque(qdot_hat=np.ones(3)), "TorqueMsg.qdot_hat must have shape (2,), got (3,)"),
         (lambda: torque(q_d=np.ones(1)), "TorqueMsg.q_d must have shape (2,), got (1,)"),
         (lambda: torque(ahead=np.ones(2), ahead_stride=1), AHEAD),  # one row, but not 2-D
@@ -68,6 +73,9 @@ def test_named_values_at_their_limits_are_accepted():
 
 
 def test_ints_become_float64_arrays():
+    state = StateMsg(2, 0, [1, 2], [0, 0, 1])
+    assert (type(state.seq), type(state.sim_time_s)) == (int, float)
+    assert state.q.dtype == np.float64 and state.wrist_force_N.dtype == np.float64
     msg = torque(ahead=np.array([[1, 2]]), ahead_stride=1)
     assert msg.ahead.dtype == np.float64 and msg.ahead.tolist() == [[1.0, 2.0]]
     named = diag({"a": 3, "b": [1, 2]}).named
