@@ -1,8 +1,8 @@
 """Each rejection of a bus payload says what was wrong: its kind (what the counters of
 metrics.json see) AND its whole sentence (what a user reads in the log: the wire name, the
 field's Python name, what was found and what is expected), for DigestMsg, DiagMsg's named
-values, TruthMsg, TorqueMsg (its entries and its horizon) and the str and map readers of codec. Also the limits
-themselves: a payload exactly at each one is accepted.
+values, TruthMsg, TorqueMsg (its entries and its horizon) and the str and map readers of
+codec. Also the limits themselves: a payload exactly at each one is accepted.
 
 The mutation run of 2026-12-24 found these sentences unread: tests/unit/test_bus_schema_messages.py
 checks the kinds only, so a field named None or a reason dropped went unseen

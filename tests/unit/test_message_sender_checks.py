@@ -47,7 +47,10 @@ def diag(named: dict) -> DiagMsg:
         (lambda: torque(ahead=np.ones((1, 2)), ahead_stride=0), STRIDE),
         (lambda: torque(ahead=np.ones((1, 2)), ahead_stride=MAX_AHEAD_STRIDE + 1), STRIDE),
         (lambda: torque(ahead=np.ones((1, 2)), ahead_stride=2.0), STRIDE),
-        (lambda: diag({f"n{i}": 1.0 for i in range(MAX_NAMED + 1)}), "DiagMsg.named has 17 names, more than 16"),
+        (
+            lambda: diag({f"n{i}": 1.0 for i in range(MAX_NAMED + 1)}),
+            "DiagMsg.named has 17 names, more than 16",
+        ),
         (lambda: diag({"q_hat": 1.0}), "DiagMsg.named: 'q_hat' is not 1-32 of [A-Za-z0-9_], nor the paper's"),
         (lambda: diag({"a": np.ones((2, 2))}), "DiagMsg.named['a']: (2, 2), not 1 to 64 values"),
         (lambda: diag({"a": np.ones(MAX_NAMED_LEN + 1)}), "DiagMsg.named['a']: (65,), not 1 to 64 values"),
