@@ -129,6 +129,16 @@ def test_wire_map_is_documented():
         assert "Wire map" in cls.__doc__
 
 
+def test_a_trusted_build_takes_one_value_per_field_exactly():
+    """Message._trusted skips __post_init__ for what decode checked; a decoder that hands it
+    too few or too many values fails there, instead of making a message with a field unset."""
+    assert StateMsg._trusted(1, 0.5, f64(1), None) == StateMsg(1, 0.5, f64(1))
+    with pytest.raises(ValueError):
+        StateMsg._trusted(1, 0.5, f64(1))
+    with pytest.raises(ValueError):
+        StateMsg._trusted(1, 0.5, f64(1), None, None)
+
+
 def test_message_types_match_key_kinds():
     run = "r"
     assert MESSAGE_TYPES[keys.parse(run, keys.state(run, "a"))[0]] is StateMsg
