@@ -96,17 +96,24 @@ def test_unaligned_axes_equal_pinocchio():
     [
         ("revolute, prismatic, revolute", None, "joint 2 of '' is not revolute about its origin"),
         ("revolute, unbounded, revolute", None, "joint 2 of '' is not a 1-dof joint in a chain"),
+        ("revolute, scaled, revolute", None, "joint 2 of '' is not revolute about its origin"),
         ("revolute, revolute, revolute", 2, "the tip of '' is not on its last joint"),
     ],
 )
 def test_a_model_that_is_not_a_serial_revolute_chain_is_refused(joints, tip_on, why):
     """What JointDesired.tabulate falls back on (Pinocchio, one configuration at a time). The
-    unbounded (continuous) joint has nq = 2 for nv = 1."""
+    unbounded (continuous) joint has nq = 2 for nv = 1; the scaled joint's axis has norm 2."""
     import pinocchio as pin
 
     from agents.batch_kinematics import NotASerialRevoluteChain
 
-    kinds = {"revolute": pin.JointModelRZ, "prismatic": pin.JointModelPZ, "unbounded": pin.JointModelRUBZ}
+    kinds = {
+        "revolute": pin.JointModelRZ,
+        "prismatic": pin.JointModelPZ,
+        "unbounded": pin.JointModelRUBZ,
+        # a revolute joint whose axis is not a unit vector: its motion is 2 rad/s per rad/s
+        "scaled": lambda: pin.JointModelRevoluteUnaligned(np.array([0.0, 0.0, 2.0])),
+    }
     robot, _ = _chain([kinds[j]() for j in joints.split(", ")], tip_on)
     with pytest.raises(NotASerialRevoluteChain) as err:
         BatchKinematics(robot)

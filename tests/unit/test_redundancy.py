@@ -166,3 +166,13 @@ def test_the_bundled_panda_paths_keep_off_the_limits_and_the_algorithmic_singula
             for q in q_d[::100]
         )
         assert smallest > 0.25
+
+
+def test_a_task_rate_is_extended_by_zeros_for_one_row_or_many():
+    panda = RobotModel("panda")  # 7 joints: r = 4 extra rows
+    posture = PostureConstraint(panda, np.zeros(panda.n))
+    v = np.array([0.1, -0.2, 0.3])
+    np.testing.assert_array_equal(posture.task_rhs(v), [0.1, -0.2, 0.3, 0, 0, 0, 0])
+    rows = posture.task_rhs(np.stack([v, 2 * v]))
+    assert rows.shape == (2, 7)
+    np.testing.assert_array_equal(rows[1], [0.2, -0.4, 0.6, 0, 0, 0, 0])
