@@ -196,15 +196,18 @@ def test_rows_the_batch_newton_leaves_open_are_finished_by_solve_ik(monkeypatch)
     tl, desired, rows = c.timeline, c.desired, _mid_motion_rows()
     t = (np.arange(tl.n_steps + 1) * tl.T)[rows]
     want = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
-    real_batch, real_solve_ik, calls = desired_mod.BatchKinematics, desired_mod.solve_ik, [0]
+    real_batch, real_solve_ik, calls, postures = desired_mod.BatchKinematics, desired_mod.solve_ik, [0], set()
 
     def counting_solve_ik(robot, target, q_start, posture=None):
         calls[0] += 1
+        postures.add(id(posture))
         return real_solve_ik(robot, target, q_start, posture)
 
     monkeypatch.setattr(desired_mod, "BatchKinematics", lambda robot: _JitteryBatch(real_batch(robot)))
     monkeypatch.setattr(desired_mod, "solve_ik", counting_solve_ik)
     got = desired.tabulate(t, tl.x_d[rows], tl.xdot_d[rows], tl.xddot_d[rows])
     assert calls[0] >= len(t)  # every row, the seeds' own solves aside
+    # with the table's own posture (for an arm of n > 3 joints it fixes the redundant ones)
+    assert postures == {id(desired.posture)}
     for name, g, w in zip(("q_d", "qdot_d", "qddot_d"), got, want, strict=True):
         np.testing.assert_allclose(g, w, rtol=0, atol=TOL[name], err_msg=name)
