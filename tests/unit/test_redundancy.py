@@ -126,6 +126,14 @@ def test_solve_ik_from_a_far_seed_lands_on_the_constraint_set(panda):
     np.testing.assert_allclose(c.A @ (q - Q_S), 0.0, atol=1e-12)
 
 
+def test_solve_ik_without_a_posture_holds_the_seeds_own(panda):
+    """The default posture is q_start's: the null-space part of the seed is kept."""
+    target = panda.tip_position(Q_S) + np.array([0.02, -0.01, 0.03])
+    q, _ = solve_ik(panda, target, Q_S)
+    np.testing.assert_allclose(panda.tip_position(q), target, atol=1e-12)
+    np.testing.assert_allclose(PostureConstraint(panda, Q_S).A @ (q - Q_S), 0.0, atol=1e-12)
+
+
 def test_a_path_into_a_joint_limit_is_refused_with_the_joint_and_time(panda):
     """A fingertip pulled back towards the base at 0.5 m/s leans the shoulder (joint 2)
     back to its limit -1.7628 rad: measured, within the 0.05 rad margin at t = 0.875 s."""
