@@ -473,3 +473,12 @@ def test_reject_counter_uses_given_logger(caplog):
     counter.add(BusSchemaError(KEY, "bad_seq", "x"))
     counter.add(BusSchemaError(KEY, "bad_seq", "y"))
     assert [r.name for r in caplog.records] == ["agent.left"]
+
+
+def test_a_rejection_of_an_unknown_kind_is_a_programming_error_naming_the_kinds():
+    """A typo in a kind would make a new metrics column: BusSchemaError refuses it loudly."""
+    from bus_schema import BusSchemaError
+
+    with pytest.raises(ValueError) as info:
+        BusSchemaError("coop/r1/a465/state", "too_big", "whatever")
+    assert str(info.value) == f"unknown rejection kind 'too_big', expected one of {REJECT_KINDS}"

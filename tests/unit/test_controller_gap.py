@@ -65,3 +65,18 @@ def test_the_difference_variant_without_a_cut_off_is_unfiltered():
     assert source.alpha == 0.0
     e = source.estimate(np.array([1e-3, 0.0, -2e-3]), periods=2)
     np.testing.assert_array_equal(e.qdot_hat, np.array([1e-3, 0.0, -2e-3]) / (2 * T))
+
+
+def test_the_steps_output_carries_its_own_velocity_force_path_and_period():
+    """StepOutput after a gap of 3 periods: qdot_o is (8), qdot_hat - Lambda z; lambda_d and
+    x_d_world are the timeline's at that step; dt is the gap, 3 T."""
+    c = ControllerObserver(SHORT, ROBOT)
+    q_d = c.time_parts.q_d
+    c.torque(K0 * T, q_d[K0])
+    k = K0 + 3
+    c.torque(k * T, q_d[k] + 1e-4, 3)
+    out, tl = c.last, c.timeline
+    np.testing.assert_array_equal(out.qdot_o, out.qdot_hat - c.Lambda * out.z)
+    np.testing.assert_array_equal(out.lambda_d, tl.lambda_d[k : k + 1])
+    np.testing.assert_array_equal(out.x_d_world, c.time_parts.x_d_world[k])
+    assert out.dt == 3 * T

@@ -114,7 +114,8 @@ def test_unreachable_target_raises():
     robot = RobotModel("a465")
     with pytest.raises(InverseKinematicsError) as err:
         solve_ik(robot, np.array([3.0, 0.0, 0.5]), np.array([0.0, 0.4, 1.4]))
-    assert err.value.residual_m > 1.0
+    # |target - p(q)| of the last iterate: 2.20 m, less than the target's own 3.04 m from the base
+    assert 1.0 < err.value.residual_m < np.linalg.norm([3.0, 0.0, 0.5]) - 0.5
     np.testing.assert_array_equal(err.value.target, [3.0, 0.0, 0.5])
     # One sentence naming the target (to 0.1 mm) and the residual, and what to check.
     text = str(err.value)

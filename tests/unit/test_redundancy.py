@@ -184,3 +184,9 @@ def test_a_task_rate_is_extended_by_zeros_for_one_row_or_many():
     rows = posture.task_rhs(np.stack([v, 2 * v]))
     assert rows.shape == (2, 7)
     np.testing.assert_array_equal(rows[1], [0.2, -0.4, 0.6, 0, 0, 0, 0])
+
+
+def test_an_arm_of_fewer_than_three_joints_is_one_sentence():
+    with pytest.raises(PostureError) as info:
+        PostureConstraint(RobotModel("a465"), np.zeros(2))
+    assert str(info.value) == "an arm of 2 joints cannot place its fingertip in 3-D: use n >= 3"
