@@ -280,8 +280,9 @@ class TruthMsg(Message):
         if robots is not None:
             if missing := set(robots) - rob.keys():
                 raise BusSchemaError(key, "missing_field", f"robots {sorted(missing)} are missing")
+            # sorted by repr: strict_map_key lets bytes keys through beside str ones
             if extra := rob.keys() - set(robots):
-                raise BusSchemaError(key, "shape", f"unexpected robots {sorted(map(repr, extra))}")
+                raise BusSchemaError(key, "shape", f"unexpected robots {', '.join(sorted(map(repr, extra)))}")
         truths = {}
         for name, entry in rob.items():
             try:

@@ -131,7 +131,15 @@ REJECTED = [
     (TruthMsg, truth(k=-1), {}, "bad_seq", "'k' (seq) is -1, expected an int >= 0"),
     (TruthMsg, truth(t=1), {}, "bad_type", "'t' (sim_time_s) is int, expected a float"),
     (TruthMsg, truth(), {"robots": {"a", "b"}}, "missing_field", "robots ['b'] are missing"),
-    (TruthMsg, truth(), {"robots": set()}, "shape", """unexpected robots ["'a'"]"""),
+    (TruthMsg, truth(), {"robots": set()}, "shape", "unexpected robots 'a'"),
+    # msgpack's strict_map_key lets a bin key through: str and bytes never meet in a sort
+    (
+        TruthMsg,
+        truth(rob={"a": {}, b"x": {}, "c": {}}),
+        {"robots": {"a"}},
+        "shape",
+        "unexpected robots 'c', b'x'",
+    ),
     (TruthMsg, truth(rob={"bad name": {}}), {}, "bad_type", "robot name 'bad name' is invalid"),
     (TruthMsg, truth(rob={"a": [1]}), {}, "bad_type", "robots['a'] is list, expected a map"),
     (TruthMsg, truth(obj_p=None), {}, "missing_field", "field 'obj_p' (object_pos) is missing"),
