@@ -19,6 +19,7 @@ from pathlib import Path
 import pytest
 
 from bus_schema import StateMsg, TruthMsg, keys
+from coop.runtime.netfault import DELAY_ENV
 from coop.runtime.session import local_endpoint, make_config, open_session
 
 REPO = Path(__file__).resolve().parents[1]
@@ -34,6 +35,13 @@ NORMAL_SCHEDULING = ("--rt-priority", "0")
 #: host a normal process waited seconds for the cores (BENCHMARKS.md, "2026-12-24: lockstep at
 #: normal scheduling"), which is the host's latency, not the plant's.
 SCHED_FIFO_20 = ("--rt-priority", "20")
+#: The environment of a real-time closed loop whose outcome a test bounds (the object held, how
+#: far it moves): ENV without the stress harness's bus latency (COOP_NET_DELAY_MS). At T = 4 ms
+#: and the default gains, 1-3 ms on every put lost the box with no fault at all (the short
+#: scenario, 2 of 2 runs, at t = 3.5 and 4.2 s; 2026-12-24, 7a939b1): a loop delay beyond what
+#: the paper's K_R tolerates (STUDIES.md, "delay"). That tolerance is test_netfault's subject,
+#: with its own --net-* flags; lockstep tests keep the latency, which changes no number there.
+REALTIME_LOOP_ENV = {k: v for k, v in ENV.items() if k != DELAY_ENV}
 
 
 #: A guard against a hang, not a bound on speed: the waits below last as long as the process

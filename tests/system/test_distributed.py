@@ -20,7 +20,7 @@ import pytest
 
 from agents.process import agent_keys
 from bus_schema import keys
-from coop.results import rundir
+from coop.results import outcome, rundir
 from coop.runtime.session import free_port, local_endpoint
 from tests.processes import ROBOTS, ROLE_WAIT, coop, finish, role_args, session_while, wait_for_steps
 
@@ -234,9 +234,12 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
         ),
         120,
     )
-    assert code == 0, log
+    # 3: completed, the object lost (outcome.OBJECT_LOST), which this test does not bound: under
+    # the stress harness's 1-3 ms a put the box was lost with every reply late (2026-12-24).
+    assert code in (0, outcome.OBJECT_LOST), log
     m = rundir.read_metrics(out)
-    assert m["mode"] == "realtime"
+    assert m["mode"] == "realtime" and m["run_complete"] is True
+    assert (code == outcome.OBJECT_LOST) == (m["object_lost_s"] is not None), (code, m["object_lost_s"])
     miss = m["deadline_miss"]
     print(f"\nreal time at 4 ms: deadline misses {miss}, latency {m['latency_us']}")
     assert m["steps"] == 1500 and miss["deadline_s"] == pytest.approx(0.002)  # default: T / 2

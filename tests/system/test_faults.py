@@ -21,7 +21,9 @@ from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 from plant.zenoh_exchange import SILENCE_S
 from tests.processes import (
+    ENV,
     NORMAL_SCHEDULING,
+    REALTIME_LOOP_ENV,
     ROBOTS,
     ROLE_WAIT,
     SCHED_FIFO_20,
@@ -75,13 +77,14 @@ def _start(tmp_path, *plant_extra, mode="lockstep", dashboard=False, roles=(), b
         m += ["--control-period", str(REALTIME_PERIOD_S)]
     # With a dashboard, the plant waits for it, so a dashboard slow to start is there before the fault.
     wait = ["--await-dashboard", ROLE_WAIT] if dashboard else []
-    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *wait, *plant_extra))
+    env = REALTIME_LOOP_ENV if mode == "realtime" else ENV  # the object's bounds need the bus's own latency
+    plant = coop(*role_args(run, port, "plant", "--out", str(tmp_path), *m, *wait, *plant_extra), env=env)
     _STEP_WATCHERS[run] = _STEP_WATCHERS["stack"].enter_context(watching_steps(port, run, plant))
     if before_agents is not None:
         before_agents(port, run, plant)
-    agents = {r: coop(*role_args(run, port, "agent", "--robot", r, *m)) for r in ROBOTS}
+    agents = {r: coop(*role_args(run, port, "agent", "--robot", r, *m), env=env) for r in ROBOTS}
     dash_out = str(tmp_path / "dashboard")
-    dash = coop(*role_args(run, port, "dashboard", "--out", dash_out)) if dashboard else None
+    dash = coop(*role_args(run, port, "dashboard", "--out", dash_out), env=env) if dashboard else None
     return run, port, plant, agents, dash
 
 

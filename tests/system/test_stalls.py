@@ -12,6 +12,9 @@ the 6 s), and reads the figures of the run's metrics.json:
   (agents/observer.py), and the errors are the unstalled run's;
 - in both, metrics.json's "cpu_us_per_step" has a positive entry for every role.
 
+The runs get the bus's own latency (tests.processes.REALTIME_LOOP_ENV): the stress harness's
+1-3 ms a put loses the box in real time with no stall at all.
+
 Real time on shared cores is not deterministic: the bounds are about 1.25 times the worst of
 the runs measured here (their figures are beside each bound), and speed is never asserted.
 """
@@ -22,7 +25,7 @@ import json
 import subprocess
 import sys
 
-from tests.processes import ENV, HANG_GUARD_S, REPO, ROBOTS
+from tests.processes import HANG_GUARD_S, REALTIME_LOOP_ENV, REPO, ROBOTS
 
 STALL = [sys.executable, str(REPO / "benchmarks" / "bench_stall.py"), "--scenario", "short"]
 STALL += ["--stop-ms", "100", "--every-s", "1.5", "--first-s", "1.0"]
@@ -30,7 +33,11 @@ STALL += ["--stop-ms", "100", "--every-s", "1.5", "--first-s", "1.0"]
 
 def stalled_run(role: str, *extra: str) -> dict:
     p = subprocess.run(
-        [*STALL, "--role", role, "--", *extra], env=ENV, capture_output=True, text=True, timeout=HANG_GUARD_S
+        [*STALL, "--role", role, "--", *extra],
+        env=REALTIME_LOOP_ENV,
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
     )
     assert p.returncode == 0, p.stderr[-3000:]
     return json.loads(p.stdout.strip().splitlines()[-1])
