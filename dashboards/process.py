@@ -57,6 +57,9 @@ from dashboards.viewer import RRD_NAME, open_file, open_viewer
 if TYPE_CHECKING:
     from coop.scenario import Scenario
 
+#: The start of the line said when --linger begins: a browser still loading can fetch until it ends.
+LINGER_LINE = "the web viewer stays up"
+
 #: The dashboard's nice value: it yields the cores to the plant and the agents when they
 #: want them. At 0 its Rerun flushes (about 12 ms of CPU every 0.1 s, BENCHMARKS.md) took a
 #: core from the lockstep loop; niced, it runs in the loop's idle time. Real time needs no
@@ -307,7 +310,8 @@ def main(options: DashboardOptions) -> int:
     if recording is None or dash is None:
         return status
     if recording.url and status == 0 and options.linger > 0:
-        try:
+        try:  # a Ctrl-C ends the linger, not the run: the recording is already written
+            print(f"coop dashboard: {LINGER_LINE} {options.linger:g} s more (Ctrl-C ends it)", flush=True)
             time.sleep(options.linger)
         except KeyboardInterrupt:
             pass

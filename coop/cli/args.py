@@ -205,7 +205,7 @@ def add_dashboard_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         default=0.0,
         metavar="S",
-        help="--viewer web: keep serving S s after the end of the run (default 0)",
+        help="--viewer web: keep serving S s after the end of the run; Ctrl-C ends it early (default 0)",
     )
 
 

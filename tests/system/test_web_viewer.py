@@ -16,7 +16,9 @@ from __future__ import annotations
 import base64
 import io
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -28,15 +30,21 @@ import numpy as np
 import pytest
 
 from coop.runtime.session import free_port
+from dashboards.process import LINGER_LINE
 from dashboards.series import MEASURED_COLOR
-from tests.processes import ENV
+from tests.processes import ENV, children_of, cmdline
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMEDRIVER = shutil.which("chromedriver")
 WINDOW = (1600, 1000)
-#: The viewer keeps serving this long after the run [s]; the test stops at the first
-#: screenshot that shows every series.
-LINGER_S = 15
+#: The viewer keeps serving this long after the run [s]: a hang guard. The test stops at the
+#: first screenshot that shows every series, then ends the linger (SIGINT to the dashboard,
+#: once it says it lingers). A fixed 15 s ended before the viewer, slow to start in software
+#: rendering, had fetched the recording, under two CPU hogs and under 1-3 ms of bus latency
+#: (benchmarks/stress, 2026-12-24, 1cc0f0f and 7a939b1: 0 and 88 pixels of a series).
+LINGER_S = 300
+#: How long the screenshots go on for [s]: a hang guard too.
+SHOTS_S = 300
 #: Where the last screenshot is kept for a person to look at (inside pytest's tmp dir).
 SHOT = "web_viewer.png"
 
@@ -117,6 +125,17 @@ def _series_pixels(rgb: np.ndarray, robot: int = 0) -> int:
     return int((np.abs(right - np.array(MEASURED_COLOR[robot])).max(axis=-1) < 40).sum())
 
 
+def end_linger(run: subprocess.Popen, lines: list[str]) -> None:
+    """Once the dashboard says it lingers (the recording written), SIGINT it: it takes that as
+    the end of --linger and exits 0, and so does the run. Before that line, a SIGINT would
+    interrupt the run; a run that ended without the line (a failure) is left to its status."""
+    while run.poll() is None and not any(LINGER_LINE in ln for ln in list(lines)):
+        time.sleep(0.1)
+    for pid in children_of(run.pid):
+        if cmdline(pid)[3:4] == ["dashboard"]:
+            os.kill(pid, signal.SIGINT)
+
+
 @pytest.mark.parametrize("scenario, robots", [("short", 2), ("three_short", 3)])
 def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario, robots):
     # The browser first: its start takes seconds on a loaded host, and the short run (about
@@ -156,7 +175,7 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario,
     try:
         assert url and url.startswith("http://127.0.0.1:"), "".join(lines)[-3000:]
         driver.open(url)
-        end = time.monotonic() + 90
+        end = time.monotonic() + SHOTS_S
         while time.monotonic() < end:  # while the run goes on, and once after it ended
             done = run.poll() is not None
             png = driver.screenshot()
@@ -168,8 +187,9 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario,
             time.sleep(2.0)
     finally:
         driver.close()
+        end_linger(run, lines)
         try:
-            run.wait(LINGER_S + 60)  # the run and the viewer's linger
+            run.wait(60)
         except subprocess.TimeoutExpired:
             run.terminate()
         run.wait(30)
