@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import threading
 import time
@@ -193,7 +194,14 @@ def test_realtime_at_1khz_with_loss_delay_and_jitter_keeps_the_object(tmp_path):
     """Issue 10's fault target, shortened: the short scenario in real time at the paper's
     T = 1 ms with the paper's gains, torque due 0.9 ms into the step, 1 % loss and 2 +- 1 ms
     delay on the torques: the run completes and the object is held. (The 90 s paper run of
-    the same settings is in BENCHMARKS.md.)"""
+    the same settings is in BENCHMARKS.md.)
+
+    Its premise is two cores: on one (the stress harness's one-core, ``taskset -c 0``) the 6 s
+    run took 7.37 s of wall time and lost the box, 2 of 2 attempts (2026-12-24, 1cc0f0f), where
+    the same 1 kHz without the faults (test_stalls) and these faults at 4 ms held: the plant,
+    two agents and their delay lines on one core cannot hold 1 ms with 2 +- 1 ms more."""
+    if len(os.sched_getaffinity(0)) < 2:
+        pytest.skip("1 kHz real time with 2 +- 1 ms delay needs two cores; this process may use one")
     out, p, m = realtime_until_held(tmp_path, "short", 120, timing=("--deadline", "0.0009"))
     assert m["mode"] == "realtime" and m["steps"] == 6000 and m["control_period_s"] == 0.001
     assert m["latency_us"]["p50"] > 2000  # the 2 ms delay was applied to the torques
