@@ -182,6 +182,11 @@ class AgentProcess(RunMember):
                 self._on_state(sample)
         finally:
             timer.cancel()
+            # A timer that fired may still be in its wake-up put() when the loop has woken: if
+            # the interpreter then ends first, it kills that thread inside Zenoh's Rust frames,
+            # and the process aborts ("FATAL: exception not rethrown", status -6: 1 in 5 with
+            # three CPU hogs on one core, 2026-12-24).
+            timer.join()
         return self.status
 
     def _on_state(self, sample) -> None:
