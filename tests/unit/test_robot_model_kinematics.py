@@ -87,3 +87,14 @@ def test_tip_velocity_product_is_jacobian_rate_times_v(robot):
         got = robot.tip_velocity_product(q, v)
         np.testing.assert_allclose(got, Jdot @ v, rtol=0, atol=3e-13)
         assert np.abs(got).max() > 1e-3
+
+
+@pytest.mark.parametrize("scale", [2.0, 0.5])
+def test_mass_scale_scales_every_mass_and_inertia(scale):
+    """A model error of ``mass_scale`` k: every body's mass and rotational inertia times k,
+    up to rounding (1e-12 relative); 2.0 included, since a test of only 1.2 would not tell
+    ``!= 1.0`` from ``!= 2.0``. (Not H(q) itself: the rotors' armature is not a body's.)"""
+    base, scaled = RobotModel("a465"), RobotModel("a465", mass_scale=scale)
+    for a, b in zip(base.model.inertias, scaled.model.inertias, strict=True):
+        assert b.mass == pytest.approx(scale * a.mass, rel=1e-12)
+        np.testing.assert_allclose(b.inertia, scale * a.inertia, rtol=1e-12)
