@@ -36,6 +36,8 @@ class ExchangeFault(CoopError):
         step: control step k at which it was detected.
         detected_unix_s: wall time (time.time()) at which the plant learned of it [s]:
             for "agent_gone", when the liveliness DELETE reached the plant.
+        waited_s: for a lockstep "timeout", how long the plant had waited for the missing
+            reply, from the publication of its step's state to the detection [s]; else None.
     """
 
     def __init__(
@@ -46,7 +48,8 @@ class ExchangeFault(CoopError):
         kind: str = "timeout",
         step: int = 0,
         detected_unix_s: float | None = None,
+        waited_s: float | None = None,
     ):
         super().__init__(message)
-        self.role, self.kind, self.step = role, kind, step
+        self.role, self.kind, self.step, self.waited_s = role, kind, step, waited_s
         self.detected_unix_s = time.time() if detected_unix_s is None else detected_unix_s

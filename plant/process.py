@@ -194,6 +194,7 @@ def main(options: PlantOptions, initial_poses: Callable[[Scenario], Mapping[str,
                     str(error),
                     step=error.step,
                     detected_unix_s=error.detected_unix_s,
+                    waited_s=error.waited_s,
                 )
             )
             reason, status = "fault", 1

@@ -239,6 +239,7 @@ class ZenohExchange:
                         role=f"agent/{min(want)}",
                         kind="timeout",
                         step=k,
+                        waited_s=now - self.sent_at[k],
                     )
                 if self.realtime:
                     self.clock.poll(now, until)

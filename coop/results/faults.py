@@ -6,7 +6,9 @@
      "detected_unix_s": 1767225600.123, "detail": "the agent of a465 went away at step 2345"}
 
 ``kind`` is one of :data:`FAULT_KINDS`; ``time_s`` is the simulation time [s] of the step at
-which the plant detected it, ``detected_unix_s`` the wall time (time.time()) [s].
+which the plant detected it, ``detected_unix_s`` the wall time (time.time()) [s]. A lockstep
+"timeout" also has ``waited_s``: how long the plant waited for the missing reply, from the
+publication of the step's state to the detection [s] (at least ``--timeout``).
 
 Rejections: the plant counts its own in ``metrics.json["bus_rejects"]``; each agent counts
 the payloads it rejected (its state key and the end key), and the plant asks for them over
@@ -29,6 +31,7 @@ def fault_record(
     detail: str,
     step: int | None = None,
     detected_unix_s: float | None = None,
+    waited_s: float | None = None,
 ) -> dict:
     """One entry of metrics.json's "faults" (see the module docstring)."""
     if kind not in FAULT_KINDS:
@@ -38,6 +41,8 @@ def fault_record(
         out["step"] = int(step)
     if detected_unix_s is not None:
         out["detected_unix_s"] = float(detected_unix_s)
+    if waited_s is not None:
+        out["waited_s"] = float(waited_s)
     return out
 
 

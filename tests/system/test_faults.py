@@ -288,9 +288,14 @@ def test_frozen_agent_in_lockstep_is_a_timeout_fault(tmp_path):
     (fault,) = m["faults"]
     assert fault["role"] == "agent/a465" and fault["kind"] == "timeout", fault
     delay_s = fault["detected_unix_s"] - frozen_at
-    print(f"\nSIGSTOP -> timeout fault after {delay_s * 1e3:.0f} ms (timeout 500 ms)")
-    # The timeout, plus at most one watchdog period and the step in flight when it froze.
-    assert 0.5 <= delay_s < 0.5 + 0.05 + 0.25, delay_s
+    print(f"\nSIGSTOP -> timeout fault after {delay_s * 1e3:.0f} ms, waited {fault['waited_s'] * 1e3:.0f} ms")
+    # The plant waited the timeout, plus at most one watchdog period and its own wake-up.
+    # Timed from the state's publication by the plant, not from the test's SIGSTOP: beside
+    # another SCHED_FIFO run the state of the step in flight went out 4.4 ms before this
+    # test's clock read (detected 495.6 ms after it; benchmarks/stress, 2026-12-24, 0e158c7).
+    assert 0.5 <= fault["waited_s"] < 0.5 + 0.05 + 0.25, fault
+    # And from the SIGSTOP at most that: the state it waited on went out around the SIGSTOP.
+    assert delay_s < 0.5 + 0.05 + 0.25, delay_s
     assert m["end_reason"] == "fault" and m["safe_stop"]["hold_s"] == pytest.approx(1.0)
 
 

@@ -38,6 +38,7 @@ import psutil
 import pytest
 
 from dashboards.series import MEASURED_COLOR
+from tests.processes import HANG_GUARD_S
 
 REPO = Path(__file__).resolve().parents[2]
 XVFB = shutil.which("Xvfb")
@@ -120,6 +121,20 @@ def _window(display: str) -> str:
     return out.stdout if out.returncode == 0 else ""
 
 
+def _patient(call, *args, viewer: list[psutil.Process]):
+    """``call(*args)``, asked again while the viewer lives when it times out: rerun gives each
+    viewer-control call 15 s, and the software-rendered viewer at normal priority beside
+    another run's SCHED_FIFO roles painted a screenshot in more (benchmarks/stress, beside-run,
+    2026-12-24, 0e158c7). HANG_GUARD_S bounds the whole."""
+    deadline = time.monotonic() + HANG_GUARD_S
+    while True:
+        try:
+            return call(*args)
+        except TimeoutError:
+            if time.monotonic() > deadline or not any(p.is_running() for p in viewer):
+                raise
+
+
 def _rgb(png: bytes) -> np.ndarray:
     import matplotlib.image as mpimg
 
@@ -168,7 +183,8 @@ def test_spawned_native_viewer_shows_the_run_under_xvfb(tmp_path, display):
             time.sleep(0.1)
         assert url and url.startswith("rerun+http://127.0.0.1:"), "".join(lines)[-3000:]
         port = int(url.rsplit(":", 1)[1].split("/", 1)[0])
-        assert _viewer_processes(port), f"no viewer process listens on port {port}"
+        viewer = _viewer_processes(port)
+        assert viewer, f"no viewer process listens on port {port}"
         window = ""  # created unmapped, then mapped
         while "Map State: IsViewable" not in window and time.monotonic() < deadline:
             window = _window(display)
@@ -181,7 +197,7 @@ def test_spawned_native_viewer_shows_the_run_under_xvfb(tmp_path, display):
         assert "the native viewer did not start" not in log, log[-3000:]
 
         client = ViewerClient.connect(url)
-        state = client.get_state()
+        state = _patient(client.get_state, viewer=viewer)
         recording = next(r for r in state.recordings if r.store_id == state.active_recording)
         sim = next(t for t in recording.timelines if t.name == "sim_time")
         assert sim.end >= 5.9e9, f"the viewer holds sim_time up to {sim.end} ns only, not the 6 s run"
@@ -192,7 +208,7 @@ def test_spawned_native_viewer_shows_the_run_under_xvfb(tmp_path, display):
                 assert views[name].visible and views[name].view_class == "TimeSeries", name
         assert views["scene"].view_class == "3D"
 
-        png = client.take_screenshot()
+        png = _patient(client.take_screenshot, viewer=viewer)
         (tmp_path / SHOT).write_bytes(png)
         rgb = _rgb(png)
         assert rgb.shape[0] >= SCREEN[1] // 2 and rgb.shape[1] >= SCREEN[0] // 2, rgb.shape
@@ -202,7 +218,7 @@ def test_spawned_native_viewer_shows_the_run_under_xvfb(tmp_path, display):
                 f"{r}'s series are missing from the window; {tmp_path / SHOT}"
             )
             for view in forces[r]:  # each force panel on its own: non-blank, in the robot's colour
-                panel_png = client.take_screenshot(view.view_id)
+                panel_png = _patient(client.take_screenshot, view.view_id, viewer=viewer)
                 (tmp_path / f"{view.name.split(' [')[0].replace(' ', '_')}.png").write_bytes(panel_png)
                 panel = _rgb(panel_png)
                 assert panel.std() > 10, f"panel {view.name!r} is blank"

@@ -17,7 +17,7 @@ def test_the_defaults_are_a_lockstep_timeout_at_step_0_of_no_role_detected_now()
     fault = ExchangeFault("no reply")
     after = time.time()
     assert isinstance(fault, CoopError) and str(fault) == "no reply"
-    assert (fault.role, fault.kind, fault.step) == ("", "timeout", 0)
+    assert (fault.role, fault.kind, fault.step, fault.waited_s) == ("", "timeout", 0, None)
     assert before <= fault.detected_unix_s <= after
 
 
@@ -29,3 +29,13 @@ def test_a_given_detection_time_is_kept():
         12,
         1.5e9,
     )
+
+
+def test_a_timeout_carries_how_long_the_plant_waited_into_its_record():
+    from coop.results.faults import fault_record
+
+    fault = ExchangeFault("no tau", role="agent/a465", step=7, waited_s=0.503)
+    assert fault.waited_s == 0.503
+    record = fault_record(fault.role, fault.kind, 0.007, str(fault), step=7, waited_s=fault.waited_s)
+    assert record["waited_s"] == 0.503 and type(record["waited_s"]) is float
+    assert "waited_s" not in fault_record("agent/a465", "agent_gone", 0.007, "gone", step=7)

@@ -158,3 +158,56 @@ def test_options_are_read_as_floats_and_every_wrong_one_is_named():
     with pytest.raises(ValueError) as info:
         read_options({"feedforward": "full"}, DEFAULTS)
     assert str(info.value) == "option feedforward = 'full': use one of model, gravity"
+
+
+class _FourJointArm:
+    """Stands in for a 4-joint arm's model (no bundled arm has 4 joints: 3 and 7): the Panda's
+    first four joints, the other three held at ``q_rest``; its Jacobians are the Panda's first
+    four columns, its inverse dynamics the Panda's first four torques."""
+
+    def __init__(self, panda, q_rest):
+        self.panda, self.q_rest = panda, np.asarray(q_rest, dtype=float)
+
+    def _seven(self, q4):
+        return np.concatenate((q4, self.q_rest))
+
+    def tip_jacobians(self, q4):
+        p, J, J_w = self.panda.tip_jacobians(self._seven(q4))
+        return p, J[:, :4], J_w[:, :4]
+
+    def inverse_dynamics(self, q4, v4, a4):
+        at_rest = np.zeros(3)  # the three held joints
+        return self.panda.inverse_dynamics(self._seven(q4), np.r_[v4, at_rest], np.r_[a4, at_rest])[:4]
+
+
+class _FourJointTable:
+    """Stands in for the 4-joint arm's DesiredTable: the Panda's rows cut to four joints."""
+
+    def __init__(self, table):
+        self.table, self.normal = table, table.normal
+
+    def __call__(self, t):
+        row = self.table(t)
+        return row._replace(q_d=row.q_d[:4], qdot_d=row.qdot_d[:4], qddot_d=row.qddot_d[:4])
+
+
+def test_an_arm_of_four_joints_holds_its_posture_in_the_null_space():
+    """n = 4 > 3: one redundant joint, and the posture term acts in J's null space (rank 1).
+    The first step (v = 0, at rest) against the closed form: the posture's share measured
+    0.079 N m, the closed form agrees to 0.0 N m (measured; tolerance 1e-13)."""
+    c = make()
+    q_rest = c.table.q_d[K_CIRCLE][4:]
+    c.n, c._zero = 4, np.zeros(4)
+    c.model, c.table = _FourJointArm(c.model, q_rest), _FourJointTable(c.table)
+    row = c.table(K_CIRCLE * T)
+    q = row.q_d + np.array([2e-2, -1.5e-2, 1e-2, 2.5e-2])
+    tau = c.torque(K_CIRCLE * T, q, 1, 0.0)
+    p, J, J_w = c.model.tip_jacobians(q)
+    F = OPTS["stiffness_N_m"] * (row.x_d - p) + OPTS["damping_N_s_m"] * row.xdot_d
+    J_c = contact_point_jacobian(J, J_w, c.ctx.fingertip_radius_m * c.ctx.push_direction_base)
+    null = np.eye(4) - np.linalg.pinv(J) @ J
+    K_q, D_q = OPTS["posture_stiffness_Nm_rad"], OPTS["posture_damping_Nms_rad"]
+    posture = null @ (K_q * (row.q_d - q) + D_q * row.qdot_d)
+    want = c.model.inverse_dynamics(q, row.qdot_d, row.qddot_d) + J.T @ F + J_c.T @ row.f_d + posture
+    assert np.abs(posture).max() > 0.06
+    np.testing.assert_allclose(tau, want, rtol=0, atol=1e-13)

@@ -71,6 +71,18 @@ def test_a_singular_posture_is_refused_with_the_field_to_change():
         PostureConstraint(_SingularArm(), np.zeros(7))
 
 
+def test_the_singular_posture_sentence_gives_the_posture_to_4_digits_and_the_smallest_value():
+    """The whole sentence: q_s rounded to 4 digits (0.123456 -> 0.1235), and J's smallest
+    singular value (0 here; the other two are 9.80 and 1.43 m/rad)."""
+    q_s = np.array([0.123456, -0.5, 0.25, -2.0, 0.0, 1.5, 0.654321])
+    with pytest.raises(PostureError) as err:
+        PostureConstraint(_SingularArm(), q_s)
+    assert str(err.value) == (
+        "the posture ik_seed_rad = [0.1235, -0.5, 0.25, -2.0, 0.0, 1.5, 0.6543] is singular "
+        "(J's smallest singular value 0 m/rad): move it off the singularity"
+    )
+
+
 def test_q_d_meets_the_fingertip_path_and_the_constraints(panda):
     """p(q_d) = x_d to the IK's 1e-12 m and A (q_d - q_s) = 0 to 1e-12 rad, over a circle."""
     d = _desired(panda)
