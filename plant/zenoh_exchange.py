@@ -74,6 +74,9 @@ FIRST_REPLY_S = 2.0
 #: Lockstep: how often the watchdog looks for a reply overdue by ``timeout_s`` [s]; the
 #: timeout is thus kept to within this.
 WATCHDOG_S = 0.05
+#: Lockstep: how long close() waits for the watchdog's last wake-up put to return [s] (a guard:
+#: a session-local put, microseconds).
+WATCHDOG_JOIN_S = 5.0
 #: Attachment of the session-local samples that wake the plant's blocked ``recv()``.
 WAKE = b"coop-wake"
 
@@ -147,8 +150,11 @@ class ZenohExchange:
         pause = plant_slip == "pause"
         self.clock = PeriodClock(self.T, self.deadline_s, time.perf_counter, time.sleep, pause)  # real time
         self._closed = threading.Event()
+        self._watchdog_thread: threading.Thread | None = None
         if mode == "lockstep":
-            threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True).start()
+            watchdog = threading.Thread(target=self._watchdog, name="exchange-watchdog", daemon=True)
+            watchdog.start()
+            self._watchdog_thread = watchdog
         # Step bookkeeping [s on time.perf_counter's clock].
         self.sent_at: dict[int, float] = {}
         self.latency_s: dict[str, list[float]] = {r: [] for r in self.names}
@@ -174,8 +180,12 @@ class ZenohExchange:
                 self._wake_all()
 
     def close(self) -> None:
-        """Stop the watchdog (the session's close ends the subscriptions)."""
+        """Stop the watchdog and wait for it (the session's close ends the subscriptions): a
+        daemon thread still inside a put() at the interpreter's end is killed in Zenoh's Rust
+        frames, an abort (the agent's start-up timer did so: BENCHMARKS.md, 2026-12-24)."""
         self._closed.set()
+        if self._watchdog_thread is not None:
+            self._watchdog_thread.join(WATCHDOG_JOIN_S)
 
     # --- one step ---
     def __call__(self, states: dict, truths: dict, during=None) -> dict:
