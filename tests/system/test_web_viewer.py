@@ -32,7 +32,7 @@ import pytest
 from coop.runtime.session import free_port
 from dashboards.process import LINGER_LINE
 from dashboards.series import MEASURED_COLOR
-from tests.processes import ENV, children_of, cmdline
+from tests.processes import ENV, HANG_GUARD_S, children_of, cmdline
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMEDRIVER = shutil.which("chromedriver")
@@ -128,8 +128,12 @@ def _series_pixels(rgb: np.ndarray, robot: int = 0) -> int:
 def end_linger(run: subprocess.Popen, lines: list[str]) -> None:
     """Once the dashboard says it lingers (the recording written), SIGINT it: it takes that as
     the end of --linger and exits 0, and so does the run. Before that line, a SIGINT would
-    interrupt the run; a run that ended without the line (a failure) is left to its status."""
+    interrupt the run; a run that ended without the line (a failure) is left to its status,
+    and so is one still without it after HANG_GUARD_S (a hang: the run's own wait fails it)."""
+    deadline = time.monotonic() + HANG_GUARD_S
     while run.poll() is None and not any(LINGER_LINE in ln for ln in list(lines)):
+        if time.monotonic() > deadline:
+            return
         time.sleep(0.1)
     for pid in children_of(run.pid):
         if cmdline(pid)[3:4] == ["dashboard"]:
