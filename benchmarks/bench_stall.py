@@ -80,10 +80,10 @@ def wait_for_first_truth(plant_pid: int) -> None:
 
 
 #: SCHED_FIFO priority of the thread that stops and resumes the role: above the 20 that `coop run`
-#: gives its roles, so that another real-time run beside it cannot lengthen a stall (at normal
-#: priority, beside a paper run at SCHED_FIFO 20, the 100 ms stalls lasted 185 ms on average,
-#: 2026-12-24).
-STALL_RT_PRIORITY = 30
+#: gives its roles and the 40 the tests give theirs (tests.processes.REALTIME_TEST_PRIORITY), so
+#: that another real-time run beside it cannot lengthen a stall (at normal priority, beside a
+#: paper run at SCHED_FIFO 20, the 100 ms stalls lasted 185 ms on average, 2026-12-24).
+STALL_RT_PRIORITY = 50
 
 
 def stall(pid: int, stop_s: float, every_s: float, first_s: float, done: threading.Event, log: list):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -35,6 +36,18 @@ NORMAL_SCHEDULING = ("--rt-priority", "0")
 #: host a normal process waited seconds for the cores (BENCHMARKS.md, "2026-12-24: lockstep at
 #: normal scheduling"), which is the host's latency, not the plant's.
 SCHED_FIFO_20 = ("--rt-priority", "20")
+#: SCHED_FIFO priority of a real-time run whose deadlines a test bounds: above the 20 that
+#: every run's roles get by default, as a person gives the run that matters on a shared
+#: host. At 20, beside another run at 20 (the stress harness's beside-run: a lockstep paper
+#: run, 155 % of the 2 cores), the stalled-agent test's *other* agent sent no torque for
+#: 1937 ms and the plant braked (2026-12-24, 0e158c7): equal priorities share the cores, and
+#: both runs wanted more than two.
+REALTIME_TEST_PRIORITY = 40
+#: Role flags for :data:`REALTIME_TEST_PRIORITY`.
+ABOVE_OTHER_RUNS = ("--rt-priority", str(REALTIME_TEST_PRIORITY))
+#: SCHED_FIFO priority of a test's thread that stops and resumes a role (:func:`freeze`):
+#: above the roles it stops, so that the stop lasts what the test asked for.
+FREEZER_PRIORITY = REALTIME_TEST_PRIORITY + 10
 #: The environment of a real-time closed loop whose outcome a test bounds (the object held, how
 #: far it moves): ENV without the stress harness's bus latency (COOP_NET_DELAY_MS). At T = 4 ms
 #: and the default gains, 1-3 ms on every put lost the box with no fault at all (the short
@@ -84,6 +97,28 @@ def truth_differing_in_process(run_dir: Path, out: Path) -> list[str]:
     a, b = rundir.read_truth(out), rundir.read_truth(run_dir)
     assert a.keys() == b.keys()
     return [k for k in a if not np.array_equal(a[k], b[k])]
+
+
+def freeze(p: subprocess.Popen, seconds: float) -> float:
+    """SIGSTOP ``p``, SIGCONT it ``seconds`` later, from a thread at SCHED_FIFO
+    :data:`FREEZER_PRIORITY` (normal scheduling where that is refused); the stop's length as
+    measured [s]. A normal test thread's sleep, beside another run's SCHED_FIFO roles, can
+    last far longer than asked."""
+    lasted: list[float] = []
+
+    def stop_and_resume() -> None:
+        with contextlib.suppress(AttributeError, PermissionError, OSError):  # then as scheduled
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(FREEZER_PRIORITY))  # this thread
+        p.send_signal(signal.SIGSTOP)
+        start = time.monotonic()
+        time.sleep(seconds)
+        p.send_signal(signal.SIGCONT)
+        lasted.append(time.monotonic() - start)
+
+    thread = threading.Thread(target=stop_and_resume, name="freeze")
+    thread.start()
+    thread.join()
+    return lasted[0]
 
 
 def coop(*argv: str, env: dict | None = None, **kw) -> subprocess.Popen:

@@ -21,6 +21,7 @@ from coop.results import rundir
 from coop.runtime.session import free_port, local_endpoint, make_config, open_session
 from plant.zenoh_exchange import SILENCE_S
 from tests.processes import (
+    ABOVE_OTHER_RUNS,
     ENV,
     NORMAL_SCHEDULING,
     REALTIME_LOOP_ENV,
@@ -32,6 +33,7 @@ from tests.processes import (
     coop,
     finish,
     flag_values,
+    freeze,
     role_args,
     session_while,
     wait_for_truth,
@@ -93,7 +95,8 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     # Lockstep under normal scheduling: the test, a normal process, kills at t = 2.5 s only
     # if it runs when that state comes; under the roles' SCHED_FIFO, at load 40, the kill
     # landed at t = 3.75-4.04 s, past the lift the bound below was measured in (2026-12-24).
-    roles = NORMAL_SCHEDULING if mode == "lockstep" else ()
+    # Real time above another run's roles (tests.processes.ABOVE_OTHER_RUNS).
+    roles = NORMAL_SCHEDULING if mode == "lockstep" else ABOVE_OTHER_RUNS
     run, port, plant, agents, _ = _start(tmp_path, mode=mode, roles=roles)
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
     wait_for_step(run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
@@ -336,12 +339,12 @@ def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tm
     feedforward (agents/feedforward.py: the applied torque moves on through the hold), no
     fault; once resumed, the agent finds the states of the pause queued and skips to the
     newest one; the run completes."""
-    run, port, plant, agents, _ = _start(tmp_path, mode="realtime")
+    run, port, plant, agents, _ = _start(tmp_path, mode="realtime", roles=ABOVE_OTHER_RUNS)
     wait_for_step(run, round(2.5 / REALTIME_PERIOD_S))
-    agents["a465"].send_signal(signal.SIGSTOP)
-    time.sleep(0.1)
-    agents["a465"].send_signal(signal.SIGCONT)
+    stopped_s = freeze(agents["a465"], 0.1)
     code, log = finish(plant, 60)
+    # The premise: a stop well under SILENCE_S (250 ms), whatever else runs on the host.
+    assert stopped_s < 0.15, stopped_s
     results = {r: finish(a, 10) for r, a in agents.items()}
     assert code == 0, log
     assert [c for c, _ in results.values()] == [0, 0], results

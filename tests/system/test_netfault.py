@@ -13,7 +13,7 @@ import pytest
 from coop.errors import ConfigError
 from coop.results import rundir
 from coop.runtime.netfault import NetFaults
-from tests.processes import cli
+from tests.processes import ABOVE_OTHER_RUNS, cli
 
 
 class FakePublisher:
@@ -148,6 +148,7 @@ def realtime_until_held(
             str(out),
             "--mode",
             "realtime",
+            *ABOVE_OTHER_RUNS,  # above another run's roles, at 20 by default
             *timing,
             *extra,
             "--net-loss",

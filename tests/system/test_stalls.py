@@ -13,7 +13,8 @@ the 6 s), and reads the figures of the run's metrics.json:
 - in both, metrics.json's "cpu_us_per_step" has a positive entry for every role.
 
 The runs get the bus's own latency (tests.processes.REALTIME_LOOP_ENV): the stress harness's
-1-3 ms a put loses the box in real time with no stall at all.
+1-3 ms a put loses the box in real time with no stall at all. Their roles run at SCHED_FIFO
+40 (tests.processes.ABOVE_OTHER_RUNS), above another run's 20.
 
 Real time on shared cores is not deterministic: the bounds are about 1.25 times the worst of
 the runs measured here (their figures are beside each bound), and speed is never asserted.
@@ -25,7 +26,7 @@ import json
 import subprocess
 import sys
 
-from tests.processes import HANG_GUARD_S, REALTIME_LOOP_ENV, REPO, ROBOTS
+from tests.processes import ABOVE_OTHER_RUNS, HANG_GUARD_S, REALTIME_LOOP_ENV, REPO, ROBOTS
 
 STALL = [sys.executable, str(REPO / "benchmarks" / "bench_stall.py"), "--scenario", "short"]
 STALL += ["--stop-ms", "100", "--every-s", "1.5", "--first-s", "1.0"]
@@ -33,7 +34,7 @@ STALL += ["--stop-ms", "100", "--every-s", "1.5", "--first-s", "1.0"]
 
 def stalled_run(role: str, *extra: str) -> dict:
     p = subprocess.run(
-        [*STALL, "--role", role, "--", *extra],
+        [*STALL, "--role", role, "--", *ABOVE_OTHER_RUNS, *extra],
         env=REALTIME_LOOP_ENV,
         capture_output=True,
         text=True,
@@ -45,7 +46,7 @@ def stalled_run(role: str, *extra: str) -> dict:
 
 def check_stalls(m: dict) -> None:
     """The premise of the bounds: 3 or more stalls of about 100 ms (bench_stall.py resumes the
-    role from a SCHED_FIFO 30 thread, above another run's roles). Measured max 100.1 ms idle,
+    role from a SCHED_FIFO thread above the roles). Measured max 100.1 ms idle,
     107.9-117.0 ms beside a paper run; stalls of 185 ms (the thread at normal priority beside
     that run) gave 0.206 mm, over the tracking bound."""
     print(f"\n{m['stalls']} stalls, mean {m['stall_ms_mean']:.1f} ms, max {m['stall_ms_max']:.1f} ms")
