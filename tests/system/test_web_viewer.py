@@ -96,7 +96,9 @@ class WebDriver:
         req = urllib.request.Request(
             self.base + path, data=data, method=method, headers={"Content-Type": "application/json"}
         )
-        with urllib.request.urlopen(req, timeout=120) as reply:
+        # A hang guard: beside another run's SCHED_FIFO roles, software-rendered chromium took
+        # more than the 120 s once allowed to answer (benchmarks/stress, 2026-12-24, 0e158c7).
+        with urllib.request.urlopen(req, timeout=HANG_GUARD_S) as reply:
             return json.loads(reply.read())["value"]
 
     def open(self, url: str) -> None:
@@ -170,7 +172,7 @@ def test_web_viewer_loads_the_recording_in_headless_chromium(tmp_path, scenario,
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(iter(run.stdout.readline, "")), daemon=True)
     reader.start()
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + HANG_GUARD_S  # a hang guard: the wait lasts while the run does
     url = None
     while url is None and time.monotonic() < deadline and run.poll() is None:
         url = next((ln.split(" at ", 1)[1].strip() for ln in list(lines) if "web viewer at" in ln), None)
