@@ -102,8 +102,8 @@ def main() -> None:
 
 def window(args) -> None:
     """CPU per thread kind between T0 and T1 [s] after the plant's first truth, per ms."""
-    sys.path.insert(0, str(Path(__file__).parent))
-    from bench_stall import role_pid, wait_for_first_truth
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+    from benchmarks.roles import role_pid, wait_for_first_truth
 
     t0, t1 = args.window
     with tempfile.TemporaryDirectory() as out:

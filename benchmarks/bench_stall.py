@@ -14,11 +14,7 @@ slips, real-time factor) as one JSON line, for a table or a test to read.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import os
-import re
-import signal
 import subprocess
 import sys
 import tempfile
@@ -26,80 +22,21 @@ import threading
 import time
 from pathlib import Path
 
-from bus_schema import keys
-from coop.runtime.session import make_config, open_session
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
 
-
-def _alive(pid: int) -> bool:
-    return Path(f"/proc/{pid}").exists()
-
-
-def role_pid(role: str, parent: int) -> int:
-    """The pid of the launcher's child that runs ``role`` ("plant", or an agent's robot name),
-    looked for as long as the launcher ``parent`` lives (a fixed 60 s was overrun on a host
-    beside another run, 2026-12-24)."""
-    pattern = re.compile(r"coop\.cli plant " if role == "plant" else rf"coop\.cli agent .*--robot {role}\b")
-    while _alive(parent):
-        for pid in filter(str.isdigit, os.listdir("/proc")):
-            try:
-                stat = Path(f"/proc/{pid}/stat").read_text()
-                ppid = int(stat[stat.rindex(")") + 2 :].split()[1])
-                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-            except (OSError, ValueError):
-                continue
-            if ppid == parent and pattern.search(cmd):
-                return int(pid)
-        time.sleep(0.05)
-    raise SystemExit(f"bench_stall: the launcher ended before it started a {role} process")
-
-
-def wait_for_first_truth(plant_pid: int) -> None:
-    """Block until the plant of ``plant_pid`` publishes its first truth: its loop is running
-    (its --run and --listen are read off its command line); tried for as long as it lives."""
-    from coop.errors import CoopError
-
-    argv = Path(f"/proc/{plant_pid}/cmdline").read_bytes().decode().split("\0")
-    run, endpoint = argv[argv.index("--run") + 1], argv[argv.index("--listen") + 1]
-    seen = threading.Event()
-    with contextlib.ExitStack() as scope:
-        while True:
-            try:
-                # open_session is a context manager: the connection is tried on entering it.
-                session = scope.enter_context(
-                    open_session(make_config(None, connect=[endpoint], connect_timeout_s=1.0))
-                )
-                break
-            except CoopError:
-                if not _alive(plant_pid):
-                    raise SystemExit("bench_stall: the plant ended before it listened") from None
-        sub = session.declare_subscriber(keys.truth(run), lambda sample: seen.set())
-        while not seen.wait(0.1):
-            if not _alive(plant_pid):
-                raise SystemExit("bench_stall: the plant ended before its first truth")
-        del sub
-
-
-#: SCHED_FIFO priority of the thread that stops and resumes the role: above the 20 that `coop run`
-#: gives its roles and the 40 the tests give theirs (tests.processes.REALTIME_TEST_PRIORITY), so
-#: that another real-time run beside it cannot lengthen a stall (at normal priority, beside a
-#: paper run at SCHED_FIFO 20, the 100 ms stalls lasted 185 ms on average, 2026-12-24).
-STALL_RT_PRIORITY = 50
+from benchmarks import freezer, roles  # noqa: E402
 
 
 def stall(pid: int, stop_s: float, every_s: float, first_s: float, done: threading.Event, log: list):
-    """Stop ``pid`` for ``stop_s`` every ``every_s`` [s], the first time ``first_s`` from now."""
-    with contextlib.suppress(AttributeError, PermissionError, OSError):  # then as scheduled
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(STALL_RT_PRIORITY))  # this thread
+    """Stop ``pid`` for ``stop_s`` every ``every_s`` [s], the first time ``first_s`` from now,
+    from this thread at SCHED_FIFO :data:`benchmarks.freezer.FREEZER_PRIORITY`."""
+    freezer.raise_this_thread()
     next_at = time.monotonic() + first_s
     while not done.wait(max(0.0, next_at - time.monotonic())):
         try:
-            os.kill(pid, signal.SIGSTOP)
-            start = time.monotonic()
-            time.sleep(stop_s)
-            os.kill(pid, signal.SIGCONT)
+            log.append(freezer.stop_for(pid, stop_s))
         except ProcessLookupError:
             return
-        log.append(time.monotonic() - start)
         next_at += every_s
 
 
@@ -137,8 +74,11 @@ def main() -> None:
         cmd += ["--deadline", "0.0009", "--viewer", "none", "--no-progress", "--out", str(out), *args.extra]
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         done, log = threading.Event(), []
-        pid = role_pid(args.role, proc.pid)
-        wait_for_first_truth(role_pid("plant", proc.pid))
+        try:
+            pid = roles.role_pid(args.role, proc.pid)
+            roles.wait_for_first_truth(roles.role_pid("plant", proc.pid))
+        except roles.RunEnded as exc:
+            raise SystemExit(f"bench_stall: {exc}: {proc.communicate()[1][-2000:]}") from None
         worker = threading.Thread(
             target=stall, args=(pid, args.stop_ms / 1e3, args.every_s, args.first_s, done, log), daemon=True
         )

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import pytest
 
+from benchmarks import freezer
 from bus_schema import StateMsg, TruthMsg, keys
 from coop.runtime.netfault import DELAY_ENV
 from coop.runtime.session import local_endpoint, make_config, open_session
@@ -45,9 +45,9 @@ SCHED_FIFO_20 = ("--rt-priority", "20")
 REALTIME_TEST_PRIORITY = 40
 #: Role flags for :data:`REALTIME_TEST_PRIORITY`.
 ABOVE_OTHER_RUNS = ("--rt-priority", str(REALTIME_TEST_PRIORITY))
-#: SCHED_FIFO priority of a test's thread that stops and resumes a role (:func:`freeze`):
-#: above the roles it stops, so that the stop lasts what the test asked for.
-FREEZER_PRIORITY = REALTIME_TEST_PRIORITY + 10
+#: SCHED_FIFO priority of the thread that stops and resumes a role (:func:`freeze`, and
+#: bench_stall.py): above the roles it stops, so that the stop lasts what the test asked for.
+FREEZER_PRIORITY = freezer.FREEZER_PRIORITY
 #: The environment of a real-time closed loop whose outcome a test bounds (the object held, how
 #: far it moves): ENV without the stress harness's bus latency (COOP_NET_DELAY_MS). At T = 4 ms
 #: and the default gains, 1-3 ms on every put lost the box with no fault at all (the short
@@ -101,24 +101,8 @@ def truth_differing_in_process(run_dir: Path, out: Path) -> list[str]:
 
 def freeze(p: subprocess.Popen, seconds: float) -> float:
     """SIGSTOP ``p``, SIGCONT it ``seconds`` later, from a thread at SCHED_FIFO
-    :data:`FREEZER_PRIORITY` (normal scheduling where that is refused); the stop's length as
-    measured [s]. A normal test thread's sleep, beside another run's SCHED_FIFO roles, can
-    last far longer than asked."""
-    lasted: list[float] = []
-
-    def stop_and_resume() -> None:
-        with contextlib.suppress(AttributeError, PermissionError, OSError):  # then as scheduled
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(FREEZER_PRIORITY))  # this thread
-        p.send_signal(signal.SIGSTOP)
-        start = time.monotonic()
-        time.sleep(seconds)
-        p.send_signal(signal.SIGCONT)
-        lasted.append(time.monotonic() - start)
-
-    thread = threading.Thread(target=stop_and_resume, name="freeze")
-    thread.start()
-    thread.join()
-    return lasted[0]
+    :data:`FREEZER_PRIORITY` (benchmarks/freezer.py); the stop's length as measured [s]."""
+    return freezer.freeze(p.pid, seconds)
 
 
 def coop(*argv: str, env: dict | None = None, **kw) -> subprocess.Popen:

@@ -11,7 +11,8 @@ command (CPU hogs, another run) is its own process, killed by its id on the way 
   that is killed leaves no hog behind.
 - ``one-core``: the command on core 0 only (``taskset -c 0``).
 - ``beside-run``: ``coop run --scenario paper --no-dashboard --rt-priority 20`` in a loop
-  beside the command (its plant and agents at SCHED_FIFO 20; as root it is granted).
+  beside the command (its plant and agents at SCHED_FIFO 20; as root it is granted); the
+  command starts once the first of them is stepping (its plant's first truth).
 - ``bus-delay``: ``COOP_NET_DELAY_MS=1-3``, a delay uniform in 1-3 ms on every put of every
   role that builds its faults from the flags (coop/runtime/netfault.py, as ``--net-delay-ms``;
   the kernel has no netem).
@@ -30,6 +31,8 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from benchmarks import roles
 
 REPO = Path(__file__).resolve().parents[2]
 NAMES = ("idle", "hogs", "one-core", "beside-run", "bus-delay")
@@ -104,12 +107,26 @@ def hogs(setup: Setup) -> Iterator[Setup]:
             p.wait()
 
 
+def _first_truth_s(started: threading.Event, current: list[subprocess.Popen]) -> float | None:
+    """Wait until the first other run's plant publishes its first truth, so that the condition
+    holds from the command's first test (a fixed 5 s once stood for it); how long that took
+    [s], or None if that run ended first (its status is in the notes then)."""
+    t0 = time.monotonic()
+    started.wait()
+    try:
+        roles.wait_for_first_truth(roles.role_pid("plant", current[0].pid))
+    except roles.RunEnded:
+        return None
+    return round(time.monotonic() - t0, 2)
+
+
 @contextlib.contextmanager
 def beside_run(setup: Setup) -> Iterator[Setup]:
     """``coop run --scenario paper`` again and again in a thread until the command ends."""
     stop = threading.Event()
     runs: list[dict] = []
     current: list[subprocess.Popen] = []
+    started = threading.Event()
     marker = tempfile.mkdtemp(prefix="coop-stress-beside-")
 
     def loop() -> None:
@@ -123,6 +140,7 @@ def beside_run(setup: Setup) -> Iterator[Setup]:
                 cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True
             )
             current[:] = [proc]
+            started.set()
             _, err = proc.communicate()
             runs.append({"status": proc.returncode, "wall_s": round(time.monotonic() - start, 1)})
             if proc.returncode not in (0, -signal.SIGTERM) and not stop.is_set():
@@ -134,7 +152,7 @@ def beside_run(setup: Setup) -> Iterator[Setup]:
     setup.notes["beside_runs"] = runs
     thread.start()
     try:
-        time.sleep(5.0)  # its roles are up and stepping before the command starts
+        setup.notes["first_truth_s"] = _first_truth_s(started, current)
         yield setup
     finally:
         stop.set()
