@@ -74,7 +74,7 @@ def cli(*argv: str, timeout: float | None = None, env: dict | None = None) -> su
     )
 
 
-def run_lockstep(scenario: str, out: Path, timeout: float = 240) -> Path:
+def run_lockstep(scenario: str, out: Path, timeout: float = HANG_GUARD_S) -> Path:
     """``coop run --scenario SCENARIO`` (plant, agents and dashboard over Zenoh, lockstep, no
     viewer) into ``out``, which the test then reads; fails the test if it does not exit 0."""
     p = cli(

@@ -30,7 +30,7 @@ from coop.runtime.access import (
 from coop.runtime.session import free_port, local_endpoint, make_config
 from coop.scenario import load_scenario
 from coop.scenarios import resolve_scenario_path
-from tests.processes import SampleCounter, cli
+from tests.processes import HANG_GUARD_S, SampleCounter, cli
 
 N = 200  # messages per attempt
 
@@ -191,7 +191,8 @@ def test_a_run_with_access_control_equals_the_in_process_run(tmp_path):
     from coop.launch.inproc import run_inproc
 
     out = tmp_path / "secure"
-    p = cli("run", "--scenario", "short", "--access-control", "--out", str(out), "--no-progress", timeout=120)
+    argv = ("run", "--scenario", "short", "--access-control", "--out", str(out), "--no-progress")
+    p = cli(*argv, timeout=HANG_GUARD_S)
     assert p.returncode == 0, p.stdout + p.stderr
     m = rundir.read_metrics(out)
     assert m["steps"] == 6000 and m["object_held"] is True

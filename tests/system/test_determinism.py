@@ -48,7 +48,7 @@ def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path
         dash = coop(*role_args(run, port, "dashboard", *noise))
         wait_for_step(2000)
         dash.send_signal(signal.SIGKILL)
-    results = [finish(p, 120) for p in (plant, *agents)]
+    results = [finish(p) for p in (plant, *agents)]
     finish(dash)
     assert [c for c, _ in results] == [0, 0, 0], results
     assert dash.returncode == -signal.SIGKILL

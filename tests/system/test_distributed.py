@@ -29,7 +29,7 @@ from tests.processes import ROBOTS, ROLE_WAIT, coop, finish, role_args, session_
 def zenoh_short(tmp_path_factory):
     """One `coop run` of the short scenario over Zenoh (lockstep), shared by two tests."""
     out = tmp_path_factory.mktemp("zenoh-short")
-    code, log = finish(coop("run", "--scenario", "short", "--out", str(out), "--no-progress"), 120)
+    code, log = finish(coop("run", "--scenario", "short", "--out", str(out), "--no-progress"))
     return out, code, log
 
 
@@ -88,7 +88,7 @@ def test_two_runs_side_by_side_never_mix(zenoh_short, tmp_path):
         )
         for i, port in enumerate(ports)
     ]
-    results = [finish(p, 180) for p in runs]
+    results = [finish(p) for p in runs]
     assert [c for c, _ in results] == [0, 0], results
     solo = rundir.read_truth(out)
     for i in range(2):

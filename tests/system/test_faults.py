@@ -240,8 +240,8 @@ def test_forged_torques_are_clipped_or_rejected_never_nan(tmp_path):
         _, _, plant, agents, _ = _start(
             tmp_path, "--duration", "0.5", roles=NORMAL_SCHEDULING, before_agents=intruder
         )
-        code, log = finish(plant, 120)
-        results = [finish(a, 120) for a in agents.values()]  # they end on its "complete"
+        code, log = finish(plant)
+        results = [finish(a) for a in agents.values()]  # they end on its "complete"
         subs.clear()
     m = rundir.read_metrics(tmp_path)
     truth = rundir.read_truth(tmp_path)

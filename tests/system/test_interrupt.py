@@ -84,7 +84,7 @@ def test_ctrl_c_stops_every_child_removes_the_credentials_and_exits_130(tmp_path
         os.killpg(launcher.pid, signal.SIGINT)  # what the terminal does on Ctrl-C
     else:
         os.kill(launcher.pid, signal.SIGTERM)  # the launcher alone: it must stop its children
-    code, log = finish(launcher, 120)
+    code, log = finish(launcher)
     took = time.monotonic() - sent
     print(f"\n{how} -> launcher exit {code} after {took:.2f} s")
     assert code == code_expected, log

@@ -13,7 +13,7 @@ import pytest
 from coop.errors import ConfigError
 from coop.results import rundir
 from coop.runtime.netfault import NetFaults
-from tests.processes import ABOVE_OTHER_RUNS, cli
+from tests.processes import ABOVE_OTHER_RUNS, HANG_GUARD_S, cli
 
 
 class FakePublisher:
@@ -78,7 +78,7 @@ def test_bad_settings_are_config_errors(kw):
         NetFaults(**{"kinds": ("state",), **kw})
 
 
-def coop_run(*argv, timeout=120):
+def coop_run(*argv, timeout=HANG_GUARD_S):
     return cli("run", "--scenario", "short", "--no-progress", "--no-dashboard", *argv, timeout=timeout)
 
 

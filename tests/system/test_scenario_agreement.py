@@ -147,8 +147,8 @@ def test_a_dashboard_on_another_scenario_is_refused_before_the_loop(tmp_path):
             run, port, "dashboard", "--viewer", "none", "--set", "object.mass_kg=0.2", "--out", str(dash_out)
         )
     )
-    (code, p_log), *agent_results = [finish(p, 120) for p in (plant, *agents)]
-    d_code, d_log = finish(dash, 120)
+    (code, p_log), *agent_results = [finish(p) for p in (plant, *agents)]
+    d_code, d_log = finish(dash)
     assert code == 2 and d_code == 2 and [c for c, _ in agent_results] == [2, 2], (p_log, d_log)
     assert _one_sentence(p_log).startswith(
         "coop plant: error: the dashboard does not run what the plant runs: object.mass_kg is 0.1 on the "
@@ -186,11 +186,11 @@ def test_a_late_dashboard_on_another_scenario_stops_alone(tmp_path):
                 str(dash_out),
             )
         )
-        d_code, d_log = finish(dash, 120)
+        d_code, d_log = finish(dash)
         in_loop = plant.poll() is None
     finally:
         agents["a255"].send_signal(signal.SIGCONT)
-    results = [finish(p, 120) for p in (plant, *agents.values())]
+    results = [finish(p) for p in (plant, *agents.values())]
     assert in_loop, results[0]
     assert d_code == 2 and "the plant refused the dashboard: object.mass_kg is 0.2 here" in d_log, d_log
     assert not dash_out.exists(), list(dash_out.iterdir())  # refused: no recording.rrd, no dashboard.json

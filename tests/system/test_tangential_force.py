@@ -30,6 +30,7 @@ from coop.scenario import (
 )
 from coop.scenario.tangential_force import GRAVITY_M_S2, TangentialForce, weight_blend, weight_share_N
 from coop.scenarios import bundled
+from tests.processes import HANG_GUARD_S
 
 #: heavy_short (2 kg, dynamics_share, beta 5), over Zenoh (2026-12-21): measured 0.0315 N
 HEAVY_SHORT_MAX_FORCE_RMS_N = 0.04
@@ -312,7 +313,7 @@ def test_the_tangential_feedforward_over_zenoh_is_bit_identical_to_in_process(tm
             ],
             check=True,
             capture_output=True,
-            timeout=120,
+            timeout=HANG_GUARD_S,
         )
     a, b = rundir.read_truth(tmp_path / "inproc"), rundir.read_truth(tmp_path / "zenoh")
     assert [k for k in a if not np.array_equal(a[k], b[k], equal_nan=True)] == []

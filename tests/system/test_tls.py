@@ -28,7 +28,7 @@ from coop.runtime.session import free_port, local_endpoint, make_config
 from coop.runtime.tls import DEFAULT_HOSTS, write_ca
 from coop.scenario import load_scenario
 from coop.scenarios import resolve_scenario_path
-from tests.processes import SampleCounter, cli
+from tests.processes import HANG_GUARD_S, SampleCounter, cli
 
 N = 200  # messages per attempt
 MARKER = b"coop-tls-plaintext-marker-0123456789"
@@ -284,7 +284,7 @@ def test_bad_tls_files_stop_with_one_sentence(tmp_path, scenario):
         "tls/127.0.0.1:7447",
         "--out",
         str(tmp_path / "run"),
-        timeout=60,
+        timeout=HANG_GUARD_S,
     )
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and str(files.tls.router_key) in p.stderr
@@ -300,7 +300,7 @@ def test_bad_tls_files_stop_with_one_sentence(tmp_path, scenario):
         str(missing),
         "--connect",
         "tls/127.0.0.1:7447",
-        timeout=60,
+        timeout=HANG_GUARD_S,
     )
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "ca.pem" in p.stderr
@@ -323,7 +323,7 @@ def test_a_lockstep_run_over_tls_equals_the_in_process_run(tmp_path):
         "--out",
         str(out),
         "--no-progress",
-        timeout=120,
+        timeout=HANG_GUARD_S,
     )
     assert p.returncode == 0, p.stdout + p.stderr
     assert rundir.read_metrics(out)["steps"] == 1000
