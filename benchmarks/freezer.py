@@ -12,6 +12,7 @@ import os
 import signal
 import threading
 import time
+from collections.abc import Iterator
 
 #: SCHED_FIFO priority of the thread that stops and resumes a role: above the 20 that `coop run`
 #: gives its roles by default and the 40 the tests give theirs (tests.processes.
@@ -29,6 +30,30 @@ def raise_this_thread() -> bool:
     except (AttributeError, PermissionError, OSError):
         return False
     return True
+
+
+@contextlib.contextmanager
+def this_process_raised() -> Iterator[int]:
+    """Every thread of this process at SCHED_FIFO :data:`FREEZER_PRIORITY` for the block, then
+    each back to its own scheduling; yields how many threads were raised (0 where the host
+    refuses). For a process that must act on a role at a moment the bus tells it (kill an agent
+    at state k): its Zenoh threads, which hear that state, are among them. Threads started in
+    the block inherit the priority and keep it."""
+    saved = {}
+    for entry in os.listdir("/proc/self/task"):
+        tid = int(entry)
+        try:
+            before = (os.sched_getscheduler(tid), os.sched_getparam(tid))
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(FREEZER_PRIORITY))
+        except (AttributeError, PermissionError, OSError):  # refused, or the thread has ended
+            continue
+        saved[tid] = before
+    try:
+        yield len(saved)
+    finally:
+        for tid, (policy, param) in saved.items():
+            with contextlib.suppress(OSError):
+                os.sched_setscheduler(tid, policy, param)
 
 
 def stop_for(pid: int, seconds: float) -> float:

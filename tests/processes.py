@@ -105,6 +105,15 @@ def freeze(p: subprocess.Popen, seconds: float) -> float:
     return freezer.freeze(p.pid, seconds)
 
 
+def above_the_roles():
+    """A context manager: this process's threads, its Zenoh threads among them, at SCHED_FIFO
+    :data:`FREEZER_PRIORITY` for the block (benchmarks/freezer.py), for a test that must act
+    on a role at the state that it waits for. At normal scheduling, beside another run's
+    SCHED_FIFO roles and its own, a test waiting for t = 2.5 s killed the agent at t = 3.18 s
+    (2026-12-24, a36e170)."""
+    return freezer.this_process_raised()
+
+
 def coop(*argv: str, env: dict | None = None, **kw) -> subprocess.Popen:
     """``python -m coop.cli ARGV`` as a child process that runs on (pipes for its output)."""
     return subprocess.Popen(

@@ -28,6 +28,7 @@ from tests.processes import (
     ROBOTS,
     ROLE_WAIT,
     SCHED_FIFO_20,
+    above_the_roles,
     children_of,
     cmdline,
     coop,
@@ -99,9 +100,10 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     roles = NORMAL_SCHEDULING if mode == "lockstep" else ABOVE_OTHER_RUNS
     run, port, plant, agents, _ = _start(tmp_path, mode=mode, roles=roles)
     period = REALTIME_PERIOD_S if mode == "realtime" else 0.001
-    wait_for_step(run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
-    killed_at = time.time()
-    agents["a465"].send_signal(signal.SIGKILL)
+    with above_the_roles():  # so that the kill lands at t = 2.5 s, whatever the host runs
+        wait_for_step(run, round(2.5 / period))  # t = 2.5 s: the lift, object squeezed
+        killed_at = time.time()
+        agents["a465"].send_signal(signal.SIGKILL)
     code, log = finish(plant, 30)
     other_code, other_log = finish(agents["a255"], 10)
     assert finish(agents["a465"])[0] == -signal.SIGKILL
@@ -112,6 +114,11 @@ def test_agent_killed_plant_brakes_and_records_the_fault(tmp_path, mode):
     assert fault["role"] == "agent/a465" and fault["kind"] == "agent_gone", fault
     latency_ms = (fault["detected_unix_s"] - killed_at) * 1e3
     print(f"\n{mode}: SIGKILL -> plant detection {latency_ms:.1f} ms; safe stop {m['safe_stop']}")
+    # The premise of the object's bounds below: the brake began in the lift (short.toml: 2-3 s),
+    # where they were measured. Beside another run the test, then at normal scheduling, killed
+    # at t = 3.18 s, in the circles (0.52 mm; 2026-12-24, a36e170). Measured since: 2.5 s in
+    # lockstep, 2.676 s in real time (a detection of 171.5 ms, host at load 8).
+    assert 2.5 <= m["safe_stop"]["start_s"] < 3.0, m["safe_stop"]
     # Through the agent's token, before the plant's own backstop would have seen the silence
     # (real time: SILENCE_S, 250 ms; lockstep: --timeout, 1 s): "agent_gone", not "deadline"
     # or "timeout". SAFETY.md: 7 ms lockstep, 14 ms real time on a quiet host; 43.9 and
@@ -340,8 +347,9 @@ def test_realtime_agent_frozen_briefly_is_held_then_skips_to_the_newest_state(tm
     fault; once resumed, the agent finds the states of the pause queued and skips to the
     newest one; the run completes."""
     run, port, plant, agents, _ = _start(tmp_path, mode="realtime", roles=ABOVE_OTHER_RUNS)
-    wait_for_step(run, round(2.5 / REALTIME_PERIOD_S))
-    stopped_s = freeze(agents["a465"], 0.1)
+    with above_the_roles():  # the freeze lands in the lift, whatever the host runs
+        wait_for_step(run, round(2.5 / REALTIME_PERIOD_S))
+        stopped_s = freeze(agents["a465"], 0.1)
     code, log = finish(plant, 60)
     # The premise: a stop well under SILENCE_S (250 ms), whatever else runs on the host.
     assert stopped_s < 0.15, stopped_s

@@ -3,6 +3,7 @@ on a real child process (``sleep``), its state read from /proc."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import threading
 
@@ -49,3 +50,15 @@ def test_a_freeze_of_a_process_that_is_gone_says_so() -> None:
     child.wait()
     with pytest.raises(ProcessLookupError):
         freezer.freeze(child.pid, 0.01)
+
+
+def test_the_raised_process_is_at_the_freezer_priority_then_as_it_was() -> None:
+    before = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    with freezer.this_process_raised() as raised:
+        during = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    after = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    if raised == 0:
+        pytest.skip("this host refuses SCHED_FIFO: nothing was raised")
+    assert raised == len(os.listdir("/proc/self/task"))  # every thread, none left out
+    assert during == (os.SCHED_FIFO, FREEZER_PRIORITY)
+    assert after == before
