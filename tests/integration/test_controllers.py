@@ -20,7 +20,7 @@ from coop.launch.inproc import run_inproc
 from coop.results import rundir
 from coop.scenario import load_scenario
 from examples.joint_pd import JointPD
-from tests.processes import REPO, cli
+from tests.processes import HANG_GUARD_S, REPO, cli
 
 EXAMPLE = REPO / "examples" / "joint_pd.toml"
 
@@ -81,7 +81,7 @@ def test_the_example_by_its_module_path_gives_the_same_run(mixed, tmp_path):
         "run", "--scenario", "short", "--transport", "inproc", "--duration", "0.5", "--no-progress",
         "--set", "robots[1].controller=examples.joint_pd:JointPD",
         "--set", "robots[1].controller_options={ kp = 400.0, kd = 10.0 }",
-        "--out", str(tmp_path), timeout=300,
+        "--out", str(tmp_path), timeout=HANG_GUARD_S,
     )  # fmt: skip
     assert p.returncode == 0, p.stderr[-3000:]
     assert load_scenario(tmp_path / rundir.SCENARIO).robots[1].controller == "examples.joint_pd:JointPD"

@@ -24,7 +24,7 @@ from coop.scenarios import bundled
 from dashboards import live as live_mod
 from dashboards import process as dashboard_process
 from dashboards.live import LiveDashboard
-from tests.processes import ENV, cli
+from tests.processes import ENV, HANG_GUARD_S, cli
 
 ROBOTS = ("a465", "a255")
 TRUTH_EVERY = 50  # coop run's --truth-every (coop.options.RUN_TRUTH_EVERY)
@@ -56,7 +56,17 @@ PRINTED: dict[Path, str] = {}
 @pytest.fixture(scope="module")
 def short_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("dash-short")
-    p = cli("run", "--scenario", "short", "--out", str(out), "--no-progress", "--viewer", "none", timeout=180)
+    p = cli(
+        "run",
+        "--scenario",
+        "short",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--viewer",
+        "none",
+        timeout=HANG_GUARD_S,
+    )
     assert p.returncode == 0, p.stderr[-3000:]
     PRINTED[out] = p.stdout + p.stderr
     return out, read_rrd(out / "recording.rrd")
@@ -357,7 +367,7 @@ def test_wrong_viewer_is_one_sentence(tmp_path):
             viewer,
             "--out",
             str(tmp_path / viewer),
-            timeout=60,
+            timeout=HANG_GUARD_S,
             env=env,
         )
         assert p.returncode == 2 and words in p.stderr and "Traceback" not in p.stderr, p.stderr

@@ -273,10 +273,10 @@ def test_the_progress_into_a_pipe_is_lines_and_its_rtf_is_the_runs(tmp_path):
     within a factor of 1.5 (wall-clock figures on shared cores: a load that changes in the last
     tenth moves it; measured 2026-12-24 at load 50: first 0.03, run 0.148)."""
     from coop.launch.progress import LINE_EVERY_S, LINE_SHARE, RTF_MIN_WALL_S
-    from tests.processes import cli
+    from tests.processes import HANG_GUARD_S, cli
 
     out = tmp_path / "run"
-    p = cli("run", "--transport", "inproc", "--scenario", "short", "--out", str(out), timeout=300)
+    p = cli("run", "--transport", "inproc", "--scenario", "short", "--out", str(out), timeout=HANG_GUARD_S)
     assert p.returncode == 0, p.stderr[-3000:]
     assert "\r" not in p.stderr
     m = rundir.read_metrics(out)

@@ -14,7 +14,7 @@ import pytest
 
 from coop.results import rundir
 from coop.results.outcome import OBJECT_LOST
-from tests.processes import cli
+from tests.processes import HANG_GUARD_S, cli
 
 SLIPPERY = ("--scenario", "short", "--set", "object.friction=[0.01, 0.005, 0.0001]", "--duration", "2.81")
 #: The sentence, with its figures left open (they are the run's own, checked against metrics.json).
@@ -43,7 +43,9 @@ def check_lost(out, stderr: str, prefix: str = "coop") -> None:
 
 def test_in_process_a_lost_box_exits_3_with_one_sentence(tmp_path):
     out = tmp_path / "run"
-    p = cli("run", *SLIPPERY, "--transport", "inproc", "--no-progress", "--out", str(out), timeout=300)
+    p = cli(
+        "run", *SLIPPERY, "--transport", "inproc", "--no-progress", "--out", str(out), timeout=HANG_GUARD_S
+    )
     assert p.returncode == OBJECT_LOST, p.stderr[-3000:]
     check_lost(out, p.stderr)
     assert "object held: False" in p.stdout  # the summary as before

@@ -12,7 +12,7 @@ from coop.launch.inproc import run_inproc
 from coop.results import rundir
 from coop.scenario import load_scenario
 from coop.scenarios import bundled
-from tests.processes import cli
+from tests.processes import HANG_GUARD_S, cli
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -52,7 +52,9 @@ def test_figure1_has_the_expected_size_and_ten_non_blank_panels(short_dir, tmp_p
 
 
 def test_report_command_writes_figure_and_metrics_table(short_dir):
-    p = cli("report", str(short_dir), timeout=120, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"})
+    p = cli(
+        "report", str(short_dir), timeout=HANG_GUARD_S, env={"PYTHONPATH": str(REPO), "PATH": "/usr/bin:/bin"}
+    )
     assert p.returncode == 0, p.stderr
     assert (short_dir / "figure1.png").stat().st_size > 20_000
     md = (short_dir / "report.md").read_text()
@@ -64,6 +66,6 @@ def test_report_command_writes_figure_and_metrics_table(short_dir):
 
 
 def test_report_of_a_directory_that_is_not_a_run_is_one_sentence(tmp_path):
-    p = cli("report", str(tmp_path), timeout=60, env={"PYTHONPATH": str(REPO)})
+    p = cli("report", str(tmp_path), timeout=HANG_GUARD_S, env={"PYTHONPATH": str(REPO)})
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert "give a run directory" in p.stderr and len(p.stderr.strip().splitlines()) == 1

@@ -14,7 +14,7 @@ import numpy as np
 from coop.launch.inproc import run_inproc
 from coop.results import rundir
 from coop.scenario import load_scenario
-from tests.processes import cli
+from tests.processes import HANG_GUARD_S, cli
 
 DURATION_S = 2.5
 MIXED = (
@@ -27,7 +27,7 @@ def test_baselines_over_zenoh_equal_the_in_process_run(tmp_path):
     out = tmp_path / "zenoh"
     p = cli(
         "run", "--scenario", "short", *MIXED, "--duration", str(DURATION_S), "--no-dashboard",
-        "--no-progress", "--out", str(out), timeout=180,
+        "--no-progress", "--out", str(out), timeout=HANG_GUARD_S,
     )  # fmt: skip
     assert p.returncode == 0, p.stdout + p.stderr[-3000:]
     m = rundir.read_metrics(out)

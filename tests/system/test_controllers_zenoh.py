@@ -13,7 +13,7 @@ from coop.launch.inproc import run_inproc
 from coop.results import rundir
 from coop.scenario import load_scenario
 from tests.integration.test_dashboard_rerun import read_rrd
-from tests.processes import REPO, cli
+from tests.processes import HANG_GUARD_S, REPO, cli
 
 DURATION_S = 2.5  # into the contact (from t = 2 s): the force term of the example acts
 
@@ -22,7 +22,7 @@ def test_the_example_over_zenoh_equals_in_process_and_its_diagnostics_are_drawn(
     zenoh = tmp_path / "zenoh"
     p = cli(
         "run", "--scenario", str(REPO / "examples" / "joint_pd.toml"), "--duration", str(DURATION_S),
-        "--viewer", "none", "--no-progress", "--out", str(zenoh), timeout=300,
+        "--viewer", "none", "--no-progress", "--out", str(zenoh), timeout=HANG_GUARD_S,
     )  # fmt: skip
     assert p.returncode == 0, p.stderr[-3000:]
     inproc = tmp_path / "inproc"

@@ -33,7 +33,6 @@ def test_two_lockstep_runs_are_bit_identical_even_if_the_dashboard_dies(tmp_path
             str(first),
             "--no-progress",
         ),
-        120,
     )
     assert code == 0, log
 

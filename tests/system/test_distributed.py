@@ -232,7 +232,6 @@ def test_realtime_mode_completes_and_reports_deadlines(tmp_path):
             "--no-progress",
             "--no-dashboard",
         ),
-        120,
     )
     # 3: completed, the object lost (outcome.OBJECT_LOST), which this test does not bound: under
     # the stress harness's 1-3 ms a put the box was lost with every reply late (2026-12-24).
@@ -305,7 +304,6 @@ def test_a_torque_delay_is_the_same_over_zenoh_as_in_process(tmp_path):
             "--no-progress",
             "--no-dashboard",
         ),
-        120,
     )
     assert code == 0, log
     scenario = load_scenario(out / rundir.SCENARIO)

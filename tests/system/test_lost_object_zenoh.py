@@ -8,7 +8,7 @@ from __future__ import annotations
 from coop.results.outcome import OBJECT_LOST
 from coop.runtime.session import free_port
 from tests.integration.test_lost_object import SLIPPERY, check_lost
-from tests.processes import ROBOTS, cli, coop, finish, role_args
+from tests.processes import HANG_GUARD_S, ROBOTS, cli, coop, finish, role_args
 
 #: Lockstep runs at normal scheduling (coop/runtime/rt_priority.py): on a host whose cores are
 #: taken (load average 30-50 here on 2026-12-24), a step waited more than the default 1 s and
@@ -18,7 +18,9 @@ PATIENT = ("--timeout", "30")
 
 def test_coop_run_over_zenoh_exits_3_with_one_sentence(tmp_path):
     out = tmp_path / "run"
-    p = cli("run", *SLIPPERY, *PATIENT, "--no-dashboard", "--no-progress", "--out", str(out), timeout=600)
+    p = cli(
+        "run", *SLIPPERY, *PATIENT, "--no-dashboard", "--no-progress", "--out", str(out), timeout=HANG_GUARD_S
+    )
     assert p.returncode == OBJECT_LOST, p.stderr[-3000:]
     check_lost(out, p.stderr)
     check_lost(out, p.stderr, prefix="coop plant")  # the plant said it too, and exited 3 (else: "failed")
