@@ -24,6 +24,7 @@ import sys
 import tempfile
 import threading
 import time
+import urllib.error
 import urllib.request
 
 import numpy as np
@@ -86,6 +87,10 @@ class WebDriver:
                 "alwaysMatch": {
                     "browserName": "chrome",
                     "goog:chromeOptions": {"binary": CHROMIUM, "args": args},
+                    # WebDriver's own waits (page load 300 s by default) as hang guards too:
+                    # beside the stress harness's two passes at once (load 12-17), the viewer's
+                    # page took longer, and chromedriver answered 500 (2026-12-24, a36e170).
+                    "timeouts": {"pageLoad": int(HANG_GUARD_S * 1e3), "script": int(HANG_GUARD_S * 1e3)},
                 }
             }
         }
@@ -98,8 +103,11 @@ class WebDriver:
         )
         # A hang guard: beside another run's SCHED_FIFO roles, software-rendered chromium took
         # more than the 120 s once allowed to answer (benchmarks/stress, 2026-12-24, 0e158c7).
-        with urllib.request.urlopen(req, timeout=HANG_GUARD_S) as reply:
-            return json.loads(reply.read())["value"]
+        try:
+            with urllib.request.urlopen(req, timeout=HANG_GUARD_S) as reply:
+                return json.loads(reply.read())["value"]
+        except urllib.error.HTTPError as exc:  # WebDriver's error and message, not only "500"
+            raise AssertionError(f"WebDriver {method} {path}: {exc.code} {exc.read()[:2000]!r}") from None
 
     def open(self, url: str) -> None:
         self.call("POST", f"/session/{self.session}/url", {"url": url})
