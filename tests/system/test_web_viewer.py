@@ -56,6 +56,14 @@ pytestmark = pytest.mark.skipif(
 )
 
 
+class WebDriverError(AssertionError):
+    """A WebDriver command's error: ``error`` is its W3C error code ("timeout", ...)."""
+
+    def __init__(self, error: str, message: str):
+        super().__init__(message)
+        self.error = error
+
+
 class WebDriver:
     """The few W3C WebDriver calls needed: a session, navigation, screenshots."""
 
@@ -87,9 +95,8 @@ class WebDriver:
                 "alwaysMatch": {
                     "browserName": "chrome",
                     "goog:chromeOptions": {"binary": CHROMIUM, "args": args},
-                    # WebDriver's own waits (page load 300 s by default) as hang guards too:
-                    # beside the stress harness's two passes at once (load 12-17), the viewer's
-                    # page took longer, and chromedriver answered 500 (2026-12-24, a36e170).
+                    # WebDriver's own waits (page load 300 s by default) are hang guards too,
+                    # no shorter than the test's; the screenshot's fixed 10 s is below.
                     "timeouts": {"pageLoad": int(HANG_GUARD_S * 1e3), "script": int(HANG_GUARD_S * 1e3)},
                 }
             }
@@ -107,13 +114,27 @@ class WebDriver:
             with urllib.request.urlopen(req, timeout=HANG_GUARD_S) as reply:
                 return json.loads(reply.read())["value"]
         except urllib.error.HTTPError as exc:  # WebDriver's error and message, not only "500"
-            raise AssertionError(f"WebDriver {method} {path}: {exc.code} {exc.read()[:2000]!r}") from None
+            body = exc.read()
+            try:
+                error = json.loads(body)["value"]["error"]
+            except (ValueError, KeyError, TypeError):
+                error = ""
+            raise WebDriverError(error, f"WebDriver {method} {path}: {exc.code} {body[:2000]!r}") from None
 
     def open(self, url: str) -> None:
         self.call("POST", f"/session/{self.session}/url", {"url": url})
 
     def screenshot(self) -> bytes:
-        return base64.b64decode(self.call("GET", f"/session/{self.session}/screenshot"))
+        """The window as PNG. chromedriver gives the renderer 10 s a screenshot ("Timed out
+        receiving message from renderer: 10.000"), which the software-rendered viewer beside
+        another run overran (2026-12-25, c5adb2d): asked again, for HANG_GUARD_S in all."""
+        deadline = time.monotonic() + HANG_GUARD_S
+        while True:
+            try:
+                return base64.b64decode(self.call("GET", f"/session/{self.session}/screenshot"))
+            except WebDriverError as exc:
+                if exc.error != "timeout" or time.monotonic() > deadline:
+                    raise
 
     def close(self) -> None:
         try:
