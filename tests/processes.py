@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -129,12 +130,21 @@ def coop(*argv: str, env: dict | None = None, **kw) -> subprocess.Popen:
 def finish(p: subprocess.Popen, timeout: float = HANG_GUARD_S) -> tuple[int, str]:
     """Wait for ``p`` [s]; (exit code, stdout + stderr). A child still running is killed and
     the test fails with the end of its stderr. The default is a hang guard: a test that bounds
-    a role's exit as what it checks gives its own ``timeout``."""
+    a role's exit as what it checks gives its own ``timeout``. A launcher is sent SIGTERM
+    first, which it forwards to its roles: killed outright, it left them running, holding its
+    pipes, and the test waited on them (the paper under bus-delay, 2026-12-25, 0c9487e)."""
     try:
         out, err = p.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        p.kill()
-        out, err = p.communicate()
+        p.terminate()
+        try:
+            out, err = p.communicate(timeout=30.0)  # the launcher's grace for its roles is 5 s
+        except subprocess.TimeoutExpired:
+            for child in children_of(p.pid):
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(child, signal.SIGKILL)
+            p.kill()
+            out, err = p.communicate()
         pytest.fail(f"{p.args[3]} did not finish in {timeout} s: {err[-2000:]}")
     return p.returncode, out + err
 

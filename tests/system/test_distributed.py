@@ -22,7 +22,16 @@ from agents.process import agent_keys
 from bus_schema import keys
 from coop.results import outcome, rundir
 from coop.runtime.session import free_port, local_endpoint
-from tests.processes import ROBOTS, ROLE_WAIT, coop, finish, role_args, session_while, wait_for_steps
+from tests.processes import (
+    HANG_GUARD_S,
+    ROBOTS,
+    ROLE_WAIT,
+    coop,
+    finish,
+    role_args,
+    session_while,
+    wait_for_steps,
+)
 
 
 @pytest.fixture(scope="module")
@@ -203,8 +212,11 @@ def test_oracle_is_refused_over_the_bus():
 
 @pytest.mark.slow
 def test_paper_scenario_over_zenoh(tmp_path):
+    # A hang guard for 90 000 lockstep steps: under the stress harness's 1-3 ms on every put,
+    # the delays alone add 360 s, and beside another run the 900 s once allowed was overrun
+    # (2026-12-25, 0c9487e).
     code, log = finish(
-        coop("run", "--scenario", "paper", "--out", str(tmp_path), "--no-progress"), timeout=900
+        coop("run", "--scenario", "paper", "--out", str(tmp_path), "--no-progress"), 3 * HANG_GUARD_S
     )
     assert code == 0, log
     m = rundir.read_metrics(tmp_path)
