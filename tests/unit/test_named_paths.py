@@ -29,7 +29,15 @@ FOLDER = re.compile(r"(?<![\w./<>{}-])((?:[a-z0-9_.-]+/)+)(?![\w<{])")
 
 
 def top_level() -> set[str]:
-    return {p.name for p in REPO.iterdir() if p.name not in (".venv", ".git", "mutants")}
+    """The checkout's top-level entries, less the folders .gitignore names (``runs/``, which
+    README command (a) writes, ``.venv/``, ``mutants/``, ...): they are no repository paths.
+    With ``runs/`` counted, the README's two commands in one fresh clone failed here."""
+    ignored = {
+        line.strip().strip("/")
+        for line in (REPO / ".gitignore").read_text().splitlines()
+        if line.strip().endswith("/") and "*" not in line
+    }
+    return {p.name for p in REPO.iterdir() if p.name not in ignored | {".git"}}
 
 
 def missing(text: str, tops: set[str]) -> list[str]:
