@@ -22,19 +22,21 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+from benchmarks import procfs  # noqa: E402
+
 LAYOUTS = {"none": None, "one": {"plant": {0}, "agent": {0}, "dashboard": {0}}}
 LAYOUTS["split"] = {"plant": {0}, "agent": {1}, "dashboard": {1}}
 
 
 def _role_pids(run_pid: int) -> dict[int, str]:
     """The launcher's children, by role (``coop.cli plant|agent|dashboard``)."""
-    out = subprocess.run(["ps", "-o", "pid=,args=", "--ppid", str(run_pid)], capture_output=True, text=True)
     roles = {}
-    for line in out.stdout.splitlines():
-        pid, _, args = line.strip().partition(" ")
-        for role in ("plant", "agent", "dashboard"):
-            if f"coop.cli {role} " in args:
-                roles[int(pid)] = role
+    for pid in procfs.children_of(run_pid):
+        argv = procfs.cmdline(pid)
+        if argv[2:3] == ["coop.cli"] and argv[3:4] and argv[3] in ("plant", "agent", "dashboard"):
+            roles[pid] = argv[3]
     return roles
 
 

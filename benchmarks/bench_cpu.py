@@ -31,25 +31,28 @@ import time
 from collections import defaultdict
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
+
+from benchmarks import procfs  # noqa: E402
+from benchmarks.roles import role_pid, wait_for_first_truth  # noqa: E402
+
 TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
 ROLE = re.compile(r"coop\.cli (plant|dashboard|agent)")
 
 
-def _threads(pid: str):
+def _threads(pid: int):
     """(thread id, name, CPU seconds, of which system) of every thread of process ``pid``."""
     for tid in os.listdir(f"/proc/{pid}/task"):
-        stat = Path(f"/proc/{pid}/task/{tid}/stat").read_text()
-        name = stat[stat.index("(") + 1 : stat.rindex(")")]
-        fields = stat[stat.rindex(")") + 2 :].split()
-        yield tid, name, (int(fields[11]) + int(fields[12])) * TICK_S, int(fields[12]) * TICK_S
+        name, fields = procfs.stat_fields(pid, int(tid))
+        yield int(tid), name, (int(fields[11]) + int(fields[12])) * TICK_S, int(fields[12]) * TICK_S
 
 
 def sample(last: dict, sys_part: dict | None = None) -> None:
     """Record the CPU time of every thread of every coop role now running (and, if given,
     each thread's system time into ``sys_part``)."""
-    for pid in filter(str.isdigit, os.listdir("/proc")):
+    for pid in procfs.pids():
         try:
-            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().decode().replace("\0", " ")
+            cmd = " ".join(procfs.cmdline(pid))
             m = ROLE.search(cmd)
             if not m:
                 continue
@@ -102,9 +105,6 @@ def main() -> None:
 
 def window(args) -> None:
     """CPU per thread kind between T0 and T1 [s] after the plant's first truth, per ms."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout
-    from benchmarks.roles import role_pid, wait_for_first_truth
-
     t0, t1 = args.window
     with tempfile.TemporaryDirectory() as out:
         cmd = [sys.executable, "-m", "coop.cli", "run", "--scenario", args.scenario, "--viewer", "none"]

@@ -9,12 +9,11 @@ is stepping).
 from __future__ import annotations
 
 import contextlib
-import os
 import re
 import threading
 import time
-from pathlib import Path
 
+from benchmarks.procfs import alive, children_of, cmdline
 from bus_schema import keys
 from coop.runtime.session import make_config, open_session
 
@@ -23,25 +22,15 @@ class RunEnded(RuntimeError):
     """The run ended before what was waited for; the message says what."""
 
 
-def _alive(pid: int) -> bool:
-    return Path(f"/proc/{pid}").exists()
-
-
 def role_pid(role: str, parent: int) -> int:
     """The pid of the launcher's child that runs ``role`` ("plant", or an agent's robot name),
     looked for as long as the launcher ``parent`` lives (a fixed 60 s was overrun on a host
     beside another run, 2026-12-24); RunEnded if it ends first."""
     pattern = re.compile(r"coop\.cli plant " if role == "plant" else rf"coop\.cli agent .*--robot {role}\b")
-    while _alive(parent):
-        for pid in filter(str.isdigit, os.listdir("/proc")):
-            try:
-                stat = Path(f"/proc/{pid}/stat").read_text()
-                ppid = int(stat[stat.rindex(")") + 2 :].split()[1])
-                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-            except (OSError, ValueError):
-                continue
-            if ppid == parent and pattern.search(cmd):
-                return int(pid)
+    while alive(parent):
+        for pid in children_of(parent):
+            if pattern.search(" ".join(cmdline(pid))):
+                return pid
         time.sleep(0.05)
     raise RunEnded(f"the launcher ended before it started a {role} process")
 
@@ -52,10 +41,9 @@ def wait_for_first_truth(plant_pid: int) -> None:
     RunEnded if it ends first."""
     from coop.errors import CoopError
 
-    try:
-        argv = Path(f"/proc/{plant_pid}/cmdline").read_bytes().decode().split("\0")
-    except OSError:
-        raise RunEnded("the plant ended before it listened") from None
+    argv = cmdline(plant_pid)
+    if "--run" not in argv or "--listen" not in argv:
+        raise RunEnded("the plant ended before it listened")
     run, endpoint = argv[argv.index("--run") + 1], argv[argv.index("--listen") + 1]
     seen = threading.Event()
     with contextlib.ExitStack() as scope:
@@ -67,10 +55,10 @@ def wait_for_first_truth(plant_pid: int) -> None:
                 )
                 break
             except CoopError:
-                if not _alive(plant_pid):
+                if not alive(plant_pid):
                     raise RunEnded("the plant ended before it listened") from None
         sub = session.declare_subscriber(keys.truth(run), lambda sample: seen.set())
         while not seen.wait(0.1):
-            if not _alive(plant_pid):
+            if not alive(plant_pid):
                 raise RunEnded("the plant ended before its first truth")
         del sub

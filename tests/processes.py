@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import signal
 import subprocess
 import sys
 import tempfile
@@ -19,7 +18,9 @@ from pathlib import Path
 
 import pytest
 
-from benchmarks import freezer
+from benchmarks import freezer, procfs
+from benchmarks.procfs import children_of as children_of  # the tests' toolbox has them too
+from benchmarks.procfs import cmdline as cmdline
 from bus_schema import StateMsg, TruthMsg, keys
 from coop.runtime.netfault import DELAY_ENV
 from coop.runtime.session import local_endpoint, make_config, open_session
@@ -136,15 +137,8 @@ def finish(p: subprocess.Popen, timeout: float = HANG_GUARD_S) -> tuple[int, str
     try:
         out, err = p.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
-        p.terminate()
-        try:
-            out, err = p.communicate(timeout=30.0)  # the launcher's grace for its roles is 5 s
-        except subprocess.TimeoutExpired:
-            for child in children_of(p.pid):
-                with contextlib.suppress(ProcessLookupError):
-                    os.kill(child, signal.SIGKILL)
-            p.kill()
-            out, err = p.communicate()
+        # 30 s: the launcher's grace for its roles is 5 s
+        out, err = procfs.stop(p, 30.0, lambda t: p.communicate(timeout=t))
         pytest.fail(f"{p.args[3]} did not finish in {timeout} s: {err[-2000:]}")
     return p.returncode, out + err
 
@@ -264,22 +258,6 @@ def wait_for_truth(
 
     with _watching(endpoint, key, seq_of, zenoh_config, alive) as wait:
         wait(seq, f"no truth of step {seq}")
-
-
-def children_of(pid: int) -> list[int]:
-    """The pids of ``pid``'s children (a launcher's roles)."""
-    try:
-        return [int(c) for c in open(f"/proc/{pid}/task/{pid}/children").read().split()]
-    except OSError:
-        return []
-
-
-def cmdline(pid: int) -> list[str]:
-    """``pid``'s argv, e.g. [python, -m, coop.cli, ROLE, ...]; [] once it is gone."""
-    try:
-        return open(f"/proc/{pid}/cmdline", "rb").read().decode().split("\0")
-    except OSError:
-        return []
 
 
 def flag_values(argv: list[str], *flags: str) -> dict[str, str]:

@@ -32,7 +32,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from benchmarks import roles
+from benchmarks import procfs, roles
 
 REPO = Path(__file__).resolve().parents[2]
 NAMES = ("idle", "hogs", "one-core", "beside-run", "bus-delay")
@@ -60,33 +60,15 @@ class Setup:
         return [*self.prefix, *argv]
 
 
-def _stop(proc: subprocess.Popen, grace_s: float = 30.0) -> None:
-    """SIGTERM ``proc`` (a launcher forwards it to its roles), SIGKILL after ``grace_s``."""
-    if proc.poll() is not None:
-        return
-    proc.send_signal(signal.SIGTERM)
-    try:
-        proc.wait(grace_s)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        proc.wait()
-
-
 def _kill_marked(marker: str) -> list[int]:
     """Kill, by their ids, the processes whose command line holds ``marker`` (a unique
     temporary path: the roles of one run that a killed launcher left behind)."""
     killed = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit() or int(entry.name) == os.getpid():
-            continue
-        try:
-            cmdline = (entry / "cmdline").read_bytes().decode(errors="replace")
-        except OSError:
-            continue
-        if marker in cmdline:
+    for pid in procfs.pids():
+        if any(marker in arg for arg in procfs.cmdline(pid)):
             with contextlib.suppress(ProcessLookupError):
-                os.kill(int(entry.name), signal.SIGKILL)
-                killed.append(int(entry.name))
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
     return killed
 
 
@@ -157,7 +139,7 @@ def beside_run(setup: Setup) -> Iterator[Setup]:
     finally:
         stop.set()
         for proc in current:
-            _stop(proc)
+            procfs.stop(proc, 30.0, proc.wait)  # a launcher forwards SIGTERM to its roles
         thread.join(60.0)
         setup.notes["left_behind_killed"] = _kill_marked(marker)
         subprocess.run(["rm", "-rf", marker], check=False)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from benchmarks.procfs import alive
 from coop.results import rundir
 from tests.processes import (
     children_of,
@@ -27,11 +28,6 @@ from tests.processes import (
     wait_for_truth,
     wait_while,
 )
-
-
-def alive(pid: int) -> bool:
-    """Whether ``pid`` still exists (a zombie counts: it is not reaped yet)."""
-    return Path(f"/proc/{pid}").exists()
 
 
 @pytest.mark.parametrize(

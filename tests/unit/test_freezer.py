@@ -9,15 +9,9 @@ import threading
 
 import pytest
 
-from benchmarks import freezer
+from benchmarks import freezer, procfs
 from coop.runtime.rt_priority import DEFAULT_PRIORITY
 from tests.processes import FREEZER_PRIORITY, REALTIME_TEST_PRIORITY, freeze
-
-
-def _state(pid: int) -> str:
-    """The process's state letter in /proc/PID/stat (T: stopped; S: sleeping)."""
-    stat = open(f"/proc/{pid}/stat").read()
-    return stat[stat.rindex(")") + 2]
 
 
 def test_the_freezer_runs_above_every_role_it_stops() -> None:
@@ -33,13 +27,13 @@ def test_a_freeze_stops_the_process_for_as_long_as_asked_then_resumes_it() -> No
         worker = threading.Thread(target=lambda: lasted.append(freeze(child, 0.3)))
         worker.start()
         while worker.is_alive() and "T" not in seen:  # a condition, not a sleep
-            seen.append(_state(child.pid))
+            seen.append(procfs.state(child.pid))
         worker.join()
         assert "T" in seen, seen[-5:]
         # time.sleep lasts at least what it was given (the clock is monotonic); the upper side
         # is the host's, and the stress harness's business (BENCHMARKS.md).
         assert lasted[0] >= 0.3
-        assert _state(child.pid) != "T"
+        assert procfs.state(child.pid) != "T"
     finally:
         child.kill()
         child.wait()
