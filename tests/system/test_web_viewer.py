@@ -56,16 +56,8 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-class WebDriverError(AssertionError):
-    """A WebDriver command's error: ``error`` is its W3C error code ("timeout", ...)."""
-
-    def __init__(self, error: str, message: str):
-        super().__init__(message)
-        self.error = error
-
-
 class WebDriver:
-    """The few W3C WebDriver calls needed: a session, navigation, screenshots."""
+    """The few WebDriver calls needed: a session, navigation, screenshots (through DevTools)."""
 
     def __init__(self, profile: str):
         self.port = free_port()
@@ -114,27 +106,23 @@ class WebDriver:
             with urllib.request.urlopen(req, timeout=HANG_GUARD_S) as reply:
                 return json.loads(reply.read())["value"]
         except urllib.error.HTTPError as exc:  # WebDriver's error and message, not only "500"
-            body = exc.read()
-            try:
-                error = json.loads(body)["value"]["error"]
-            except (ValueError, KeyError, TypeError):
-                error = ""
-            raise WebDriverError(error, f"WebDriver {method} {path}: {exc.code} {body[:2000]!r}") from None
+            raise AssertionError(f"WebDriver {method} {path}: {exc.code} {exc.read()[:2000]!r}") from None
 
     def open(self, url: str) -> None:
         self.call("POST", f"/session/{self.session}/url", {"url": url})
 
     def screenshot(self) -> bytes:
-        """The window as PNG. chromedriver gives the renderer 10 s a screenshot ("Timed out
-        receiving message from renderer: 10.000"), which the software-rendered viewer beside
-        another run overran (2026-12-25, c5adb2d): asked again, for HANG_GUARD_S in all."""
-        deadline = time.monotonic() + HANG_GUARD_S
-        while True:
-            try:
-                return base64.b64decode(self.call("GET", f"/session/{self.session}/screenshot"))
-            except WebDriverError as exc:
-                if exc.error != "timeout" or time.monotonic() > deadline:
-                    raise
+        """The window as PNG, by DevTools' Page.captureScreenshot through chromedriver's
+        ``goog/cdp/execute``. chromedriver's own screenshot command gives the renderer a fixed
+        10 s (WebViewImpl::CaptureScreenshot; "Timed out receiving message from renderer:
+        10.000"), which the software-rendered viewer beside another run overran on every try
+        for 714 s (benchmarks/stress, 2026-12-25, 8773079). A DevTools command sent through
+        ``goog/cdp/execute`` has chromedriver's default of 10 min, and this call's
+        HANG_GUARD_S. The two give the same pixels (the viewport, 1600 wide)."""
+        params = {"cmd": "Page.captureScreenshot", "params": {"format": "png"}}
+        return base64.b64decode(
+            self.call("POST", f"/session/{self.session}/goog/cdp/execute", params)["data"]
+        )
 
     def close(self) -> None:
         try:
