@@ -51,6 +51,32 @@ def children_of(pid: int) -> list[int]:
     return children
 
 
+def descendants(pid: int) -> dict[int, list[str]]:
+    """Every process below ``pid`` now (children, theirs, ...), each with its argv: the roles a
+    test started in sessions of their own are outside its process group, and once their parent
+    dies they are init's children, out of reach of a walk from ``pid``."""
+    found: dict[int, list[str]] = {}
+    todo = children_of(pid)
+    while todo:
+        child = todo.pop()
+        if child not in found:
+            found[child] = cmdline(child)
+            todo += children_of(child)
+    return found
+
+
+def kill_left(processes: dict[int, list[str]]) -> list[int]:
+    """SIGKILL those of ``processes`` (from :func:`descendants`) still running the same argv
+    (not a new process that got a freed pid); their pids."""
+    killed = []
+    for pid, argv in processes.items():
+        if argv and cmdline(pid) == argv:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+    return killed
+
+
 def cmdline(pid: int) -> list[str]:
     """``pid``'s argv, e.g. [python, -m, coop.cli, ROLE, ...]; [] once it is gone."""
     try:

@@ -13,6 +13,7 @@ import threading
 import time
 from pathlib import Path
 
+from benchmarks import procfs
 from benchmarks.stress.conditions import REPO, condition, loadavg
 
 
@@ -83,12 +84,15 @@ def run_pytest(name: str, pytest_args: list[str], work: Path, timeout_s: float) 
                 interrupted = True
             finally:
                 if proc.poll() is None:  # overran, or the harness was stopped
+                    # the roles its tests started have sessions of their own: not in its group
+                    below = procfs.descendants(proc.pid)
                     os.killpg(proc.pid, signal.SIGTERM)
                     try:
                         proc.wait(30)
                     except subprocess.TimeoutExpired:
                         os.killpg(proc.pid, signal.SIGKILL)
                         proc.wait()
+                    setup.notes["suite_left_behind_killed"] = procfs.kill_left(below)
         wall_s = time.monotonic() - t0
         load_figures = load.close()
     tests = _outcomes(record)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import sys
 import threading
 import time
 
@@ -79,8 +80,33 @@ def test_stop_kills_a_process_that_ignores_sigterm_and_its_children() -> None:
     assert _dead(grandchild)
 
 
+def test_descendants_in_sessions_of_their_own_are_found_and_killed_by_their_argv() -> None:
+    """A launcher's role, in a session of its own (outside the launcher's process group)."""
+    # Popen returns once its child has exec'd: the pid printed runs sleep by then
+    start = (
+        "import subprocess as s, time; "
+        "print(s.Popen(['sleep', '61'], start_new_session=True).pid, flush=True); time.sleep(60)"
+    )
+    launcher = subprocess.Popen([sys.executable, "-c", start], stdout=subprocess.PIPE, text=True)
+    try:
+        role = int(launcher.stdout.readline())  # type: ignore[union-attr]
+        below = procfs.descendants(os.getpid())
+        assert below[launcher.pid][1:3] == ["-c", start]
+        assert below[role][:2] == ["sleep", "61"]  # a grandchild
+        assert os.getpgid(role) != os.getpgid(launcher.pid)  # a killpg would miss it
+        spared = {os.getpid(): ["not", "this", "argv"], 2**22 + 1: ["gone"]}  # a reused pid, none
+        assert procfs.kill_left({role: below[role], **spared}) == [role]
+        deadline = time.monotonic() + HANG_GUARD_S
+        while not _dead(role) and time.monotonic() < deadline:
+            pass
+        assert _dead(role)
+    finally:
+        launcher.kill()
+        launcher.communicate()
+
+
 def _dead(pid: int) -> bool:
-    """Gone, or a zombie: dead, not yet reaped by its new parent."""
+    """Gone, or a zombie: dead, not yet reaped by its parent."""
     try:
         return procfs.state(pid) == "Z"
     except OSError:
