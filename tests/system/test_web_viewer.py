@@ -88,7 +88,7 @@ class WebDriver:
                     "browserName": "chrome",
                     "goog:chromeOptions": {"binary": CHROMIUM, "args": args},
                     # WebDriver's own waits (page load 300 s by default) are hang guards too,
-                    # no shorter than the test's; the screenshot's fixed 10 s is below.
+                    # no shorter than the test's; the screenshot goes around its fixed 10 s.
                     "timeouts": {"pageLoad": int(HANG_GUARD_S * 1e3), "script": int(HANG_GUARD_S * 1e3)},
                 }
             }

@@ -12,7 +12,7 @@ import threading
 import time
 
 from benchmarks import procfs
-from tests.processes import HANG_GUARD_S
+from tests.processes import HANG_GUARD_S, wait_while
 
 
 def test_stat_reads_a_name_with_a_parenthesis_and_spaces(tmp_path) -> None:
@@ -23,10 +23,8 @@ def test_stat_reads_a_name_with_a_parenthesis_and_spaces(tmp_path) -> None:
         name, fields = procfs.stat_fields(child.pid)
         assert name == "x) (y z"
         assert int(fields[1]) == os.getpid()  # the parent's pid, proc(5)'s field 4
-        deadline = time.monotonic() + HANG_GUARD_S
-        while procfs.state(child.pid) != "S" and time.monotonic() < deadline:  # starting: R or D
-            pass
-        assert procfs.state(child.pid) == "S"  # sleep(1) sleeps
+        # starting, it is R or D; sleep(1) then sleeps
+        wait_while(child, lambda: procfs.state(child.pid) == "S", "the child never slept")
         assert procfs.cmdline(child.pid)[:2] == [str(odd), "60"]
     finally:
         child.kill()
@@ -96,10 +94,7 @@ def test_descendants_in_sessions_of_their_own_are_found_and_killed_by_their_argv
         assert os.getpgid(role) != os.getpgid(launcher.pid)  # a killpg would miss it
         spared = {os.getpid(): ["not", "this", "argv"], 2**22 + 1: ["gone"]}  # a reused pid, none
         assert procfs.kill_left({role: below[role], **spared}) == [role]
-        deadline = time.monotonic() + HANG_GUARD_S
-        while not _dead(role) and time.monotonic() < deadline:
-            pass
-        assert _dead(role)
+        wait_while(launcher, lambda: _dead(role), "the role outlived its SIGKILL")
     finally:
         launcher.kill()
         launcher.communicate()
